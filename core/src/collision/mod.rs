@@ -1,0 +1,1 @@
+//! The robot's capsule model, scenes of boxes, and clearance queries.

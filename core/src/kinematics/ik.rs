@@ -1,0 +1,1 @@
+//! Closed-form inverse kinematics of the UR family.

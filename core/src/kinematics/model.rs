@@ -1,0 +1,213 @@
+//! UR model data: DH parameters and joint limits, as constants.
+
+use core::f32::consts::{PI, TAU};
+use core::fmt;
+
+/// Number of joints of every UR arm.
+pub const DOF: usize = 6;
+
+/// A joint configuration, radians, joints 1 (base) to 6 (wrist 3).
+pub type Joints = [f32; DOF];
+
+/// Standard Denavit–Hartenberg parameters of a 6-joint arm.
+///
+/// Link transform: `A_i = Rot(z, θ_i) · Trans(z, d_i) · Trans(x, a_i) · Rot(x, α_i)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DhParams {
+    /// Link offsets `d_i`, metres.
+    pub d: [f32; DOF],
+    /// Link lengths `a_i`, metres.
+    pub a: [f32; DOF],
+    /// Link twists `α_i`, radians.
+    pub alpha: [f32; DOF],
+    /// `sin α_i`, exact for the UR family's right angles.
+    pub sin_alpha: [f32; DOF],
+    /// `cos α_i`, exact for the UR family's right angles.
+    pub cos_alpha: [f32; DOF],
+}
+
+impl DhParams {
+    /// DH parameters of a UR arm from its `d` and `a`; the twists are the UR
+    /// family's `[π/2, 0, 0, π/2, −π/2, 0]`, with exact sines and cosines.
+    pub const fn ur(d: [f32; DOF], a: [f32; DOF]) -> Self {
+        Self {
+            d,
+            a,
+            alpha: [PI / 2.0, 0.0, 0.0, PI / 2.0, -PI / 2.0, 0.0],
+            sin_alpha: [1.0, 0.0, 0.0, 1.0, -1.0, 0.0],
+            cos_alpha: [0.0, 1.0, 1.0, 0.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// Per-joint limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Position range `[lower, upper]` per joint, radians.
+    pub position: [[f32; 2]; DOF],
+    /// Speed limit per joint, rad/s.
+    pub velocity: [f32; DOF],
+    /// Acceleration limit per joint, rad/s².
+    pub acceleration: [f32; DOF],
+}
+
+/// A configuration that breaks the position limits, or is not a number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum LimitError {
+    /// Joint `joint` (0-based) is NaN or infinite.
+    NotFinite {
+        /// 0-based joint index.
+        joint: usize,
+    },
+    /// Joint `joint` (0-based) lies outside `[lower, upper]`.
+    OutOfRange {
+        /// 0-based joint index.
+        joint: usize,
+        /// The offending value, radians.
+        value: f32,
+        /// Lower limit, radians.
+        lower: f32,
+        /// Upper limit, radians.
+        upper: f32,
+    },
+}
+
+impl fmt::Display for LimitError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            LimitError::NotFinite { joint } => write!(f, "joint {} is not a finite number", joint + 1),
+            LimitError::OutOfRange { joint, value, lower, upper } => write!(
+                f,
+                "joint {} at {value} rad is outside its limits [{lower}, {upper}] rad",
+                joint + 1
+            ),
+        }
+    }
+}
+
+impl core::error::Error for LimitError {}
+
+impl JointLimits {
+    /// Checks that every joint is finite and within its position range.
+    pub fn check(&self, q: &Joints) -> Result<(), LimitError> {
+        for (joint, (&value, &[lower, upper])) in q.iter().zip(self.position.iter()).enumerate() {
+            if !value.is_finite() {
+                return Err(LimitError::NotFinite { joint });
+            }
+            if value < lower || value > upper {
+                return Err(LimitError::OutOfRange { joint, value, lower, upper });
+            }
+        }
+        Ok(())
+    }
+
+    /// `true` when [`check`](Self::check) passes.
+    pub fn contains(&self, q: &Joints) -> bool {
+        self.check(q).is_ok()
+    }
+
+    /// These limits with the position range of `joint` narrowed to
+    /// `[lower, upper]` (intersected with the current range).
+    pub fn with_position(mut self, joint: usize, lower: f32, upper: f32) -> Self {
+        if let Some(r) = self.position.get_mut(joint) {
+            r[0] = r[0].max(lower);
+            r[1] = r[1].min(upper);
+        }
+        self
+    }
+}
+
+/// A robot arm: name, kinematics and limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotModel {
+    /// Model name, e.g. `"UR3"`.
+    pub name: &'static str,
+    /// Kinematic parameters.
+    pub dh: DhParams,
+    /// Joint limits.
+    pub limits: JointLimits,
+}
+
+const fn deg(x: f32) -> f32 {
+    x * PI / 180.0
+}
+
+/// Position limits of the UR family: ±2π on every joint except the elbow,
+/// which UR's ROS description limits to ±π because the arm blocks itself beyond.
+pub const UR_POSITION_LIMITS: [[f32; 2]; DOF] = [
+    [-TAU, TAU],
+    [-TAU, TAU],
+    [-PI, PI],
+    [-TAU, TAU],
+    [-TAU, TAU],
+    [-TAU, TAU],
+];
+
+/// Acceleration limit chosen for every joint of every model, rad/s².
+///
+/// UR publishes none (the controller limits torque, not acceleration). We use
+/// 5 rad/s², the conservative value `ur_moveit_config` gives MoveIt for time
+/// parameterisation: the UR3 base reaches its 180°/s in 0.63 s, the wrist its
+/// 360°/s in 1.26 s. Tighten it for heavy payloads.
+pub const UR_ACCELERATION_LIMIT: f32 = 5.0;
+
+const fn ur_limits(velocity_deg: [f32; DOF]) -> JointLimits {
+    let mut velocity = [0.0; DOF];
+    let mut i = 0;
+    while i < DOF {
+        velocity[i] = deg(velocity_deg[i]);
+        i += 1;
+    }
+    JointLimits {
+        position: UR_POSITION_LIMITS,
+        velocity,
+        acceleration: [UR_ACCELERATION_LIMIT; DOF],
+    }
+}
+
+/// UR3 (CB3), the default model: the thesis's Table 2; 180°/s on joints
+/// 1–3 and 360°/s on joints 4–6 (data sheet).
+pub const UR3: RobotModel = RobotModel {
+    name: "UR3",
+    dh: DhParams::ur([0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819], [0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0]),
+    limits: ur_limits([180.0, 180.0, 180.0, 360.0, 360.0, 360.0]),
+};
+
+/// UR3e: 180°/s on joints 1–3, 360°/s on joints 4–6.
+pub const UR3E: RobotModel = RobotModel {
+    name: "UR3e",
+    dh: DhParams::ur([0.15185, 0.0, 0.0, 0.13105, 0.08535, 0.0921], [0.0, -0.24355, -0.2132, 0.0, 0.0, 0.0]),
+    limits: ur_limits([180.0, 180.0, 180.0, 360.0, 360.0, 360.0]),
+};
+
+/// UR5 (CB3): 180°/s on every joint.
+pub const UR5: RobotModel = RobotModel {
+    name: "UR5",
+    dh: DhParams::ur([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823], [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0]),
+    limits: ur_limits([180.0; DOF]),
+};
+
+/// UR5e: 180°/s on every joint.
+pub const UR5E: RobotModel = RobotModel {
+    name: "UR5e",
+    dh: DhParams::ur([0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996], [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]),
+    limits: ur_limits([180.0; DOF]),
+};
+
+/// UR10 (CB3): 120°/s on base and shoulder, 180°/s on the others.
+pub const UR10: RobotModel = RobotModel {
+    name: "UR10",
+    dh: DhParams::ur([0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922], [0.0, -0.612, -0.5723, 0.0, 0.0, 0.0]),
+    limits: ur_limits([120.0, 120.0, 180.0, 180.0, 180.0, 180.0]),
+};
+
+/// UR10e: 120°/s on base and shoulder, 180°/s on the others.
+pub const UR10E: RobotModel = RobotModel {
+    name: "UR10e",
+    dh: DhParams::ur([0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655], [0.0, -0.6127, -0.57155, 0.0, 0.0, 0.0]),
+    limits: ur_limits([120.0, 120.0, 180.0, 180.0, 180.0, 180.0]),
+};
+
+/// Every model compiled in.
+pub const ALL_MODELS: [&RobotModel; 6] = [&UR3, &UR3E, &UR5, &UR5E, &UR10, &UR10E];

@@ -1,0 +1,1 @@
+//! Fixed-capacity trees, RRT, RRT-Connect and path shortcutting.

@@ -1,0 +1,46 @@
+//! The thesis's three experiments (`data/scenes/exp1..3.json`), compiled in
+//! as constant data so that firmware can plan them without a file system.
+//!
+//! World frame: z up, floor at z = 0, metres. Poses (`goal_position`,
+//! `goal_rotation`) are of the flange in the world frame; the robot base
+//! (DH frame 0) stands at `robot_base` with identity rotation.
+
+/// An axis-aligned box obstacle as written in a scene file (world frame, metres).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxSpec {
+    /// The obstacle's name, used in clearance reports.
+    pub name: &'static str,
+    /// Minimum corner (x, y, z), metres.
+    pub min: [f32; 3],
+    /// Maximum corner (x, y, z), metres.
+    pub max: [f32; 3],
+}
+
+/// A planning problem as written in a scene file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneSpec {
+    /// Short name (`exp1`, ...).
+    pub name: &'static str,
+    /// Position of the robot base (DH frame 0) in the world, metres; rotation is identity.
+    pub robot_base: [f32; 3],
+    /// Safety margin subtracted from every distance, metres (the thesis's `security_offset`).
+    pub margin: f32,
+    /// The obstacles.
+    pub boxes: &'static [BoxSpec],
+    /// Start joint configuration, radians.
+    pub start_q: [f32; 6],
+    /// Goal flange position in the world frame, metres.
+    pub goal_position: [f32; 3],
+    /// Goal flange rotation in the world frame, row-major.
+    pub goal_rotation: [[f32; 3]; 3],
+    /// Valid IK solutions of the goal pose listed by the scene's author
+    /// (for cross-checking; planners compute their own).
+    pub goal_q_candidates: &'static [[f32; 6]],
+}
+
+include!(concat!(env!("OUT_DIR"), "/scene_data.rs"));
+
+/// Looks a built-in scene up by name (`exp1`, `exp2`, `exp3`).
+pub fn by_name(name: &str) -> Option<&'static SceneSpec> {
+    ALL.iter().copied().find(|s| s.name == name)
+}

@@ -1,0 +1,1 @@
+//! Time parameterisation of a joint path into a stream of setpoints.

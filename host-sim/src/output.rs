@@ -1,0 +1,28 @@
+//! How subcommands report: a readable table or one JSON object, and one-line errors.
+
+use serde_json::Value;
+
+/// What a subcommand failed on: one line naming the problem.
+#[derive(Debug)]
+pub struct CliError(pub String);
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for CliError {}
+
+/// Builds a [`CliError`] from anything printable.
+pub fn err(msg: impl Into<String>) -> CliError {
+    CliError(msg.into())
+}
+
+/// The result of a subcommand.
+pub type CliResult = Result<(), CliError>;
+
+/// Prints `v` as one line of JSON on stdout.
+pub fn print_json(v: &Value) {
+    println!("{v}");
+}

@@ -1,0 +1,1 @@
+//! End-to-end scenarios across urplan's crates live in `tests/tests/`.

@@ -1,0 +1,66 @@
+//! `cargo xtask test`: every check this project runs, in one command.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the workspace").to_path_buf()
+}
+
+fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
+    eprintln!("xtask: {what}: {cmd:?}");
+    let status = cmd.status().map_err(|e| format!("{what}: cannot start {cmd:?}: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("{what} failed ({status})")) }
+}
+
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(root());
+    c
+}
+
+fn ensure_target() -> Result<(), String> {
+    let out = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .map_err(|e| format!("rustup is needed to add {EMBEDDED_TARGET}: {e}"))?;
+    if String::from_utf8_lossy(&out.stdout).lines().any(|l| l.trim() == EMBEDDED_TARGET) {
+        return Ok(());
+    }
+    run("install the embedded target", Command::new("rustup").args(["target", "add", EMBEDDED_TARGET]))
+}
+
+fn test() -> Result<(), String> {
+    run("tests of every workspace crate", cargo().args(["test", "--workspace", "--all-targets"]))?;
+    run("doc tests", cargo().args(["test", "--workspace", "--doc"]))?;
+    ensure_target()?;
+    for krate in ["urplan-core", "urplan-driver"] {
+        run(
+            &format!("{krate} for {EMBEDDED_TARGET}, no std"),
+            cargo().args(["build", "--release", "-p", krate, "--no-default-features", "--target", EMBEDDED_TARGET]),
+        )?;
+    }
+    run("clippy", cargo().args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
+    run("rustfmt", cargo().args(["fmt", "--all", "--check"]))?;
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("test") => test(),
+        _ => Err("usage: cargo xtask test".into()),
+    };
+    match result {
+        Ok(()) => {
+            eprintln!("xtask: all checks passed");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
