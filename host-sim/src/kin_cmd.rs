@@ -4,7 +4,7 @@ use clap::Args;
 use serde_json::json;
 use urplan_core::kinematics::{forward, Joints, UR3};
 
-use crate::output::{err, print_json, CliError, CliResult};
+use crate::output::{err, nums, print_json, CliError, CliResult};
 
 /// Arguments of `urplan fk`.
 #[derive(Args, Debug)]
@@ -44,8 +44,8 @@ pub fn fk(a: FkArgs) -> CliResult {
     let r = t.rotation.matrix();
     if a.json {
         print_json(&json!({
-            "position": [p.x, p.y, p.z],
-            "rotation": [[r[(0,0)], r[(0,1)], r[(0,2)]], [r[(1,0)], r[(1,1)], r[(1,2)]], [r[(2,0)], r[(2,1)], r[(2,2)]]],
+            "position": nums(&[p.x, p.y, p.z]),
+            "rotation": (0..3).map(|i| nums(&[r[(i, 0)], r[(i, 1)], r[(i, 2)]])).collect::<Vec<_>>(),
         }));
     } else {
         println!("flange position (m)   x {:+.6}  y {:+.6}  z {:+.6}", p.x, p.y, p.z);

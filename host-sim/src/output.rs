@@ -26,3 +26,18 @@ pub type CliResult = Result<(), CliError>;
 pub fn print_json(v: &Value) {
     println!("{v}");
 }
+
+/// An `f32` as a JSON number with its shortest round-trip decimal form
+/// (so `0.1519f32` prints as `0.1519`, not `0.15189999341964722`).
+pub fn num(x: f32) -> Value {
+    if !x.is_finite() {
+        return Value::Null;
+    }
+    let s = format!("{x:?}");
+    serde_json::from_str(&s).unwrap_or(Value::Null)
+}
+
+/// A slice of `f32` as a JSON array of [`num`]s.
+pub fn nums(xs: &[f32]) -> Value {
+    Value::Array(xs.iter().map(|&x| num(x)).collect())
+}
