@@ -1,0 +1,397 @@
+//! Exact (closed-form) distances between points, segments and boxes.
+//!
+//! Segments are given by their endpoints; `a == b` is a valid (degenerate)
+//! segment, i.e. a point. All lengths are metres in a common frame.
+
+use super::shapes::Aabb;
+use super::vec3::Vec3;
+
+/// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
+/// segments, θ ≲ 1e-6 rad) two segments are treated as parallel and their
+/// distance is taken on the boundary of the parameter square, where it is
+/// exact; the interior optimum then differs from it by far less than f32
+/// resolution at robot scale.
+const PARALLEL_SIN2: f32 = 1e-12;
+
+/// Squared distance from point `p` to segment `a`–`b`.
+#[inline]
+pub fn point_segment_distance_squared(p: Vec3, a: Vec3, b: Vec3) -> f32 {
+    let d = b - a;
+    let dd = d.norm_squared();
+    let w = p - a;
+    let t = if dd > 0.0 {
+        (w.dot(d) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (w - d * t).norm_squared()
+}
+
+/// Squared distance between segments `p1`–`q1` and `p2`–`q2`.
+///
+/// The squared distance between a point of each segment is a convex
+/// quadratic in their parameters `(s, t) ∈ [0, 1]²`. If its stationary point
+/// (the closest points of the two infinite lines) lies inside the square it
+/// is the minimum; otherwise the minimum lies on an edge of the square, i.e.
+/// is the distance from one segment's endpoint to the other segment, and the
+/// smallest of those four is exact. Parallel and degenerate segments take the
+/// boundary path.
+#[inline]
+pub fn segment_segment_distance_squared(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let n = d1.cross(d2);
+    let nn = n.norm_squared();
+    // |d1 × d2|² has no cancellation, unlike |d1|²|d2|² − (d1·d2)².
+    if nn > PARALLEL_SIN2 * d1.norm_squared() * d2.norm_squared() {
+        let r = p2 - p1;
+        let s = r.cross(d2).dot(n) / nn;
+        let t = r.cross(d1).dot(n) / nn;
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+            return (p1 + d1 * s - p2 - d2 * t).norm_squared();
+        }
+    }
+    point_segment_distance_squared(p1, p2, q2)
+        .min(point_segment_distance_squared(q1, p2, q2))
+        .min(point_segment_distance_squared(p2, p1, q1))
+        .min(point_segment_distance_squared(q2, p1, q1))
+}
+
+/// Distance between segments `p1`–`q1` and `p2`–`q2` (see
+/// [`segment_segment_distance_squared`]).
+#[inline]
+pub fn segment_segment_distance(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
+    libm::sqrtf(segment_segment_distance_squared(p1, q1, p2, q2))
+}
+
+/// Squared distance from point `p` to box `b` (0 inside).
+#[inline]
+pub fn point_aabb_distance_squared(p: Vec3, b: &Aabb) -> f32 {
+    let ex = (b.min.x - p.x).max(p.x - b.max.x).max(0.0);
+    let ey = (b.min.y - p.y).max(p.y - b.max.y).max(0.0);
+    let ez = (b.min.z - p.z).max(p.z - b.max.z).max(0.0);
+    ex * ex + ey * ey + ez * ez
+}
+
+/// Squared distance from segment `a`–`b` to box `bx` (0 when they touch).
+///
+/// Along the segment `p(t) = a + t·(b − a)`, each axis is below, inside or
+/// above the box's slab, switching only where `p(t)` crosses a face plane (at
+/// most six parameters). Between consecutive switches the squared distance
+/// is an explicit quadratic in `t`, minimised in closed form and clamped to
+/// the piece; the smallest piece minimum is the exact answer.
+pub fn segment_aabb_distance_squared(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
+    let d = b - a;
+    let mut ts = [0.0f32; 8];
+    let mut n = 1;
+    for k in 0..3 {
+        let dk = d.get(k);
+        if dk != 0.0 {
+            for bound in [bx.min.get(k), bx.max.get(k)] {
+                let t = (bound - a.get(k)) / dk;
+                if t > 0.0 && t < 1.0 {
+                    ts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    ts[n] = 1.0;
+    n += 1;
+    // Insertion sort of at most 8 values.
+    for i in 1..n {
+        let mut j = i;
+        while j > 0 && ts[j - 1] > ts[j] {
+            ts.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    let mut best = f32::INFINITY;
+    for w in ts[..n].windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let pm = a + d * (0.5 * (t0 + t1));
+        // On this piece each axis outside its slab contributes (c_k + d_k t)².
+        let (mut num, mut den) = (0.0f32, 0.0f32);
+        for k in 0..3 {
+            let (pk, lo, hi) = (pm.get(k), bx.min.get(k), bx.max.get(k));
+            let c = if pk < lo {
+                a.get(k) - lo
+            } else if pk > hi {
+                a.get(k) - hi
+            } else {
+                continue;
+            };
+            num += c * d.get(k);
+            den += d.get(k) * d.get(k);
+        }
+        let t = if den > 0.0 {
+            (-num / den).clamp(t0, t1)
+        } else {
+            t0
+        };
+        best = best.min(point_aabb_distance_squared(a + d * t, bx));
+        if best == 0.0 {
+            break;
+        }
+    }
+    best
+}
+
+/// Distance from segment `a`–`b` to box `bx` (see [`segment_aabb_distance_squared`]).
+pub fn segment_aabb_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
+    libm::sqrtf(segment_aabb_distance_squared(a, b, bx))
+}
+
+/// The parameter interval `[t0, t1] ⊆ [0, 1]` of segment `a + t·(b − a)`
+/// inside the closed box, or `None` when the segment misses it.
+#[inline]
+fn clip(a: Vec3, d: Vec3, bx: &Aabb) -> Option<(f32, f32)> {
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for k in 0..3 {
+        let (ak, dk, lo, hi) = (a.get(k), d.get(k), bx.min.get(k), bx.max.get(k));
+        if dk == 0.0 {
+            if ak < lo || ak > hi {
+                return None;
+            }
+        } else {
+            let (mut ta, mut tb) = ((lo - ak) / dk, (hi - ak) / dk);
+            if ta > tb {
+                core::mem::swap(&mut ta, &mut tb);
+            }
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some((t0, t1))
+}
+
+/// The deepest depth (distance to the nearest face) that segment `a`–`b`
+/// reaches inside box `bx`, metres, or `None` when it does not touch the box.
+///
+/// The depth along the segment is the minimum of six linear functions of
+/// `t` (one per face), a concave function; its maximum over the clipped
+/// interval lies at an end of the interval or where two of the lines cross,
+/// and all of those (at most 17) are evaluated.
+pub fn segment_depth_in_aabb(a: Vec3, b: Vec3, bx: &Aabb) -> Option<f32> {
+    let d = b - a;
+    let (t0, t1) = clip(a, d, bx)?;
+    // Face k: depth_k(t) = c[k] + m[k]·t.
+    let mut c = [0.0f32; 6];
+    let mut m = [0.0f32; 6];
+    for k in 0..3 {
+        c[2 * k] = a.get(k) - bx.min.get(k);
+        m[2 * k] = d.get(k);
+        c[2 * k + 1] = bx.max.get(k) - a.get(k);
+        m[2 * k + 1] = -d.get(k);
+    }
+    let f = |t: f32| {
+        let mut v = f32::INFINITY;
+        for j in 0..6 {
+            v = v.min(c[j] + m[j] * t);
+        }
+        v
+    };
+    let mut best = f(t0).max(f(t1));
+    for i in 0..6 {
+        for j in i + 1..6 {
+            let dm = m[i] - m[j];
+            if dm != 0.0 {
+                let t = (c[j] - c[i]) / dm;
+                if t > t0 && t < t1 {
+                    best = best.max(f(t));
+                }
+            }
+        }
+    }
+    // A segment that only grazes the box reaches depth 0, not a rounding-negative one.
+    Some(best.max(0.0))
+}
+
+/// Signed distance from segment `a`–`b` to box `bx`, metres: the distance
+/// when the segment misses the box; where it enters the box, minus the
+/// deepest depth it reaches inside (≤ 0). Continuous: 0 when it grazes a face.
+///
+/// Equals the minimum over the segment's points of the point's signed
+/// distance (outside: Euclidean distance; inside: minus the distance to the
+/// nearest face).
+pub fn segment_aabb_signed_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
+    match segment_depth_in_aabb(a, b, bx) {
+        Some(depth) => -depth,
+        None => segment_aabb_distance(a, b, bx),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const N: usize = 400;
+
+    fn v(a: [f32; 3]) -> Vec3 {
+        Vec3::from_array(a)
+    }
+
+    fn coord() -> impl Strategy<Value = f32> {
+        -1.0f32..1.0
+    }
+
+    fn point() -> impl Strategy<Value = [f32; 3]> {
+        [coord(), coord(), coord()]
+    }
+
+    fn aabb() -> impl Strategy<Value = Aabb> {
+        (point(), [0.0f32..0.8, 0.0f32..0.8, 0.0f32..0.8]).prop_map(|(c, e)| {
+            let c = v(c);
+            let e = v(e);
+            Aabb::new(c - e * 0.5, c + e * 0.5)
+        })
+    }
+
+    /// Brute-force segment–segment distance over an (N+1)² grid of parameters.
+    fn brute_seg_seg(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
+        let mut best = f32::INFINITY;
+        for i in 0..=N {
+            let x = p1 + (q1 - p1) * (i as f32 / N as f32);
+            for j in 0..=N {
+                let y = p2 + (q2 - p2) * (j as f32 / N as f32);
+                best = best.min((x - y).norm());
+            }
+        }
+        best
+    }
+
+    fn signed_point_box(p: Vec3, bx: &Aabb) -> f32 {
+        bx.signed_distance_to_point(p)
+    }
+
+    /// Brute-force (signed) segment–box distance over N·20+1 samples.
+    fn brute_seg_box(a: Vec3, b: Vec3, bx: &Aabb, signed: bool) -> f32 {
+        let m = N * 20;
+        let mut best = f32::INFINITY;
+        for i in 0..=m {
+            let p = a + (b - a) * (i as f32 / m as f32);
+            let dist = if signed {
+                signed_point_box(p, bx)
+            } else {
+                point_aabb_distance_squared(p, bx).sqrt()
+            };
+            best = best.min(dist);
+        }
+        best
+    }
+
+    /// `exact` is never above a sample (it is a minimum) and a sample grid
+    /// with spacing h misses the minimum by at most the Lipschitz bound h/2
+    /// per segment; 2e-5 m absorbs f32 rounding.
+    fn check(exact: f32, brute: f32, slack: f32) {
+        assert!(
+            exact <= brute + 2e-5,
+            "exact {exact} above brute force {brute}"
+        );
+        assert!(
+            brute - exact <= slack + 2e-5,
+            "exact {exact} below brute force {brute} by more than {slack}"
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn seg_seg_matches_brute_force(p1 in point(), q1 in point(), p2 in point(), q2 in point()) {
+            let (p1, q1, p2, q2) = (v(p1), v(q1), v(p2), v(q2));
+            let exact = segment_segment_distance(p1, q1, p2, q2);
+            let slack = ((q1 - p1).norm() + (q2 - p2).norm()) / (2 * N) as f32;
+            check(exact, brute_seg_seg(p1, q1, p2, q2), slack);
+            // Symmetric in the two segments and in their directions.
+            prop_assert!((exact - segment_segment_distance(q2, p2, p1, q1)).abs() < 1e-5);
+        }
+
+        #[test]
+        fn seg_seg_parallel_and_degenerate(p1 in point(), dir in point(), off in point(), s0 in -1.5f32..1.5, s1 in -1.5f32..1.5, degenerate in 0u8..3) {
+            let (p1, dir, off) = (v(p1), v(dir), v(off));
+            let q1 = p1 + dir;
+            // A segment parallel to the first (same or opposite direction), or a point.
+            let (p2, q2) = match degenerate {
+                0 => (p1 + off + dir * s0, p1 + off + dir * s1),
+                1 => (p1 + off, p1 + off),
+                _ => (p1, p1),
+            };
+            let exact = segment_segment_distance(p1, q1, p2, q2);
+            let slack = ((q1 - p1).norm() + (q2 - p2).norm()) / (2 * N) as f32;
+            check(exact, brute_seg_seg(p1, q1, p2, q2), slack);
+        }
+
+        #[test]
+        fn seg_box_matches_brute_force(a in point(), b in point(), bx in aabb(), degenerate in proptest::bool::weighted(0.1)) {
+            let (a, b) = (v(a), if degenerate { v(a) } else { v(b) });
+            let slack = (b - a).norm() / (2 * N * 20) as f32;
+            check(segment_aabb_distance(a, b, &bx), brute_seg_box(a, b, &bx, false), slack);
+            check(segment_aabb_signed_distance(a, b, &bx), brute_seg_box(a, b, &bx, true), slack);
+        }
+
+        #[test]
+        fn seg_box_axis_aligned(a in point(), len in -1.0f32..1.0, axis in 0usize..3, bx in aabb()) {
+            // Segments parallel to a box axis exercise the d_k == 0 paths.
+            let a = v(a);
+            let mut e = [0.0f32; 3];
+            e[axis] = len;
+            let b = a + v(e);
+            let slack = (b - a).norm() / (2 * N * 20) as f32;
+            check(segment_aabb_distance(a, b, &bx), brute_seg_box(a, b, &bx, false), slack);
+            check(segment_aabb_signed_distance(a, b, &bx), brute_seg_box(a, b, &bx, true), slack);
+        }
+    }
+
+    #[test]
+    fn known_values() {
+        let bx = Aabb::new(v([0.0, 0.0, 0.0]), v([1.0, 1.0, 1.0]));
+        // Diagonal through the centre: the deepest point is the centre, 0.5 deep.
+        assert!(
+            (segment_aabb_signed_distance(v([-1.0, -1.0, -1.0]), v([2.0, 2.0, 2.0]), &bx) + 0.5)
+                .abs()
+                < 1e-6
+        );
+        // Ending inside at depth 0.2.
+        assert!(
+            (segment_aabb_signed_distance(v([0.5, 0.5, 3.0]), v([0.5, 0.5, 0.8]), &bx) + 0.2).abs()
+                < 1e-6
+        );
+        // Grazing a face is distance 0, not negative.
+        assert_eq!(
+            segment_aabb_signed_distance(v([-1.0, 0.5, 1.0]), v([2.0, 0.5, 1.0]), &bx),
+            0.0
+        );
+        // Past an edge: closest to the edge x = 1, y = 1.
+        let d = segment_aabb_distance(v([2.0, 2.0, -5.0]), v([2.0, 2.0, 5.0]), &bx);
+        assert!((d - core::f32::consts::SQRT_2).abs() < 1e-6);
+        // Crossing segments.
+        let d = segment_segment_distance(
+            v([-1.0, 0.0, 0.0]),
+            v([1.0, 0.0, 0.0]),
+            v([0.0, -1.0, 0.3]),
+            v([0.0, 1.0, 0.3]),
+        );
+        assert!((d - 0.3).abs() < 1e-6);
+        // Collinear, disjoint.
+        let d = segment_segment_distance(
+            v([0.0, 0.0, 0.0]),
+            v([1.0, 0.0, 0.0]),
+            v([1.5, 0.0, 0.0]),
+            v([3.0, 0.0, 0.0]),
+        );
+        assert!((d - 0.5).abs() < 1e-6);
+        // Two points.
+        let d = segment_segment_distance(
+            v([0.0; 3]),
+            v([0.0; 3]),
+            v([0.0, 3.0, 4.0]),
+            v([0.0, 3.0, 4.0]),
+        );
+        assert!((d - 5.0).abs() < 1e-6);
+    }
+}
