@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+mod firmware;
+
 const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
 
 fn root() -> PathBuf {
@@ -51,7 +53,8 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
-        _ => Err("usage: cargo xtask test".into()),
+        Some("firmware") => firmware::firmware(&args[1..]),
+        _ => Err("usage: cargo xtask test | cargo xtask firmware [--bless]".into()),
     };
     match result {
         Ok(()) => {

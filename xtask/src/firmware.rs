@@ -1,0 +1,337 @@
+//! `cargo xtask firmware [--bless]`: builds `firmware/` for the Cortex-M4F, runs it under
+//! QEMU (mps2-an386) with UART0 captured to a file, prints what it printed, and checks
+//! - its exit status (0 = planned and sent),
+//! - its flash/RAM sizes and stack high-water mark against
+//!   `firmware/expected/urplan-firmware.size` (growth fails; `--bless` records new figures).
+//!
+//! Sizes are read from the ELF's section headers: flash = every allocated section in the
+//! flash region (vector table, `.text`, `.rodata`) plus the load image of `.data`;
+//! RAM = every allocated section in the RAM region (`.data`, `.bss`, `.uninit`), without
+//! the stack, which is measured separately (painted at reset, scanned at the end).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use super::{EMBEDDED_TARGET, ensure_target, root, run};
+
+/// The board's memory map as `firmware/link/memory.x` states it.
+const FLASH: (u64, u64) = (0x0000_0000, 512 * 1024);
+const RAM: (u64, u64) = (0x2000_0000, 128 * 1024);
+/// A whole run under QEMU takes seconds; past this it hangs.
+const QEMU_TIMEOUT: Duration = Duration::from_secs(300);
+const SIZE_FILE: &str = "firmware/expected/urplan-firmware.size";
+
+fn firmware_dir() -> PathBuf {
+    root().join("firmware")
+}
+
+/// The ELF the issue names: `firmware/target/thumbv7em-none-eabihf/release/urplan-firmware`.
+pub fn elf_path() -> PathBuf {
+    firmware_dir()
+        .join("target")
+        .join(EMBEDDED_TARGET)
+        .join("release")
+        .join("urplan-firmware")
+}
+
+/// What the firmware run produced.
+pub struct RunOutput {
+    /// Semihosting stdout, one JSON object a line.
+    pub stdout: String,
+    /// Every byte QEMU captured from UART0.
+    pub uart: Vec<u8>,
+}
+
+/// `cargo xtask firmware`.
+pub fn firmware(args: &[String]) -> Result<(), String> {
+    let mut bless = false;
+    for a in args {
+        match a.as_str() {
+            "--bless" => bless = true,
+            other => {
+                return Err(format!(
+                    "firmware: unknown option {other:?} (usage: cargo xtask firmware [--bless])"
+                ));
+            }
+        }
+    }
+    ensure_target()?;
+    ensure_qemu()?;
+    build()?;
+    let sizes = sizes(&elf_path())?;
+    let out = run_qemu(&elf_path())?;
+    print!("{}", out.stdout);
+    let measure = measure_line(&out.stdout)?;
+    let mut figures = sizes.clone();
+    figures.insert(
+        "stack_high_water",
+        json_u64(&measure, "stack_high_water_bytes")?,
+    );
+    report(&figures, &measure);
+    check_figures(&figures, bless)
+}
+
+/// Installs `qemu-system-arm` with apt when it is missing and we are root.
+fn ensure_qemu() -> Result<(), String> {
+    if Command::new("qemu-system-arm")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        return Ok(());
+    }
+    let uid = Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    if uid.ok().as_deref() != Some("0") {
+        return Err(
+            "qemu-system-arm is missing; install it with: sudo apt-get install -y qemu-system-arm"
+                .into(),
+        );
+    }
+    run(
+        "apt-get update",
+        Command::new("apt-get").args(["update", "-qq"]),
+    )?;
+    run(
+        "install qemu-system-arm",
+        Command::new("apt-get")
+            .args(["install", "-y", "-qq", "qemu-system-arm"])
+            .env("DEBIAN_FRONTEND", "noninteractive"),
+    )
+}
+
+/// Builds the firmware in its own crate, with its own `.cargo/config.toml` and target dir.
+fn build() -> Result<(), String> {
+    let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    c.current_dir(firmware_dir())
+        .args(["build", "--release", "--target-dir"])
+        .arg(firmware_dir().join("target"))
+        // The host's flags would replace the firmware's linker-script flags.
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .env_remove("CARGO_BUILD_TARGET")
+        .env_remove("CARGO_TARGET_DIR");
+    run("build the firmware", &mut c)
+}
+
+/// Flash and RAM bytes of the ELF, with the sections they come from (see the module docs).
+fn sizes(elf: &Path) -> Result<BTreeMap<&'static str, u64>, String> {
+    use object::{Object, ObjectSection, SectionFlags};
+    let data = std::fs::read(elf).map_err(|e| format!("read {}: {e}", elf.display()))?;
+    let file = object::File::parse(&*data).map_err(|e| format!("parse {}: {e}", elf.display()))?;
+    let in_region = |addr: u64, (base, len): (u64, u64)| addr >= base && addr < base + len;
+    let (mut flash, mut ram) = (0u64, 0u64);
+    let mut by_name: BTreeMap<&'static str, u64> = BTreeMap::new();
+    for s in file.sections() {
+        let SectionFlags::Elf { sh_flags, .. } = s.flags() else {
+            continue;
+        };
+        if sh_flags.0 & object::elf::SHF_ALLOC.0 == 0 || s.size() == 0 {
+            continue;
+        }
+        let name = s.name().unwrap_or("?");
+        let has_bytes = s.file_range().is_some();
+        if in_region(s.address(), FLASH) {
+            flash += s.size();
+        } else if in_region(s.address(), RAM) {
+            ram += s.size();
+            if has_bytes {
+                flash += s.size(); // its initial image is copied from flash at reset
+            }
+        } else {
+            return Err(format!(
+                "section {name} at {:#x} lies outside flash and RAM",
+                s.address()
+            ));
+        }
+        for known in [
+            ".vector_table",
+            ".text",
+            ".rodata",
+            ".data",
+            ".bss",
+            ".uninit",
+        ] {
+            if name == known {
+                *by_name.entry(known).or_default() += s.size();
+            }
+        }
+    }
+    let mut m = BTreeMap::new();
+    m.insert("flash", flash);
+    m.insert("ram", ram);
+    for (k, v) in by_name {
+        m.insert(k, v);
+    }
+    Ok(m)
+}
+
+/// Runs the ELF under QEMU with `-icount shift=0` (see `firmware/src/measure.rs`).
+pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
+    let uart_file = firmware_dir().join("target").join("uart0.bin");
+    let _ = std::fs::remove_file(&uart_file);
+    let mut cmd = Command::new("qemu-system-arm");
+    cmd.args([
+        "-machine",
+        "mps2-an386",
+        "-nographic",
+        "-monitor",
+        "none",
+        "-serial",
+    ])
+    .arg(format!("file:{}", uart_file.display()))
+    .args([
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-icount",
+        "shift=0",
+        "-kernel",
+    ])
+    .arg(elf)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::inherit());
+    eprintln!("xtask: run the firmware under QEMU: {cmd:?}");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start qemu-system-arm: {e}"))?;
+    let mut stdout = child.stdout.take().expect("piped");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut stdout, &mut s).map(|_| s)
+    });
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child
+            .try_wait()
+            .map_err(|e| format!("wait for qemu: {e}"))?
+        {
+            break status;
+        }
+        if started.elapsed() > QEMU_TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(format!(
+                "the firmware did not exit within {} s under QEMU",
+                QEMU_TIMEOUT.as_secs()
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let stdout = reader
+        .join()
+        .expect("reader thread")
+        .map_err(|e| format!("read qemu's output: {e}"))?;
+    if !status.success() {
+        print!("{stdout}");
+        return Err(format!("the firmware failed under QEMU ({status})"));
+    }
+    let uart =
+        std::fs::read(&uart_file).map_err(|e| format!("read {}: {e}", uart_file.display()))?;
+    Ok(RunOutput { stdout, uart })
+}
+
+fn measure_line(stdout: &str) -> Result<serde_json::Value, String> {
+    for line in stdout.lines() {
+        if let Ok(serde_json::Value::Object(mut o)) = serde_json::from_str(line)
+            && let Some(m) = o.remove("measure")
+        {
+            return Ok(m);
+        }
+    }
+    Err("the firmware printed no {\"measure\":...} line".into())
+}
+
+fn json_u64(v: &serde_json::Value, key: &str) -> Result<u64, String> {
+    v.get(key)
+        .and_then(serde_json::Value::as_u64)
+        .ok_or_else(|| format!("the firmware's measure line has no integer {key:?}"))
+}
+
+fn report(figures: &BTreeMap<&'static str, u64>, measure: &serde_json::Value) {
+    let mut s = String::from("xtask: firmware figures (bytes):");
+    for (k, v) in figures {
+        let _ = write!(s, " {k}={v}");
+    }
+    eprintln!("{s}");
+    if let Some(cal) = measure.get("calibration") {
+        eprintln!("xtask: instruction counter calibration: {cal}");
+    }
+}
+
+fn read_figures(path: &Path) -> Result<BTreeMap<String, u64>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("read {}: {e}", path.display()))?;
+    let mut m = BTreeMap::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut parts = line.split_whitespace();
+        let (Some(k), Some(v), None) = (parts.next(), parts.next(), parts.next()) else {
+            return Err(format!(
+                "{}:{}: expected `name bytes`, got {line:?}",
+                path.display(),
+                n + 1
+            ));
+        };
+        let v = v.parse().map_err(|e| {
+            format!(
+                "{}:{}: {v:?} is not a byte count: {e}",
+                path.display(),
+                n + 1
+            )
+        })?;
+        m.insert(k.to_string(), v);
+    }
+    Ok(m)
+}
+
+fn write_figures(path: &Path, figures: &BTreeMap<&'static str, u64>) -> Result<(), String> {
+    let mut s = String::from(
+        "# urplan-firmware: bytes of flash, RAM (statics), stack high-water mark, and per section.\n\
+         # `cargo xtask firmware` fails when a figure grows past this; `cargo xtask firmware --bless`\n\
+         # rewrites the file (commit it with the change that made it grow).\n",
+    );
+    for (k, v) in figures {
+        let _ = writeln!(s, "{k} {v}");
+    }
+    std::fs::write(path, s).map_err(|e| format!("write {}: {e}", path.display()))
+}
+
+fn check_figures(figures: &BTreeMap<&'static str, u64>, bless: bool) -> Result<(), String> {
+    let path = root().join(SIZE_FILE);
+    if bless {
+        write_figures(&path, figures)?;
+        eprintln!("xtask: recorded the firmware's figures in {SIZE_FILE}");
+        return Ok(());
+    }
+    let expected = read_figures(&path)
+        .map_err(|e| format!("{e} (record the figures with `cargo xtask firmware --bless`)"))?;
+    let mut grew = Vec::new();
+    for (k, &now) in figures {
+        match expected.get(*k) {
+            Some(&was) if now > was => grew.push(format!("{k} grew from {was} to {now} bytes")),
+            Some(&was) if now < was => {
+                eprintln!("xtask: {k} shrank from {was} to {now} bytes (`--bless` records it)")
+            }
+            Some(_) => {}
+            None => grew.push(format!("{k} ({now} bytes) is not recorded")),
+        }
+    }
+    if grew.is_empty() {
+        Ok(())
+    } else {
+        Err(format!(
+            "firmware sizes: {}; if that is intended, run `cargo xtask firmware --bless` and commit {SIZE_FILE}",
+            grew.join(", ")
+        ))
+    }
+}
