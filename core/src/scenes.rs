@@ -44,3 +44,40 @@ include!(concat!(env!("OUT_DIR"), "/scene_data.rs"));
 pub fn by_name(name: &str) -> Option<&'static SceneSpec> {
     ALL.iter().copied().find(|s| s.name == name)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{IkOptions, UR3, inverse, pose_from_parts};
+
+    #[test]
+    fn goal_candidates_are_ik_solutions_of_the_goal_pose() {
+        for spec in ALL {
+            let p = spec.goal_position;
+            let b = spec.robot_base;
+            let goal = pose_from_parts([p[0] - b[0], p[1] - b[1], p[2] - b[2]], spec.goal_rotation);
+            let opts = IkOptions {
+                near: Some(spec.start_q),
+                free_q6: 0.0,
+            };
+            let sols = inverse(&UR3.dh, &UR3.limits, &goal, &opts).unwrap();
+            assert_eq!(sols.len(), 8, "{}", spec.name);
+            for cand in spec.goal_q_candidates {
+                let found = sols
+                    .iter()
+                    .any(|s| s.iter().zip(cand).all(|(a, b)| (a - b).abs() < 1e-4));
+                assert!(
+                    found,
+                    "{}: candidate {cand:?} not among {:?}",
+                    spec.name, sols.solutions
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn lookup_by_name() {
+        assert_eq!(by_name("exp2").map(|s| s.name), Some("exp2"));
+        assert!(by_name("exp4").is_none());
+    }
+}

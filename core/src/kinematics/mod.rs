@@ -5,6 +5,6 @@ mod fk;
 mod ik;
 mod model;
 
-pub use fk::{forward, forward_all, link_transform, pose_from_parts, Pose};
+pub use fk::{Pose, forward, forward_all, link_transform, pose_from_parts};
 pub use ik::*;
 pub use model::*;

@@ -76,8 +76,15 @@ pub enum LimitError {
 impl fmt::Display for LimitError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            LimitError::NotFinite { joint } => write!(f, "joint {} is not a finite number", joint + 1),
-            LimitError::OutOfRange { joint, value, lower, upper } => write!(
+            LimitError::NotFinite { joint } => {
+                write!(f, "joint {} is not a finite number", joint + 1)
+            }
+            LimitError::OutOfRange {
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
                 f,
                 "joint {} at {value} rad is outside its limits [{lower}, {upper}] rad",
                 joint + 1
@@ -96,7 +103,12 @@ impl JointLimits {
                 return Err(LimitError::NotFinite { joint });
             }
             if value < lower || value > upper {
-                return Err(LimitError::OutOfRange { joint, value, lower, upper });
+                return Err(LimitError::OutOfRange {
+                    joint,
+                    value,
+                    lower,
+                    upper,
+                });
             }
         }
         Ok(())
@@ -170,42 +182,60 @@ const fn ur_limits(velocity_deg: [f32; DOF]) -> JointLimits {
 /// 1–3 and 360°/s on joints 4–6 (data sheet).
 pub const UR3: RobotModel = RobotModel {
     name: "UR3",
-    dh: DhParams::ur([0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819], [0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819],
+        [0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([180.0, 180.0, 180.0, 360.0, 360.0, 360.0]),
 };
 
 /// UR3e: 180°/s on joints 1–3, 360°/s on joints 4–6.
 pub const UR3E: RobotModel = RobotModel {
     name: "UR3e",
-    dh: DhParams::ur([0.15185, 0.0, 0.0, 0.13105, 0.08535, 0.0921], [0.0, -0.24355, -0.2132, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.15185, 0.0, 0.0, 0.13105, 0.08535, 0.0921],
+        [0.0, -0.24355, -0.2132, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([180.0, 180.0, 180.0, 360.0, 360.0, 360.0]),
 };
 
 /// UR5 (CB3): 180°/s on every joint.
 pub const UR5: RobotModel = RobotModel {
     name: "UR5",
-    dh: DhParams::ur([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823], [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823],
+        [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([180.0; DOF]),
 };
 
 /// UR5e: 180°/s on every joint.
 pub const UR5E: RobotModel = RobotModel {
     name: "UR5e",
-    dh: DhParams::ur([0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996], [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996],
+        [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([180.0; DOF]),
 };
 
 /// UR10 (CB3): 120°/s on base and shoulder, 180°/s on the others.
 pub const UR10: RobotModel = RobotModel {
     name: "UR10",
-    dh: DhParams::ur([0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922], [0.0, -0.612, -0.5723, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922],
+        [0.0, -0.612, -0.5723, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([120.0, 120.0, 180.0, 180.0, 180.0, 180.0]),
 };
 
 /// UR10e: 120°/s on base and shoulder, 180°/s on the others.
 pub const UR10E: RobotModel = RobotModel {
     name: "UR10e",
-    dh: DhParams::ur([0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655], [0.0, -0.6127, -0.57155, 0.0, 0.0, 0.0]),
+    dh: DhParams::ur(
+        [0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655],
+        [0.0, -0.6127, -0.57155, 0.0, 0.0, 0.0],
+    ),
     limits: ur_limits([120.0, 120.0, 180.0, 180.0, 180.0, 180.0]),
 };
 
