@@ -1,0 +1,478 @@
+//! Building a [`Trajectory`]: validation, corner speeds, blend certification.
+
+use super::certify::{Bezier, Line, certify};
+use super::{ClearanceModel, Settings, TrajError};
+use crate::kinematics::{JointLimits, Joints, LimitError};
+
+/// The limits used inside are `(1 − LIMIT_MARGIN)·limit`, so that storing the
+/// table in `f32` (relative error 6·10⁻⁸) can never push a joint past a limit.
+const LIMIT_MARGIN: f64 = 1e-5;
+/// Head-room kept by the corner-speed passes for the same reason.
+const PASS_MARGIN: f64 = 1e-6;
+/// Clearance kept on top of the chord slack, metres: covers rounding the
+/// checked configurations to `f32`.
+const SLACK_M: f64 = 1e-6;
+/// Most setpoints a trajectory may have (`f32` time stays exact to the period).
+const MAX_STEPS: f64 = 16_777_216.0;
+
+/// One distinct waypoint and the segment that starts there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Corner {
+    /// Index of the waypoint in the caller's path.
+    pub idx: u16,
+    /// Speed through this corner as a fraction of the neighbouring segments'
+    /// top speeds; 0 at the ends and at full stops.
+    pub lambda: f32,
+    /// The blend's half-duration at `λ = 1`, seconds (0 at the ends).
+    pub tau_hat: f32,
+    /// Top rate of the segment starting here, 1/s (0 for the last waypoint).
+    pub sigma: f32,
+    /// Acceleration limit of that segment's scalar, 1/s² (0 for the last).
+    pub alpha: f32,
+}
+
+const EMPTY: Corner = Corner {
+    idx: 0,
+    lambda: 0.0,
+    tau_hat: 0.0,
+    sigma: 0.0,
+    alpha: 0.0,
+};
+
+/// What building a trajectory found and spent.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TrajStats {
+    /// Distinct waypoints (repeats removed).
+    pub waypoints: usize,
+    /// Interior waypoints passed with a blend.
+    pub blends: usize,
+    /// Interior waypoints where the motion comes to rest (tolerance 0, a
+    /// reversal too sharp for the tolerance at any useful speed, or a blend
+    /// that could not be made collision-free).
+    pub stops: usize,
+    /// Times a blend was halved because it was not certified collision-free.
+    pub shrinks: usize,
+    /// Clearance evaluations spent certifying segments and blends.
+    pub clearance_evals: u32,
+}
+
+/// A time-parameterised path: a table of at most `W` corners, borrowing the
+/// path it was built from. Setpoints come from [`setpoints`](Self::setpoints).
+///
+/// Size: [`Self::BYTES`] = 20·`W` bytes of corner table
+/// ([`Self::TABLE_BYTES`]) plus 144 bytes on a 64-bit host, fewer on a 32-bit
+/// MCU (the path slice, durations, statistics and limits): 1424 bytes for
+/// `W = 64` on x86-64.
+#[derive(Clone, Debug)]
+pub struct Trajectory<'p, const W: usize> {
+    pub(super) path: &'p [Joints],
+    pub(super) corners: [Corner; W],
+    pub(super) n: usize,
+    pub(super) period: f64,
+    pub(super) steps: u32,
+    duration: f64,
+    stop_and_go: f64,
+    velocity: [f32; 6],
+    acceleration: [f32; 6],
+    stats: TrajStats,
+}
+
+fn sq(x: f64) -> f64 {
+    x * x
+}
+
+fn limit_error(waypoint: usize, e: LimitError) -> TrajError {
+    match e {
+        LimitError::OutOfRange {
+            joint,
+            value,
+            lower,
+            upper,
+        } => TrajError::OutOfLimits {
+            waypoint,
+            joint,
+            value,
+            lower,
+            upper,
+        },
+        LimitError::NotFinite { joint } => TrajError::NotFinite { waypoint, joint },
+        // LimitError is non_exhaustive; every variant it has today is above.
+        #[allow(unreachable_patterns)]
+        _ => TrajError::NotFinite { waypoint, joint: 0 },
+    }
+}
+
+impl<'p, const W: usize> Trajectory<'p, W> {
+    /// Size of a `Trajectory<W>`, bytes.
+    pub const BYTES: usize = core::mem::size_of::<Self>();
+    /// Size of its corner table, bytes (20 per corner).
+    pub const TABLE_BYTES: usize = core::mem::size_of::<[Corner; W]>();
+
+    /// Parameterises `path` (waypoints in radians) under `limits` (velocity and
+    /// acceleration scaled by `settings.speed` and its square), checking the
+    /// motion against `model`. See the [module docs](super) for the method.
+    ///
+    /// Repeated waypoints are dropped; a single distinct waypoint gives a
+    /// one-setpoint trajectory at rest.
+    pub fn new<M: ClearanceModel + ?Sized>(
+        path: &'p [Joints],
+        limits: &JointLimits,
+        settings: &Settings,
+        model: &M,
+    ) -> Result<Self, TrajError> {
+        const {
+            assert!(
+                W >= 1 && W <= 65536,
+                "trajectory capacity W must be in 1..=65536"
+            )
+        };
+        let speed = settings.speed;
+        if !(speed > 0.0 && speed <= 1.0) {
+            return Err(TrajError::InvalidSpeed { speed });
+        }
+        let period = settings.period;
+        if !(period > 0.0 && period <= 1.0) {
+            return Err(TrajError::InvalidPeriod { period });
+        }
+        let tol = settings.tolerance;
+        if !(tol.is_finite() && tol >= 0.0) {
+            return Err(TrajError::InvalidTolerance { tolerance: tol });
+        }
+        let s = f64::from(speed);
+        let mut vmax = [0.0f64; 6];
+        let mut amax = [0.0f64; 6];
+        let mut velocity = [0.0f32; 6];
+        let mut acceleration = [0.0f32; 6];
+        for j in 0..6 {
+            let (v, a, [lo, hi]) = (
+                limits.velocity[j],
+                limits.acceleration[j],
+                limits.position[j],
+            );
+            let ok = v.is_finite() && v > 0.0 && a.is_finite() && a > 0.0 && lo <= hi;
+            if !ok {
+                return Err(TrajError::InvalidLimit { joint: j });
+            }
+            velocity[j] = v * speed;
+            acceleration[j] = a * speed * speed;
+            vmax[j] = f64::from(v) * s * (1.0 - LIMIT_MARGIN);
+            amax[j] = f64::from(a) * s * s * (1.0 - LIMIT_MARGIN);
+        }
+        if path.is_empty() {
+            return Err(TrajError::EmptyPath);
+        }
+        for (w, q) in path.iter().enumerate() {
+            limits.check(q).map_err(|e| limit_error(w, e))?;
+        }
+        let distinct = 1 + path.windows(2).filter(|p| p[0] != p[1]).count();
+        if distinct > W || path.len() > 65536 {
+            return Err(TrajError::TooManyWaypoints {
+                waypoints: distinct,
+                capacity: W.min(65536),
+            });
+        }
+
+        let mut t = Trajectory {
+            path,
+            corners: [EMPTY; W],
+            n: 0,
+            period: f64::from(period),
+            steps: 0,
+            duration: 0.0,
+            stop_and_go: 0.0,
+            velocity,
+            acceleration,
+            stats: TrajStats::default(),
+        };
+        for (i, q) in path.iter().enumerate() {
+            if t.n == 0 || *q != path[t.corners[t.n - 1].idx as usize] {
+                t.corners[t.n] = Corner {
+                    idx: i as u16,
+                    ..EMPTY
+                };
+                t.n += 1;
+            }
+        }
+        let n = t.n;
+        t.stats.waypoints = n;
+
+        // Segment rate and acceleration limits, rounded to the stored f32 first
+        // so that everything below uses exactly the values the stream will.
+        for k in 0..n.saturating_sub(1) {
+            let dq = t.delta(k);
+            let (mut sigma, mut alpha) = (f64::INFINITY, f64::INFINITY);
+            for j in 0..6 {
+                if dq[j] != 0.0 {
+                    sigma = sigma.min(vmax[j] / dq[j].abs());
+                    alpha = alpha.min(amax[j] / dq[j].abs());
+                }
+            }
+            t.corners[k].sigma = sigma as f32;
+            t.corners[k].alpha = alpha as f32;
+        }
+        // Blend shape at λ = 1 and the caps on λ that do not depend on other corners.
+        let mut cap = [0.0f64; W];
+        for i in 1..n.saturating_sub(1) {
+            let dv = t.dv_hat(i);
+            let tau = (0..6)
+                .map(|j| dv[j].abs() / (2.0 * amax[j]))
+                .fold(0.0, f64::max);
+            let tau = f64::from(tau as f32);
+            t.corners[i].tau_hat = tau as f32;
+            let dev = dv.iter().map(|x| x.abs()).fold(0.0, f64::max) * tau / 4.0;
+            let mut c2 = 1.0f64;
+            if dev > 0.0 {
+                c2 = c2.min(f64::from(tol) / dev);
+            }
+            let half = 0.5 * (1.0 - PASS_MARGIN);
+            for sigma in [t.corners[i - 1].sigma, t.corners[i].sigma] {
+                let p = f64::from(sigma) * tau;
+                if p > 0.0 {
+                    c2 = c2.min(half / p);
+                }
+            }
+            cap[i] = libm::sqrt(c2);
+        }
+
+        let radii = model.sweep_radii().map(f64::from);
+        let h = t.period;
+        let slack = SLACK_M
+            + (0..6)
+                .map(|j| radii[j] * amax[j] * h * h / 8.0)
+                .sum::<f64>();
+        let mut evals = 0u32;
+        if settings.check_segments {
+            for k in 0..n {
+                let idx = t.corners[k].idx as usize;
+                let c = model.clearance(&path[idx]);
+                if !(c > 0.0) {
+                    return Err(TrajError::WaypointInCollision {
+                        waypoint: idx,
+                        clearance: c,
+                    });
+                }
+            }
+            for k in 0..n.saturating_sub(1) {
+                let line = Line {
+                    a: t.q(k),
+                    b: t.q(k + 1),
+                };
+                if !certify(
+                    model,
+                    &line,
+                    &radii,
+                    slack,
+                    settings.certify_budget,
+                    &mut evals,
+                ) {
+                    let (from, to) = (t.corners[k].idx as usize, t.corners[k + 1].idx as usize);
+                    return Err(TrajError::SegmentNotCertified { from, to });
+                }
+            }
+        }
+
+        let mut shrinks = [0u8; W];
+        let mut certified = [f32::NAN; W];
+        loop {
+            t.passes(&cap, &shrinks, settings.max_shrinks);
+            let mut all_ok = true;
+            for i in 1..n.saturating_sub(1) {
+                let lambda = t.corners[i].lambda;
+                if lambda == 0.0 || t.corners[i].tau_hat == 0.0 || lambda == certified[i] {
+                    continue;
+                }
+                if certify(
+                    model,
+                    &t.blend(i),
+                    &radii,
+                    slack,
+                    settings.certify_budget,
+                    &mut evals,
+                ) {
+                    certified[i] = lambda;
+                } else {
+                    shrinks[i] = shrinks[i].saturating_add(1);
+                    t.stats.shrinks += 1;
+                    all_ok = false;
+                }
+            }
+            if all_ok {
+                break;
+            }
+        }
+        t.stats.clearance_evals = evals;
+        for i in 1..n.saturating_sub(1) {
+            if t.corners[i].lambda == 0.0 {
+                t.stats.stops += 1;
+            } else {
+                t.stats.blends += 1;
+            }
+        }
+
+        let mut duration = 0.0f64;
+        for p in 0..t.piece_count() {
+            duration += t.piece(p).dur;
+        }
+        let steps = libm::ceil(duration / h);
+        if steps > MAX_STEPS {
+            return Err(TrajError::TooLong {
+                duration: duration as f32,
+            });
+        }
+        t.duration = duration;
+        t.steps = steps as u32;
+        t.stop_and_go = (0..n.saturating_sub(1))
+            .map(|k| {
+                let (sigma, alpha) = (f64::from(t.corners[k].sigma), f64::from(t.corners[k].alpha));
+                if sq(sigma) / alpha <= 1.0 {
+                    1.0 / sigma + sigma / alpha
+                } else {
+                    2.0 / libm::sqrt(alpha)
+                }
+            })
+            .sum();
+        Ok(t)
+    }
+
+    /// Sets every corner's `λ`: its cap (halved per shrink, 0 past
+    /// `max_shrinks`), then a backward and a forward pass so that each
+    /// segment's acceleration can take it from one corner speed to the next
+    /// in the length the two blends leave free.
+    fn passes(&mut self, cap: &[f64; W], shrinks: &[u8; W], max_shrinks: u8) {
+        let n = self.n;
+        let mut lam = [0.0f64; W];
+        for i in 1..n.saturating_sub(1) {
+            lam[i] = if shrinks[i] > max_shrinks {
+                0.0
+            } else {
+                cap[i] * libm::pow(0.5, f64::from(shrinks[i]))
+            };
+        }
+        // On segment k (σ, α), entering at rate λ_k σ after a blend that used
+        // λ_k² σ τ̂_k of it and leaving at λ_{k+1} σ before one using
+        // λ_{k+1}² σ τ̂_{k+1}: |σ_out² − σ_in²| ≤ 2α·(1 − both portions).
+        let bound = |c: &Corner, tau_this: f64, lam_other: f64, tau_other: f64| {
+            let (sigma, alpha) = (f64::from(c.sigma), f64::from(c.alpha) * (1.0 - PASS_MARGIN));
+            let num =
+                sq(lam_other) * sq(sigma) + 2.0 * alpha * (1.0 - sq(lam_other) * sigma * tau_other);
+            let den = sq(sigma) + 2.0 * alpha * sigma * tau_this;
+            libm::sqrt(num.max(0.0) / den)
+        };
+        for k in (1..n.saturating_sub(1)).rev() {
+            let c = &self.corners[k];
+            let b = bound(
+                c,
+                f64::from(c.tau_hat),
+                lam[k + 1],
+                f64::from(self.corners[k + 1].tau_hat),
+            );
+            lam[k] = lam[k].min(b);
+        }
+        for k in 0..n.saturating_sub(2) {
+            let c = &self.corners[k];
+            let b = bound(
+                c,
+                f64::from(self.corners[k + 1].tau_hat),
+                lam[k],
+                f64::from(c.tau_hat),
+            );
+            lam[k + 1] = lam[k + 1].min(b);
+        }
+        for i in 0..n {
+            // Round down so the stored value never exceeds what the passes allow.
+            let l = lam[i] as f32;
+            self.corners[i].lambda = if f64::from(l) > lam[i] {
+                l.next_down()
+            } else {
+                l
+            };
+        }
+    }
+
+    /// Waypoint `k` (of the distinct ones), radians, as `f64`.
+    pub(super) fn q(&self, k: usize) -> [f64; 6] {
+        self.path[self.corners[k].idx as usize].map(f64::from)
+    }
+
+    /// `q_{k+1} − q_k`, radians (exact: a difference of two `f32` in `f64`).
+    pub(super) fn delta(&self, k: usize) -> [f64; 6] {
+        let (a, b) = (self.q(k), self.q(k + 1));
+        core::array::from_fn(|j| b[j] - a[j])
+    }
+
+    /// Velocity change across corner `i` at `λ = 1`, rad/s.
+    pub(super) fn dv_hat(&self, i: usize) -> [f64; 6] {
+        let (d0, d1) = (self.delta(i - 1), self.delta(i));
+        let (s0, s1) = (
+            f64::from(self.corners[i - 1].sigma),
+            f64::from(self.corners[i].sigma),
+        );
+        core::array::from_fn(|j| s1 * d1[j] - s0 * d0[j])
+    }
+
+    /// The blend at corner `i` as a Bézier, and its velocities in and out.
+    pub(super) fn blend(&self, i: usize) -> Bezier {
+        let (b, vin, vout, tau) = self.blend_parts(i);
+        Bezier {
+            a: core::array::from_fn(|j| b[j] - vin[j] * tau),
+            b,
+            c: core::array::from_fn(|j| b[j] + vout[j] * tau),
+        }
+    }
+
+    /// Corner `i`'s waypoint, velocity in, velocity out (rad/s) and half-duration `τ` (s).
+    pub(super) fn blend_parts(&self, i: usize) -> ([f64; 6], [f64; 6], [f64; 6], f64) {
+        let c = &self.corners[i];
+        let lambda = f64::from(c.lambda);
+        let (d0, d1) = (self.delta(i - 1), self.delta(i));
+        let (s0, s1) = (
+            lambda * f64::from(self.corners[i - 1].sigma),
+            lambda * f64::from(c.sigma),
+        );
+        let vin = d0.map(|x| s0 * x);
+        let vout = d1.map(|x| s1 * x);
+        (self.q(i), vin, vout, lambda * f64::from(c.tau_hat))
+    }
+
+    /// Duration of the motion, seconds (the last setpoint is at
+    /// `⌈duration/period⌉·period`).
+    pub fn duration(&self) -> f32 {
+        self.duration as f32
+    }
+
+    /// Duration of the same path with a full stop at every waypoint (one
+    /// synchronised rest-to-rest trapezoid per segment), seconds.
+    pub fn stop_and_go_duration(&self) -> f32 {
+        self.stop_and_go as f32
+    }
+
+    /// Number of setpoints the stream yields, `⌈duration/period⌉ + 1`.
+    pub fn setpoint_count(&self) -> usize {
+        self.steps as usize + 1
+    }
+
+    /// The control period, seconds.
+    pub fn period(&self) -> f32 {
+        self.period as f32
+    }
+
+    /// The limits the motion obeys: velocity (rad/s) and acceleration (rad/s²)
+    /// per joint, already scaled by the speed fraction.
+    pub fn limits(&self) -> ([f32; 6], [f32; 6]) {
+        (self.velocity, self.acceleration)
+    }
+
+    /// What building found and spent.
+    pub fn stats(&self) -> TrajStats {
+        self.stats
+    }
+
+    /// The speed through each distinct waypoint as a fraction of the
+    /// neighbouring segments' top speeds (0 at the ends and at stops), with
+    /// the waypoint's index in the path.
+    pub fn corner_speeds(&self) -> impl Iterator<Item = (usize, f32)> + '_ {
+        self.corners[..self.n]
+            .iter()
+            .map(|c| (c.idx as usize, c.lambda))
+    }
+}

@@ -1,0 +1,470 @@
+//! Unit tests of the trajectory on synthetic paths and synthetic scenes.
+
+use super::certify::Curve;
+use super::*;
+use crate::kinematics::{JointLimits, Joints, UR3};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A joint-space scene: obstacles are balls in the weighted L1 metric
+/// `Σ Rⱼ|qⱼ − cⱼ|`, which is exactly the metric of the sweep bound, so the
+/// clearance model is honest.
+struct Balls {
+    radii: [f32; 6],
+    balls: Vec<(Joints, f32)>,
+}
+
+impl ClearanceModel for Balls {
+    fn clearance(&self, q: &Joints) -> f32 {
+        self.balls
+            .iter()
+            .map(|(c, r)| {
+                (0..6)
+                    .map(|j| self.radii[j] * (q[j] - c[j]).abs())
+                    .sum::<f32>()
+                    - r
+            })
+            .fold(1.0, f32::min)
+    }
+    fn sweep_radii(&self) -> [f32; 6] {
+        self.radii
+    }
+}
+
+fn free() -> Balls {
+    Balls {
+        radii: [0.6, 0.5, 0.3, 0.15, 0.1, 0.05],
+        balls: vec![],
+    }
+}
+
+/// The distance from `x` to the next `f32` above it.
+fn ulp(x: f32) -> f32 {
+    let a = x.abs();
+    a.next_up() - a
+}
+
+/// Largest |v|/v_max and |a|/a_max from finite differences, after checking every guarantee.
+fn check<const W: usize>(
+    tr: &Trajectory<'_, W>,
+    path: &[Joints],
+    limits: &JointLimits,
+    settings: &Settings,
+    model: &dyn ClearanceModel,
+) -> (f32, f32) {
+    let h = settings.period;
+    let s = settings.speed;
+    let v: [f32; 6] = core::array::from_fn(|j| limits.velocity[j] * s);
+    let a: [f32; 6] = core::array::from_fn(|j| limits.acceleration[j] * s * s);
+    let sp: Vec<Setpoint> = tr.setpoints().collect();
+    assert_eq!(sp.len(), tr.setpoint_count());
+    assert_eq!(tr.setpoints().len(), sp.len());
+    let first = sp[0];
+    let last = *sp.last().unwrap();
+    assert_eq!(first.q, path[0], "first setpoint is the start");
+    assert_eq!(last.q, *path.last().unwrap(), "last setpoint is the goal");
+    assert_eq!(first.qd, [0.0; 6]);
+    assert_eq!(last.qd, [0.0; 6]);
+    assert!(f64::from(last.t) >= f64::from(tr.duration()) - 1e-6);
+    assert!(f64::from(last.t) < f64::from(tr.duration()) + f64::from(h) + 1e-6);
+    let (mut vr, mut ar) = (0.0f32, 0.0f32);
+    for (k, p) in sp.iter().enumerate() {
+        assert_eq!(p.t, (k as f64 * f64::from(h)) as f32, "setpoint {k} at k·h");
+        assert!(
+            limits.contains(&p.q),
+            "setpoint {k} within the position limits"
+        );
+        for j in 0..6 {
+            assert!(
+                p.qd[j].abs() <= v[j] * (1.0 + 1e-6),
+                "setpoint {k} joint {j} velocity {}",
+                p.qd[j]
+            );
+        }
+        assert!(model.clearance(&p.q) > 0.0, "setpoint {k} collision-free");
+    }
+    for k in 0..sp.len().saturating_sub(1) {
+        let (p0, p1) = (&sp[k], &sp[k + 1]);
+        for j in 0..6 {
+            let u = ulp(p0.q[j].abs().max(p1.q[j].abs()));
+            let fd = (f64::from(p1.q[j]) - f64::from(p0.q[j])) / f64::from(h);
+            let tol_v = f64::from(u) / f64::from(h);
+            assert!(
+                fd.abs() <= f64::from(v[j]) + tol_v,
+                "fd velocity {k} joint {j}: {fd} > {}",
+                v[j]
+            );
+            vr = vr.max((fd.abs() / f64::from(v[j])) as f32);
+            // Velocity is continuous (steps of at most a·h) and is the derivative of q.
+            let dqd = (p1.qd[j] - p0.qd[j]).abs();
+            assert!(
+                dqd <= a[j] * h * (1.0 + 1e-5) + 1e-6,
+                "velocity jump {k} joint {j}: {dqd}"
+            );
+            let mean = (f64::from(p0.qd[j]) + f64::from(p1.qd[j])) / 2.0;
+            assert!(
+                (fd - mean).abs() <= f64::from(a[j] * h) / 2.0 + tol_v + 1e-6,
+                "qd is not the derivative of q at {k} joint {j}: fd {fd}, mean qd {mean}"
+            );
+        }
+        // Dense independent check of the chord the controller interpolates.
+        for m in 1..8 {
+            let u = m as f32 / 8.0;
+            let q: Joints = core::array::from_fn(|j| p0.q[j] + u * (p1.q[j] - p0.q[j]));
+            assert!(
+                model.clearance(&q) > 0.0,
+                "chord {k}..{} collision-free at {u}",
+                k + 1
+            );
+        }
+    }
+    for k in 1..sp.len().saturating_sub(1) {
+        for j in 0..6 {
+            let u = ulp(sp[k - 1].q[j]
+                .abs()
+                .max(sp[k].q[j].abs())
+                .max(sp[k + 1].q[j].abs()));
+            let d2 =
+                f64::from(sp[k + 1].q[j]) - 2.0 * f64::from(sp[k].q[j]) + f64::from(sp[k - 1].q[j]);
+            let acc = d2 / f64::from(h * h);
+            let tol_a = 2.0 * f64::from(u) / f64::from(h * h);
+            assert!(
+                acc.abs() <= f64::from(a[j]) + tol_a,
+                "fd acceleration {k} joint {j}: {acc} > {}",
+                a[j]
+            );
+            // The ratio beyond the f32 rounding floor (which dominates at low speed and 500 Hz).
+            ar = ar.max(((acc.abs() - tol_a).max(0.0) / f64::from(a[j])) as f32);
+        }
+    }
+    assert!(tr.duration() <= tr.stop_and_go_duration() * (1.0 + 1e-5) + 1e-6);
+    (vr, ar)
+}
+
+/// A random path of `n` waypoints within the UR3's limits, with repeats and
+/// near-reversals mixed in.
+fn random_path(rng: &mut Xoshiro256PlusPlus, n: usize, step: f32) -> Vec<Joints> {
+    let mut unit = || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+    let mut path = vec![[0.0f32; 6]];
+    for _ in 1..n {
+        let prev = *path.last().unwrap();
+        let r = unit();
+        let q = if r < 0.1 {
+            prev
+        } else if r < 0.2 && path.len() >= 2 {
+            path[path.len() - 2]
+        } else {
+            core::array::from_fn(|j| {
+                let lim = UR3.limits.position[j];
+                (prev[j] + (unit() * 2.0 - 1.0) * step).clamp(lim[0], lim[1])
+            })
+        };
+        path.push(q);
+    }
+    path
+}
+
+#[test]
+fn random_paths_meet_every_guarantee() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let model = free();
+    let mut worst = (0.0f32, 0.0f32);
+    for case in 0..120 {
+        let n = 2 + case % 9;
+        let path = random_path(&mut rng, n, if case % 2 == 0 { 1.0 } else { 0.2 });
+        let settings = Settings {
+            speed: [1.0, 0.5, 0.1][case % 3],
+            period: if case % 4 < 2 {
+                PERIOD_CB3
+            } else {
+                PERIOD_E_SERIES
+            },
+            tolerance: [0.05, 0.0, 0.3, 1e-3][case % 4],
+            ..Settings::default()
+        };
+        let tr = Trajectory::<16>::new(&path, &UR3.limits, &settings, &model).unwrap();
+        let (v, a) = check(&tr, &path, &UR3.limits, &settings, &model);
+        worst = (worst.0.max(v), worst.1.max(a));
+    }
+    // The limits are used: not a trajectory that crawls.
+    assert!(worst.0 > 0.6 && worst.1 > 0.9, "worst ratios {worst:?}");
+}
+
+#[test]
+fn single_and_repeated_waypoints() {
+    let model = free();
+    let q = [0.1, -1.0, 0.5, 0.0, 1.0, 0.0];
+    let s = Settings::default();
+    for path in [vec![q], vec![q, q, q]] {
+        let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
+        assert_eq!(tr.duration(), 0.0);
+        let sp: Vec<_> = tr.setpoints().collect();
+        assert_eq!(
+            sp,
+            vec![Setpoint {
+                t: 0.0,
+                q,
+                qd: [0.0; 6]
+            }]
+        );
+    }
+    let b = [0.5, -0.5, 0.2, 0.3, 0.0, 1.0];
+    let c = [0.9, -0.2, -0.4, 0.3, 0.5, 1.0];
+    let plain = [q, b, c];
+    let repeated = [q, q, b, b, b, c, c];
+    let t1 = Trajectory::<3>::new(&plain, &UR3.limits, &s, &model).unwrap();
+    let t2 = Trajectory::<3>::new(&repeated, &UR3.limits, &s, &model).unwrap();
+    assert_eq!(t1.duration(), t2.duration());
+    assert!(t1.setpoints().eq(t2.setpoints()));
+    assert_eq!(t2.stats().waypoints, 3);
+    check(&t2, &repeated, &UR3.limits, &s, &model);
+}
+
+#[test]
+fn one_segment_is_the_stop_and_go_trapezoid() {
+    let model = free();
+    let path = [[0.0; 6], [1.0, -0.5, 0.25, 2.0, 0.0, -1.0]];
+    let tr = Trajectory::<2>::new(&path, &UR3.limits, &Settings::default(), &model).unwrap();
+    assert!((tr.duration() - tr.stop_and_go_duration()).abs() < 1e-6);
+    // Joint 4 (2 rad at π rad/s², 2π rad/s) binds: a triangle, 2·sqrt(2/5) s.
+    let expect = 2.0 * (2.0f64 / 5.0).sqrt();
+    assert!(
+        (f64::from(tr.duration()) - expect).abs() < 1e-4,
+        "{}",
+        tr.duration()
+    );
+}
+
+#[test]
+fn zero_tolerance_stops_at_every_corner() {
+    let model = free();
+    let path = [
+        [0.0; 6],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0; 6],
+    ];
+    let s = Settings {
+        tolerance: 0.0,
+        ..Settings::default()
+    };
+    let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
+    assert_eq!(tr.stats().stops, 2);
+    assert!((tr.duration() - tr.stop_and_go_duration()).abs() < 1e-5);
+    check(&tr, &path, &UR3.limits, &s, &model);
+    let s = Settings {
+        tolerance: 0.1,
+        ..Settings::default()
+    };
+    let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
+    assert_eq!(tr.stats().blends, 2);
+    assert!(tr.duration() < tr.stop_and_go_duration() * 0.95);
+    check(&tr, &path, &UR3.limits, &s, &model);
+}
+
+#[test]
+fn collinear_waypoints_cost_nothing() {
+    let model = free();
+    let a = [0.0; 6];
+    let b = [2.0, 1.0, -1.0, 0.5, 0.0, 0.0];
+    let mid = [1.0, 0.5, -0.5, 0.25, 0.0, 0.0];
+    let s = Settings {
+        tolerance: 0.0,
+        ..Settings::default()
+    };
+    let (p1, p2) = ([a, b], [a, mid, b]);
+    let direct = Trajectory::<4>::new(&p1, &UR3.limits, &s, &model).unwrap();
+    let via = Trajectory::<4>::new(&p2, &UR3.limits, &s, &model).unwrap();
+    assert_eq!(via.stats().blends, 1);
+    assert!(
+        (direct.duration() - via.duration()).abs() < 1e-5,
+        "{} vs {}",
+        direct.duration(),
+        via.duration()
+    );
+}
+
+#[test]
+fn blends_pass_within_the_tolerance() {
+    let model = free();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    for case in 0..40 {
+        let path = random_path(&mut rng, 6, 1.0);
+        let tol = [0.01f32, 0.05, 0.2][case % 3];
+        let s = Settings {
+            tolerance: tol,
+            period: PERIOD_E_SERIES,
+            ..Settings::default()
+        };
+        let tr = Trajectory::<8>::new(&path, &UR3.limits, &s, &model).unwrap();
+        let sp: Vec<_> = tr.setpoints().collect();
+        for (idx, lambda) in tr.corner_speeds() {
+            if lambda == 0.0 {
+                continue;
+            }
+            let w = path[idx];
+            let near = sp
+                .iter()
+                .map(|p| (0..6).map(|j| (p.q[j] - w[j]).abs()).fold(0.0, f32::max))
+                .fold(f32::INFINITY, f32::min);
+            // Sampling may miss the blend's closest point by up to v·h/2.
+            assert!(
+                near <= tol + 2.0 * core::f32::consts::PI * s.period,
+                "corner {idx}: {near} > {tol}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_blend_into_an_obstacle_is_shrunk() {
+    let radii = [1.0; 6];
+    let corner = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let path = [[0.0; 6], corner, [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]];
+    // Inside the corner, 0.1 rad from either segment (L1 0.1 away): the
+    // polyline keeps 0.05 of clearance, a blend reaching 0.1 rad into the
+    // corner does not.
+    let ball = ([0.9, 0.1, 0.0, 0.0, 0.0, 0.0], 0.05);
+    let model = Balls {
+        radii,
+        balls: vec![ball],
+    };
+    let s = Settings {
+        tolerance: 0.3,
+        ..Settings::default()
+    };
+    let unchecked = Trajectory::<4>::new(&path, &UR3.limits, &s, &free()).unwrap();
+    let (_, _, _, tau) = unchecked.blend_parts(1);
+    assert!(tau > 0.0);
+    let blend_mid = unchecked.blend(1).at(0.5);
+    assert!(
+        model.clearance(&certify::to_f32(&blend_mid)) <= 0.0,
+        "the full blend does hit the ball"
+    );
+    let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
+    assert!(tr.stats().shrinks > 0);
+    assert_eq!(tr.stats().blends, 1, "shrunk, not stopped");
+    check(&tr, &path, &UR3.limits, &s, &model);
+    assert!(tr.duration() > unchecked.duration());
+    assert!(tr.duration() < tr.stop_and_go_duration());
+}
+
+#[test]
+fn collisions_on_the_path_are_errors() {
+    let model = Balls {
+        radii: [1.0; 6],
+        balls: vec![([0.5, 0.0, 0.0, 0.0, 0.0, 0.0], 0.1)],
+    };
+    let s = Settings::default();
+    let path = [[0.0; 6], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]];
+    let e = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap_err();
+    assert_eq!(e, TrajError::SegmentNotCertified { from: 0, to: 1 });
+    let path = [[0.0; 6], [0.5, 0.0, 0.0, 0.0, 0.0, 0.0]];
+    let e = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap_err();
+    assert!(
+        matches!(e, TrajError::WaypointInCollision { waypoint: 1, .. }),
+        "{e}"
+    );
+    // Unchecked segments are the caller's word.
+    let s = Settings {
+        check_segments: false,
+        ..s
+    };
+    let path = [[0.0; 6], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]];
+    assert!(Trajectory::<4>::new(&path, &UR3.limits, &s, &model).is_ok());
+}
+
+#[test]
+fn bad_input_is_named() {
+    let model = free();
+    let ok = [[0.0; 6], [1.0; 6]];
+    let s = Settings::default();
+    let new = |path: &[Joints], s: &Settings| {
+        Trajectory::<4>::new(path, &UR3.limits, s, &model).map(|_| ())
+    };
+    for speed in [0.0, -1.0, 1.0001, f32::NAN] {
+        assert!(matches!(
+            new(&ok, &Settings { speed, ..s }),
+            Err(TrajError::InvalidSpeed { .. })
+        ));
+    }
+    for period in [0.0, -0.008, f32::NAN, f32::INFINITY, 2.0] {
+        assert!(matches!(
+            new(&ok, &Settings { period, ..s }),
+            Err(TrajError::InvalidPeriod { .. })
+        ));
+    }
+    for tolerance in [-0.1, f32::NAN, f32::INFINITY] {
+        assert!(matches!(
+            new(&ok, &Settings { tolerance, ..s }),
+            Err(TrajError::InvalidTolerance { .. })
+        ));
+    }
+    assert_eq!(new(&[], &s), Err(TrajError::EmptyPath));
+    let mut bad = [[0.0; 6], [1.0; 6], [0.5; 6]];
+    bad[2][3] = f32::NAN;
+    assert_eq!(
+        new(&bad, &s),
+        Err(TrajError::NotFinite {
+            waypoint: 2,
+            joint: 3
+        })
+    );
+    let e = new(&bad, &s).unwrap_err().to_string();
+    assert_eq!(e, "waypoint 2: joint 4 is not a finite number");
+    bad[2][3] = 0.5;
+    bad[1][2] = 4.0;
+    assert!(matches!(
+        new(&bad, &s),
+        Err(TrajError::OutOfLimits {
+            waypoint: 1,
+            joint: 2,
+            ..
+        })
+    ));
+    let many: Vec<Joints> = (0..5).map(|i| [i as f32 * 0.1; 6]).collect();
+    assert_eq!(
+        new(&many, &s),
+        Err(TrajError::TooManyWaypoints {
+            waypoints: 5,
+            capacity: 4
+        })
+    );
+    let mut lim = UR3.limits;
+    lim.acceleration[5] = 0.0;
+    let e = Trajectory::<4>::new(&ok, &lim, &s, &model).unwrap_err();
+    assert_eq!(e, TrajError::InvalidLimit { joint: 5 });
+}
+
+#[test]
+fn speed_fraction_scales_time() {
+    let model = free();
+    let path = [
+        [0.0; 6],
+        [1.0, 0.5, 0.0, 0.0, 0.0, 0.0],
+        [1.5, -0.5, 0.3, 0.0, 0.0, 0.0],
+    ];
+    let full = Trajectory::<4>::new(&path, &UR3.limits, &Settings::default(), &model).unwrap();
+    let half = Trajectory::<4>::new(
+        &path,
+        &UR3.limits,
+        &Settings {
+            speed: 0.5,
+            ..Settings::default()
+        },
+        &model,
+    )
+    .unwrap();
+    assert!((half.duration() - 2.0 * full.duration()).abs() < 1e-4);
+    assert!((half.stop_and_go_duration() - 2.0 * full.stop_and_go_duration()).abs() < 1e-4);
+}
+
+#[test]
+fn table_size_is_documented() {
+    assert_eq!(Trajectory::<64>::TABLE_BYTES, 20 * 64);
+    assert!(
+        Trajectory::<64>::BYTES <= 20 * 64 + 144,
+        "{}",
+        Trajectory::<64>::BYTES
+    );
+}
