@@ -144,3 +144,21 @@ pub fn stack_high_water() -> StackUse {
         high_water: start - lowest_used,
     }
 }
+
+/// Start of the region `cargo xtask firmware --profile` attributes to functions.
+/// (Its body is an opaque `nop`, one more in the end marker, so that neither call is
+/// optimised away nor the two merged into one symbol.)
+#[unsafe(no_mangle)]
+#[inline(never)]
+pub extern "C" fn urplan_profile_begin() {
+    // SAFETY: a `nop`.
+    unsafe { core::arch::asm!("nop", options(nomem, nostack, preserves_flags)) }
+}
+
+/// End of the region `cargo xtask firmware --profile` attributes to functions.
+#[unsafe(no_mangle)]
+#[inline(never)]
+pub extern "C" fn urplan_profile_end() {
+    // SAFETY: two `nop`s.
+    unsafe { core::arch::asm!("nop", "nop", options(nomem, nostack, preserves_flags)) }
+}

@@ -1,4 +1,4 @@
-//! `cargo xtask firmware [--bless]`: builds `firmware/` for the Cortex-M4F, runs it under
+//! `cargo xtask firmware [--bless] [--profile]`: builds `firmware/` for the Cortex-M4F, runs it under
 //! QEMU (mps2-an386) with UART0 captured to a file, prints what it printed, and checks
 //! - its exit status (0 = planned and sent),
 //! - its flash/RAM sizes and stack high-water mark against
@@ -47,13 +47,14 @@ pub struct RunOutput {
 
 /// `cargo xtask firmware`.
 pub fn firmware(args: &[String]) -> Result<(), String> {
-    let mut bless = false;
+    let (mut bless, mut want_profile) = (false, false);
     for a in args {
         match a.as_str() {
             "--bless" => bless = true,
+            "--profile" => want_profile = true,
             other => {
                 return Err(format!(
-                    "firmware: unknown option {other:?} (usage: cargo xtask firmware [--bless])"
+                    "firmware: unknown option {other:?} (usage: cargo xtask firmware [--bless] [--profile])"
                 ));
             }
         }
@@ -71,6 +72,9 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
         json_u64(&measure, "stack_high_water_bytes")?,
     );
     report(&figures, &measure);
+    if want_profile {
+        profile(&elf_path())?;
+    }
     check_figures(&figures, bless)
 }
 
@@ -172,10 +176,9 @@ fn sizes(elf: &Path) -> Result<BTreeMap<&'static str, u64>, String> {
     Ok(m)
 }
 
-/// Runs the ELF under QEMU with `-icount shift=0` (see `firmware/src/measure.rs`).
-pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
-    let uart_file = firmware_dir().join("target").join("uart0.bin");
-    let _ = std::fs::remove_file(&uart_file);
+/// QEMU's command line for the ELF: mps2-an386, UART0 to `uart_file`, semihosting on,
+/// `-icount shift=0` (see `firmware/src/measure.rs`), no monitor, no stdin.
+fn qemu_command(elf: &Path, uart_file: &Path) -> Command {
     let mut cmd = Command::new("qemu-system-arm");
     cmd.args([
         "-machine",
@@ -194,25 +197,19 @@ pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
         "-kernel",
     ])
     .arg(elf)
-    .stdin(Stdio::null())
-    .stdout(Stdio::piped())
-    .stderr(Stdio::inherit());
-    eprintln!("xtask: run the firmware under QEMU: {cmd:?}");
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start qemu-system-arm: {e}"))?;
-    let mut stdout = child.stdout.take().expect("piped");
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        std::io::Read::read_to_string(&mut stdout, &mut s).map(|_| s)
-    });
+    .stdin(Stdio::null());
+    cmd
+}
+
+/// Waits for `child`, killing it after [`QEMU_TIMEOUT`].
+fn wait_with_timeout(child: &mut std::process::Child) -> Result<std::process::ExitStatus, String> {
     let started = Instant::now();
-    let status = loop {
+    loop {
         if let Some(status) = child
             .try_wait()
             .map_err(|e| format!("wait for qemu: {e}"))?
         {
-            break status;
+            return Ok(status);
         }
         if started.elapsed() > QEMU_TIMEOUT {
             let _ = child.kill();
@@ -223,7 +220,25 @@ pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
             ));
         }
         std::thread::sleep(Duration::from_millis(50));
-    };
+    }
+}
+
+/// Runs the ELF under QEMU; fails unless it exits with status 0.
+pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
+    let uart_file = firmware_dir().join("target").join("uart0.bin");
+    let _ = std::fs::remove_file(&uart_file);
+    let mut cmd = qemu_command(elf, &uart_file);
+    cmd.stdout(Stdio::piped()).stderr(Stdio::inherit());
+    eprintln!("xtask: run the firmware under QEMU: {cmd:?}");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start qemu-system-arm: {e}"))?;
+    let mut stdout = child.stdout.take().expect("piped");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut stdout, &mut s).map(|_| s)
+    });
+    let status = wait_with_timeout(&mut child)?;
     let stdout = reader
         .join()
         .expect("reader thread")
@@ -235,6 +250,106 @@ pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
     let uart =
         std::fs::read(&uart_file).map_err(|e| format!("read {}: {e}", uart_file.display()))?;
     Ok(RunOutput { stdout, uart })
+}
+
+/// Where the plan's instructions go: runs the ELF once more with QEMU executing one
+/// instruction per translation block and logging each executed block (`-singlestep
+/// -d exec,nochain`), so that every logged line is one executed instruction with the
+/// symbol of the function it is in. Counts only between the firmware's calls of
+/// `urplan_profile_begin` and `urplan_profile_end`, and prints the busiest functions
+/// and the share of software double-precision arithmetic (`libm`'s `sinf`/`cosf`
+/// evaluate in `f64`, which the M4F's single-precision FPU cannot).
+fn profile(elf: &Path) -> Result<(), String> {
+    use std::io::BufRead;
+    let uart_file = firmware_dir().join("target").join("uart0-profile.bin");
+    let mut cmd = qemu_command(elf, &uart_file);
+    cmd.args(["-singlestep", "-d", "exec,nochain"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    eprintln!("xtask: profile the firmware under QEMU: {cmd:?}");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start qemu-system-arm: {e}"))?;
+    let stderr = child.stderr.take().expect("piped");
+    let counter = std::thread::spawn(move || {
+        let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+        let mut inside = false;
+        for line in std::io::BufReader::new(stderr).lines() {
+            let line = line?;
+            let Some(rest) = line.strip_prefix("Trace ") else {
+                // `nochain` and `-icount` report every block they split; anything else is QEMU's.
+                if !line.starts_with("Stopped execution of TB chain")
+                    && !line.starts_with("cpu_io_recompile")
+                {
+                    eprintln!("{line}");
+                }
+                continue;
+            };
+            let symbol = rest.rsplit_once("] ").map_or("?", |(_, s)| s);
+            match symbol {
+                "urplan_profile_begin" => inside = true,
+                "urplan_profile_end" => inside = false,
+                s if inside => *counts.entry(s.to_string()).or_default() += 1,
+                _ => {}
+            }
+        }
+        std::io::Result::Ok(counts)
+    });
+    let status = wait_with_timeout(&mut child)?;
+    let counts = counter
+        .join()
+        .expect("counter thread")
+        .map_err(|e| format!("read qemu's log: {e}"))?;
+    if !status.success() {
+        return Err(format!("the firmware failed under QEMU ({status})"));
+    }
+    let total: u64 = counts.values().sum();
+    if total == 0 {
+        return Err("the profile saw no instruction between urplan_profile_begin and _end".into());
+    }
+    let pct = |n: u64| 100.0 * n as f64 / total as f64;
+    let mut by_count: Vec<(String, u64)> = counts
+        .into_iter()
+        .map(|(s, n)| (format!("{:#}", rustc_demangle::demangle(&s)), n))
+        .collect();
+    by_count.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    println!("instructions in the profiled region: {total}");
+    let soft_f64 = |s: &str| {
+        s.starts_with("__aeabi_d")
+            || s.starts_with("__aeabi_f2d")
+            || s.contains("compiler_builtins::float")
+    };
+    let trig = |s: &str| {
+        [
+            "libm::math::sinf",
+            "libm::math::cosf",
+            "libm::math::rem_pio2f",
+            "libm::math::k_",
+        ]
+        .iter()
+        .any(|p| s.starts_with(p))
+    };
+    let sum = |f: &dyn Fn(&str) -> bool| {
+        by_count
+            .iter()
+            .filter(|(s, _)| f(s))
+            .map(|(_, n)| n)
+            .sum::<u64>()
+    };
+    let (f64_n, trig_n) = (sum(&soft_f64), sum(&trig));
+    println!(
+        "  libm sinf/cosf (own code): {trig_n} ({:.1} %)",
+        pct(trig_n)
+    );
+    println!(
+        "  software f64 arithmetic (__aeabi_d*, all callers): {f64_n} ({:.1} %)",
+        pct(f64_n)
+    );
+    println!("  busiest functions:");
+    for (s, n) in by_count.iter().take(25) {
+        println!("  {n:>12} {:>5.1} %  {s}", pct(*n));
+    }
+    Ok(())
 }
 
 fn measure_line(stdout: &str) -> Result<serde_json::Value, String> {

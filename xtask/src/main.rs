@@ -54,7 +54,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("firmware") => firmware::firmware(&args[1..]),
-        _ => Err("usage: cargo xtask test | cargo xtask firmware [--bless]".into()),
+        _ => Err("usage: cargo xtask test | cargo xtask firmware [--bless] [--profile]".into()),
     };
     match result {
         Ok(()) => {
