@@ -1,6 +1,39 @@
 //! # urplan-driver
 //!
-//! The link between the planner and the robot's control box (work in progress).
+//! The link between the planner and the robot's control box: frames
+//! (`COBS(postcard(frame) ‖ CRC-16/MCRF4XX) 0x00`, see `PROTOCOL.md`), the
+//! host's [`Sender`] and the box's [`Receiver`] state machines (no clocks:
+//! the caller passes the time in µs), a small [`Transport`] trait with an
+//! in-memory [`Duplex`], a baud-rate [`Paced`] wrapper, a seeded
+//! [`FaultInjector`], and (feature `std`) a serial-port transport.
+//!
+//! | capacity | default | memory |
+//! |---|---|---|
+//! | [`frame::MAX_FRAME`] | 115 bytes | one decoder buffer, one transmit buffer per end |
+//! | `Receiver<N>` setpoint buffer | 32 | 40 bytes a slot |
+//! | `Sender<W>` retransmit window | 32 | 40 bytes a slot |
+//! | `FaultInjector<_, _, Q>` queue | 256 | 16 bytes a byte |
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+
+pub mod fault;
+pub mod frame;
+pub mod limits;
+pub mod msg;
+pub mod receiver;
+pub mod sender;
+#[cfg(feature = "std")]
+pub mod serial;
+pub mod transport;
+
+pub use fault::{FaultConfig, FaultInjector, FaultStats};
+pub use frame::{DecodeError, Decoded, EncodeError, FrameDecoder, decode_payload, encode};
+pub use msg::{
+    BoxState, FaultCode, Frame, Header, Msg, NakReason, SetpointMsg, StatusMsg, VERSION, WireLimits,
+};
+pub use receiver::{ConfigError, Executed, Receiver, ReceiverConfig, RxCounters};
+pub use sender::{
+    BoxInfo, JointSetpoint, Sender, SenderConfig, SenderCounters, SenderState, SetpointError,
+};
+pub use transport::{Duplex, DuplexEnd, Paced, Transport};

@@ -1,0 +1,783 @@
+//! The host end: handshake, setpoint streaming from any iterator with flow
+//! control from the box's announced buffer slots, go-back-N retransmission,
+//! heartbeats, and detection of a silent or faulted box.
+//!
+//! Every setpoint is checked against the limits before it is sent: the
+//! sender never emits one outside the position range or too fast.
+
+use core::fmt;
+
+use heapless::Deque;
+
+use crate::frame::{Decoded, FrameDecoder, MAX_FRAME, encode};
+use crate::limits::{LimitsError, Violation};
+use crate::msg::{
+    BoxState, DOF, FaultCode, Frame, Header, MicroRad, Msg, NakReason, SetpointMsg, StatusMsg,
+    VERSION, WireLimits, rad_to_urad, seq_diff,
+};
+use crate::transport::Transport;
+
+/// A setpoint to stream: joint positions reached `duration_us` after the previous one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSetpoint {
+    /// Joint positions, rad.
+    pub q: [f32; DOF],
+    /// Time from the previous setpoint, µs (the first: from the box's current position).
+    pub duration_us: u32,
+}
+
+/// How the sender behaves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SenderConfig {
+    /// Position range `[lower, upper]` per joint the sender keeps to, rad.
+    pub position_limits: [[f32; 2]; DOF],
+    /// Speed limit per joint the sender keeps to, rad/s.
+    pub velocity_limits: [f32; DOF],
+    /// Control rate announced in `Hello`, Hz.
+    pub rate_hz: u16,
+    /// Heartbeat after this long without sending, µs.
+    pub heartbeat_us: u32,
+    /// Resend unacknowledged setpoints after this long without progress, µs.
+    pub retransmit_us: u32,
+    /// The box is lost after this long without a frame from it, µs.
+    pub box_timeout_us: u32,
+    /// `Hello` is repeated this often until answered, µs.
+    pub hello_retry_us: u32,
+    /// Deceleration of the stop the sender asks for when it aborts, rad/s².
+    pub stop_decel: f32,
+    /// Sequence number of `Hello`; the first setpoint is one more.
+    pub base_seq: u16,
+}
+
+impl SenderConfig {
+    /// Defaults for `rate_hz`: heartbeat 20 ms, retransmit 25 ms, box lost after 250 ms,
+    /// hello every 50 ms, 10 rad/s² stops, sequence from 0.
+    pub fn new(
+        position_limits: [[f32; 2]; DOF],
+        velocity_limits: [f32; DOF],
+        rate_hz: u16,
+    ) -> Self {
+        Self {
+            position_limits,
+            velocity_limits,
+            rate_hz,
+            heartbeat_us: 20_000,
+            retransmit_us: 25_000,
+            box_timeout_us: 250_000,
+            hello_retry_us: 50_000,
+            stop_decel: 10.0,
+            base_seq: 0,
+        }
+    }
+}
+
+/// A setpoint the sender refused to send (the stream is aborted with a stop).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum SetpointError {
+    /// Joint `joint` (0-based) of setpoint `index` (0-based in the stream) is NaN or infinite.
+    NotFinite {
+        /// 0-based index in the stream.
+        index: u32,
+        /// 0-based joint index.
+        joint: usize,
+    },
+    /// Joint `joint` of setpoint `index` lies outside `[lower, upper]`, rad.
+    OutOfRange {
+        /// 0-based index in the stream.
+        index: u32,
+        /// 0-based joint index.
+        joint: usize,
+        /// The value, rad.
+        value: f32,
+        /// Lower limit, rad.
+        lower: f32,
+        /// Upper limit, rad.
+        upper: f32,
+    },
+    /// Joint `joint` of setpoint `index` would move faster than `limit`, rad/s.
+    TooFast {
+        /// 0-based index in the stream.
+        index: u32,
+        /// 0-based joint index.
+        joint: usize,
+        /// Speed needed, rad/s.
+        speed: f32,
+        /// Speed limit, rad/s.
+        limit: f32,
+    },
+}
+
+impl fmt::Display for SetpointError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            SetpointError::NotFinite { index, joint } => {
+                write!(
+                    f,
+                    "setpoint {index}: joint {} is not a finite number",
+                    joint + 1
+                )
+            }
+            SetpointError::OutOfRange {
+                index,
+                joint,
+                value,
+                lower,
+                upper,
+            } => write!(
+                f,
+                "setpoint {index}: joint {} at {value} rad is outside [{lower}, {upper}] rad",
+                joint + 1
+            ),
+            SetpointError::TooFast {
+                index,
+                joint,
+                speed,
+                limit,
+            } => write!(
+                f,
+                "setpoint {index}: joint {} would need {speed} rad/s, limit {limit} rad/s",
+                joint + 1
+            ),
+        }
+    }
+}
+
+impl core::error::Error for SetpointError {}
+
+/// Where the sender is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SenderState {
+    /// Sending `Hello`, waiting for `HelloAck`.
+    Connecting,
+    /// Session open: streaming, or waiting for setpoints to be executed.
+    Streaming,
+    /// Every setpoint of the stream was executed and the box is at rest.
+    Done,
+    /// A stop was asked for; the box is decelerating.
+    Stopping,
+    /// The box stopped at our request.
+    Stopped,
+    /// The box reported a fault.
+    Faulted(FaultCode),
+    /// The box refused the session.
+    Refused(NakReason),
+    /// A setpoint broke the limits: nothing more is sent but a stop.
+    Aborted(SetpointError),
+    /// No frame from the box within the timeout, or it forgot the session.
+    LinkLost,
+}
+
+/// Counts of what the sender did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SenderCounters {
+    /// Bytes written.
+    pub bytes: u64,
+    /// Frames written.
+    pub frames: u64,
+    /// Setpoints sent (first transmission).
+    pub setpoints: u64,
+    /// Setpoint frames sent again.
+    pub retransmitted: u64,
+    /// Go-back-N rewinds.
+    pub rewinds: u64,
+    /// Heartbeats sent.
+    pub heartbeats: u64,
+    /// Hellos sent.
+    pub hellos: u64,
+    /// Box frames that decoded and belonged to the session.
+    pub rx_frames: u64,
+    /// Box frames rejected by the decoder.
+    pub rx_rejected: u64,
+    /// Box frames of another epoch, or older than one already seen.
+    pub rx_stale: u64,
+    /// Naks received.
+    pub naks: u64,
+}
+
+/// Facts the box announced in `HelloAck`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoxInfo {
+    /// Control rate, Hz.
+    pub rate_hz: u16,
+    /// Setpoint buffer slots.
+    pub slots: u8,
+    /// Setpoint watchdog, µs.
+    pub watchdog_us: u32,
+}
+
+/// The host end of the link, keeping up to `W` unacknowledged setpoints for
+/// retransmission (`W · 40` bytes), plus a decoder and a transmit buffer of
+/// [`MAX_FRAME`] bytes each.
+pub struct Sender<const W: usize = 32> {
+    cfg: SenderConfig,
+    limits: WireLimits,
+    epoch: u16,
+    state: SenderState,
+    decoder: FrameDecoder,
+    info: Option<BoxInfo>,
+    status: Option<StatusMsg>,
+    box_last_seq: Option<u16>,
+    last_box_rx_us: u64,
+    connect_us: Option<u64>,
+    next_hello_us: u64,
+    status_free: u8,
+    status_ack: u16,
+    next_seq: u16,
+    window: Deque<(u16, SetpointMsg), W>,
+    resend: Option<usize>,
+    last_rewind: Option<(u16, u64)>,
+    last_progress_us: u64,
+    lookahead: Option<SetpointMsg>,
+    source_done: bool,
+    pulled: u32,
+    check_q: MicroRad,
+    final_seq: Option<u16>,
+    sent_any: bool,
+    stop_due: Option<u64>,
+    stop_decel: u32,
+    rearm_due: Option<u64>,
+    last_tx_us: u64,
+    tx: [u8; MAX_FRAME],
+    tx_start: usize,
+    tx_end: usize,
+    counters: SenderCounters,
+}
+
+impl<const W: usize> Sender<W> {
+    /// A sender about to open a session with `epoch`.
+    pub fn new(cfg: &SenderConfig, epoch: u16) -> Result<Self, LimitsError> {
+        let limits = WireLimits::from_si(&cfg.position_limits, &cfg.velocity_limits)?;
+        let decel = (f64::from(cfg.stop_decel) * 1e6).clamp(1.0, f64::from(u32::MAX)) as u32;
+        Ok(Self {
+            cfg: *cfg,
+            limits,
+            epoch,
+            state: SenderState::Connecting,
+            decoder: FrameDecoder::new(),
+            info: None,
+            status: None,
+            box_last_seq: None,
+            last_box_rx_us: 0,
+            connect_us: None,
+            next_hello_us: 0,
+            status_free: 0,
+            status_ack: cfg.base_seq,
+            next_seq: cfg.base_seq.wrapping_add(1),
+            window: Deque::new(),
+            resend: None,
+            last_rewind: None,
+            last_progress_us: 0,
+            lookahead: None,
+            source_done: false,
+            pulled: 0,
+            check_q: [0; DOF],
+            final_seq: None,
+            sent_any: false,
+            stop_due: None,
+            stop_decel: decel,
+            rearm_due: None,
+            last_tx_us: 0,
+            tx: [0; MAX_FRAME],
+            tx_start: 0,
+            tx_end: 0,
+            counters: SenderCounters::default(),
+        })
+    }
+
+    /// State.
+    pub fn state(&self) -> SenderState {
+        self.state
+    }
+    /// The session epoch.
+    pub fn epoch(&self) -> u16 {
+        self.epoch
+    }
+    /// Counters.
+    pub fn counters(&self) -> &SenderCounters {
+        &self.counters
+    }
+    /// What the box announced, once connected.
+    pub fn box_info(&self) -> Option<BoxInfo> {
+        self.info
+    }
+    /// The last `Status` from the box.
+    pub fn last_status(&self) -> Option<StatusMsg> {
+        self.status
+    }
+    /// The limits the sender keeps to, integer micro-units.
+    pub fn limits(&self) -> &WireLimits {
+        &self.limits
+    }
+
+    /// Starts a new session with the next epoch: the stream restarts (pass a new source).
+    pub fn reconnect(&mut self) {
+        let counters = self.counters;
+        let next = self.epoch.wrapping_add(1);
+        // Config and limits were valid for `self`, so this cannot fail.
+        if let Ok(fresh) = Self::new(&self.cfg, next) {
+            *self = fresh;
+        }
+        self.counters = counters;
+    }
+
+    /// Asks the box for a controlled stop at the configured deceleration.
+    pub fn stop(&mut self) {
+        self.stop_due = Some(0);
+        if matches!(self.state, SenderState::Streaming | SenderState::Done) {
+            self.state = SenderState::Stopping;
+        }
+        self.reset_stream();
+    }
+
+    /// Asks the box to clear a fault or a stop; once it reports `Ready`, the
+    /// sender streams a new source from the box's position.
+    pub fn rearm(&mut self) {
+        self.rearm_due = Some(0);
+    }
+
+    /// After `Done`, accepts a new source from the next poll on.
+    pub fn new_stream(&mut self) {
+        if self.state == SenderState::Done {
+            self.reset_stream();
+            self.state = SenderState::Streaming;
+        }
+    }
+
+    fn reset_stream(&mut self) {
+        self.window.clear();
+        self.resend = None;
+        self.lookahead = None;
+        self.source_done = false;
+        self.pulled = 0;
+        self.final_seq = None;
+        self.sent_any = false;
+        if let Some(s) = self.status {
+            self.check_q = s.q;
+        }
+    }
+
+    /// One round: reads the box's frames, runs the timers, sends what is due,
+    /// pulling setpoints from `source` only as flow control allows.
+    pub fn poll<T: Transport, I: Iterator<Item = JointSetpoint>>(
+        &mut self,
+        now_us: u64,
+        t: &mut T,
+        source: &mut I,
+    ) -> Result<SenderState, T::Error> {
+        t.advance(now_us);
+        if self.connect_us.is_none() {
+            self.connect_us = Some(now_us);
+            self.last_box_rx_us = now_us;
+            self.next_hello_us = now_us;
+        }
+        let mut buf = [0u8; 64];
+        for _ in 0..64 {
+            let n = t.read(&mut buf)?.min(buf.len());
+            if n == 0 {
+                break;
+            }
+            for &b in &buf[..n] {
+                match self.decoder.push(b) {
+                    Decoded::Frame(f) => self.handle(now_us, &f),
+                    Decoded::Rejected(_) => self.counters.rx_rejected += 1,
+                    Decoded::Pending | Decoded::Empty => {}
+                }
+            }
+        }
+        self.timers(now_us);
+        self.transmit(now_us, t, source)?;
+        Ok(self.state)
+    }
+
+    fn handle(&mut self, now: u64, f: &Frame) {
+        let h = f.header;
+        if h.epoch != self.epoch || f.msg.is_host_to_box() {
+            self.counters.rx_stale += 1;
+            return;
+        }
+        if let Some(last) = self.box_last_seq
+            && seq_diff(h.seq, last) <= 0
+        {
+            self.counters.rx_stale += 1;
+            return;
+        }
+        self.box_last_seq = Some(h.seq);
+        self.last_box_rx_us = now;
+        self.counters.rx_frames += 1;
+        match f.msg {
+            Msg::HelloAck {
+                rate_hz,
+                slots,
+                watchdog_us,
+                q,
+            } if self.state == SenderState::Connecting => {
+                self.info = Some(BoxInfo {
+                    rate_hz,
+                    slots,
+                    watchdog_us,
+                });
+                self.check_q = q;
+                self.status_free = slots;
+                self.status_ack = h.ack;
+                self.last_progress_us = now;
+                self.state = SenderState::Streaming;
+            }
+            Msg::Status(st) => self.on_status(now, h.ack, st),
+            Msg::Nak { seq, reason } => {
+                self.counters.naks += 1;
+                match reason {
+                    NakReason::Gap | NakReason::BufferFull => self.rewind(seq, now),
+                    NakReason::NoSession => {
+                        if self.state != SenderState::Connecting {
+                            self.state = SenderState::LinkLost;
+                        }
+                    }
+                    NakReason::RateMismatch
+                    | NakReason::LimitsExceedBox { .. }
+                    | NakReason::BadStop => self.state = SenderState::Refused(reason),
+                    NakReason::PositionLimit { joint } => {
+                        self.state = SenderState::Faulted(FaultCode::PositionLimit { joint })
+                    }
+                    NakReason::VelocityLimit { joint } => {
+                        self.state = SenderState::Faulted(FaultCode::VelocityLimit { joint })
+                    }
+                    NakReason::Stopped | NakReason::Faulted => {}
+                }
+            }
+            Msg::Fault { code } if self.rearm_due.is_none() => {
+                self.state = SenderState::Faulted(code)
+            }
+            _ => {}
+        }
+    }
+
+    fn on_status(&mut self, now: u64, ack: u16, st: StatusMsg) {
+        self.status = Some(st);
+        self.apply_ack(ack, now);
+        self.status_free = st.free_slots;
+        self.status_ack = ack;
+        if self.rearm_due.is_some() {
+            if st.state == BoxState::Ready {
+                self.rearm_due = None;
+                self.reset_stream();
+                self.check_q = st.q;
+                self.state = SenderState::Streaming;
+            }
+            return;
+        }
+        match st.state {
+            BoxState::Faulted => self.state = SenderState::Faulted(st.fault),
+            BoxState::Stopping if st.fault != FaultCode::None => {
+                self.state = SenderState::Faulted(st.fault)
+            }
+            BoxState::Stopping | BoxState::Stopped if self.stop_due.is_some() => {
+                self.stop_due = None;
+                if !matches!(self.state, SenderState::Aborted(_)) {
+                    self.state = if st.state == BoxState::Stopped {
+                        SenderState::Stopped
+                    } else {
+                        SenderState::Stopping
+                    };
+                }
+            }
+            BoxState::Stopped if self.state == SenderState::Stopping => {
+                self.state = SenderState::Stopped
+            }
+            BoxState::Ready if self.state == SenderState::Streaming => {
+                let finished = match self.final_seq {
+                    Some(f) => st.last_executed == f,
+                    None => !self.sent_any,
+                };
+                if finished && self.source_done && self.window.is_empty() {
+                    self.state = SenderState::Done;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn apply_ack(&mut self, ack: u16, now: u64) {
+        let mut popped = 0;
+        while let Some(&(seq, _)) = self.window.front() {
+            if seq_diff(ack, seq) < 0 {
+                break;
+            }
+            self.window.pop_front();
+            popped += 1;
+        }
+        if popped > 0 {
+            self.last_progress_us = now;
+            self.resend = self.resend.map(|i| i.saturating_sub(popped));
+        }
+    }
+
+    fn rewind(&mut self, expected: u16, now: u64) {
+        if self.state != SenderState::Streaming {
+            return;
+        }
+        if let Some((s, t)) = self.last_rewind
+            && s == expected
+            && now < t + u64::from(self.cfg.retransmit_us)
+        {
+            return;
+        }
+        self.apply_ack(expected.wrapping_sub(1), now);
+        if self.window.is_empty() {
+            return;
+        }
+        self.resend = Some(0);
+        self.last_rewind = Some((expected, now));
+        self.last_progress_us = now;
+        self.counters.rewinds += 1;
+    }
+
+    fn timers(&mut self, now: u64) {
+        let silent = now.saturating_sub(self.last_box_rx_us) > u64::from(self.cfg.box_timeout_us);
+        match self.state {
+            SenderState::Connecting => {
+                if silent {
+                    self.state = SenderState::LinkLost;
+                }
+            }
+            SenderState::LinkLost | SenderState::Refused(_) => {}
+            _ => {
+                if silent {
+                    self.state = SenderState::LinkLost;
+                    return;
+                }
+            }
+        }
+        if self.state == SenderState::Streaming
+            && self.resend.is_none()
+            && !self.window.is_empty()
+            && now.saturating_sub(self.last_progress_us) >= u64::from(self.cfg.retransmit_us)
+            && let Some(&(seq, _)) = self.window.front()
+        {
+            self.last_rewind = None;
+            self.rewind(seq, now);
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    fn validate(
+        &self,
+        sp: &JointSetpoint,
+        index: u32,
+        prev: &MicroRad,
+    ) -> Result<SetpointMsg, SetpointError> {
+        let mut q = [0i32; DOF];
+        for j in 0..DOF {
+            let x = sp.q[j];
+            if !x.is_finite() {
+                return Err(SetpointError::NotFinite { index, joint: j });
+            }
+            let [lo, hi] = self.cfg.position_limits[j];
+            let out = SetpointError::OutOfRange {
+                index,
+                joint: j,
+                value: x,
+                lower: lo,
+                upper: hi,
+            };
+            q[j] = rad_to_urad(x).ok_or(out)?;
+        }
+        let msg = SetpointMsg {
+            q,
+            duration_us: sp.duration_us,
+            last: false,
+        };
+        match self.limits.check(prev, &msg) {
+            Ok(()) => Ok(msg),
+            Err(Violation::Position { joint }) => {
+                let [lo, hi] = self.cfg.position_limits[joint];
+                Err(SetpointError::OutOfRange {
+                    index,
+                    joint,
+                    value: sp.q[joint],
+                    lower: lo,
+                    upper: hi,
+                })
+            }
+            Err(Violation::Velocity { joint }) => {
+                let dq = (f64::from(q[joint]) - f64::from(prev[joint])).abs() * 1e-6;
+                let speed = if sp.duration_us == 0 {
+                    f64::INFINITY
+                } else {
+                    dq / (f64::from(sp.duration_us) * 1e-6)
+                };
+                Err(SetpointError::TooFast {
+                    index,
+                    joint,
+                    speed: speed as f32,
+                    limit: self.cfg.velocity_limits[joint],
+                })
+            }
+        }
+    }
+
+    fn abort(&mut self, e: SetpointError) {
+        self.state = SenderState::Aborted(e);
+        self.window.clear();
+        self.resend = None;
+        self.lookahead = None;
+        self.stop_due = Some(0);
+    }
+
+    /// The next setpoint to send, validated, with `last` set when the source ends.
+    fn pull<I: Iterator<Item = JointSetpoint>>(&mut self, source: &mut I) -> Option<SetpointMsg> {
+        if self.lookahead.is_none() && !self.source_done {
+            match source.next() {
+                Some(sp) => match self.validate(&sp, self.pulled, &self.check_q.clone()) {
+                    Ok(m) => {
+                        self.pulled += 1;
+                        self.check_q = m.q;
+                        self.lookahead = Some(m);
+                    }
+                    Err(e) => {
+                        self.abort(e);
+                        return None;
+                    }
+                },
+                None => self.source_done = true,
+            }
+        }
+        let mut cur = self.lookahead.take()?;
+        match source.next() {
+            Some(sp) => match self.validate(&sp, self.pulled, &cur.q) {
+                Ok(m) => {
+                    self.pulled += 1;
+                    self.check_q = m.q;
+                    self.lookahead = Some(m);
+                }
+                Err(e) => {
+                    self.abort(e);
+                    return None;
+                }
+            },
+            None => {
+                self.source_done = true;
+                cur.last = true;
+            }
+        }
+        Some(cur)
+    }
+
+    fn next_msg<I: Iterator<Item = JointSetpoint>>(
+        &mut self,
+        now: u64,
+        source: &mut I,
+    ) -> Option<(u16, Msg)> {
+        let last_sent = self.next_seq.wrapping_sub(1);
+        if self.state == SenderState::Connecting {
+            if now >= self.next_hello_us {
+                self.next_hello_us = now + u64::from(self.cfg.hello_retry_us);
+                self.counters.hellos += 1;
+                let msg = Msg::Hello {
+                    rate_hz: self.cfg.rate_hz,
+                    limits: self.limits,
+                };
+                return Some((self.cfg.base_seq, msg));
+            }
+            return None;
+        }
+        if matches!(self.state, SenderState::LinkLost | SenderState::Refused(_)) {
+            return None;
+        }
+        if let Some(t) = self.stop_due
+            && now >= t
+        {
+            self.stop_due = Some(now + u64::from(self.cfg.retransmit_us));
+            return Some((
+                last_sent,
+                Msg::Stop {
+                    decel: self.stop_decel,
+                },
+            ));
+        }
+        if let Some(t) = self.rearm_due
+            && now >= t
+        {
+            self.rearm_due = Some(now + u64::from(self.cfg.retransmit_us));
+            return Some((last_sent, Msg::Rearm));
+        }
+        if self.state == SenderState::Streaming && self.rearm_due.is_none() {
+            if let Some(i) = self.resend {
+                if let Some(&(seq, sp)) = self.window.get(i) {
+                    self.resend = if i + 1 < self.window.len() {
+                        Some(i + 1)
+                    } else {
+                        None
+                    };
+                    self.counters.retransmitted += 1;
+                    return Some((seq, Msg::Setpoint(sp)));
+                }
+                self.resend = None;
+            }
+            let in_flight = seq_diff(last_sent, self.status_ack).max(0);
+            if in_flight < i32::from(self.status_free)
+                && self.window.len() < W
+                && let Some(sp) = self.pull(source)
+            {
+                let seq = self.next_seq;
+                self.next_seq = seq.wrapping_add(1);
+                if self.window.is_empty() {
+                    self.last_progress_us = now;
+                }
+                // Room was checked above.
+                let _ = self.window.push_back((seq, sp));
+                if sp.last {
+                    self.final_seq = Some(seq);
+                }
+                self.sent_any = true;
+                self.counters.setpoints += 1;
+                return Some((seq, Msg::Setpoint(sp)));
+            }
+        }
+        if now.saturating_sub(self.last_tx_us) >= u64::from(self.cfg.heartbeat_us) {
+            self.counters.heartbeats += 1;
+            return Some((last_sent, Msg::Heartbeat));
+        }
+        None
+    }
+
+    fn transmit<T: Transport, I: Iterator<Item = JointSetpoint>>(
+        &mut self,
+        now: u64,
+        t: &mut T,
+        source: &mut I,
+    ) -> Result<(), T::Error> {
+        for _ in 0..16 {
+            if self.tx_start == self.tx_end {
+                let Some((seq, msg)) = self.next_msg(now, source) else {
+                    return Ok(());
+                };
+                let f = Frame {
+                    header: Header {
+                        version: VERSION,
+                        epoch: self.epoch,
+                        seq,
+                        ack: self.box_last_seq.unwrap_or(0),
+                    },
+                    msg,
+                };
+                match encode(&f, &mut self.tx) {
+                    Ok(n) => {
+                        self.tx_start = 0;
+                        self.tx_end = n;
+                        self.counters.frames += 1;
+                        self.last_tx_us = now;
+                    }
+                    Err(_) => return Ok(()),
+                }
+            }
+            let w = t.write(&self.tx[self.tx_start..self.tx_end])?;
+            self.counters.bytes += w as u64;
+            self.tx_start = (self.tx_start + w).min(self.tx_end);
+            if self.tx_start < self.tx_end {
+                return Ok(());
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,70 @@
+//! The serial-port transport (feature `std`): any `std::io::Read + Write`
+//! port, such as a `serialport` port or a pseudo-terminal from
+//! `serialport::TTYPort::pair()`, as a non-blocking [`Transport`].
+
+use std::io::{ErrorKind, Read, Write};
+
+use crate::transport::Transport;
+
+/// Wraps a port whose reads time out (serialport ports do): a timeout or
+/// `WouldBlock` reads as "nothing now" (`Ok(0)`), `Interrupted` is retried.
+/// Set the port's timeout short (e.g. 0–1 ms) so a poll does not stall.
+pub struct SerialTransport<P> {
+    port: P,
+}
+
+impl<P: Read + Write> SerialTransport<P> {
+    /// Wraps `port`.
+    pub fn new(port: P) -> Self {
+        Self { port }
+    }
+    /// The wrapped port.
+    pub fn port(&mut self) -> &mut P {
+        &mut self.port
+    }
+    /// Unwraps the port.
+    pub fn into_inner(self) -> P {
+        self.port
+    }
+}
+
+/// Opens the serial device at `path` at `baud` with a 1 ms read timeout.
+pub fn open(
+    path: &str,
+    baud: u32,
+) -> Result<SerialTransport<Box<dyn serialport::SerialPort>>, serialport::Error> {
+    let port = serialport::new(path, baud)
+        .timeout(std::time::Duration::from_millis(1))
+        .open()?;
+    Ok(SerialTransport::new(port))
+}
+
+fn idle(e: &std::io::Error) -> bool {
+    matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::WouldBlock)
+}
+
+impl<P: Read + Write> Transport for SerialTransport<P> {
+    type Error = std::io::Error;
+
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        loop {
+            match self.port.write(buf) {
+                Ok(n) => return Ok(n),
+                Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+                Err(e) if idle(&e) => return Ok(0),
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        loop {
+            match self.port.read(buf) {
+                Ok(n) => return Ok(n),
+                Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+                Err(e) if idle(&e) => return Ok(0),
+                Err(e) => return Err(e),
+            }
+        }
+    }
+}
