@@ -4,3 +4,4 @@
 pub mod cli;
 pub mod kin_cmd;
 pub mod output;
+pub mod traj_cmd;
