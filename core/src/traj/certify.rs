@@ -82,8 +82,7 @@ pub(super) fn certify<M: ClearanceModel + ?Sized>(
         spent += 1;
         *evals = evals.saturating_add(1);
         let c = f64::from(model.clearance(&to_f32(&curve.at(u))));
-        // NaN fails this test too.
-        if !(c > slack) {
+        if c.is_nan() || c <= slack {
             return false;
         }
         if rate <= 0.0 {

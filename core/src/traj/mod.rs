@@ -67,6 +67,9 @@
 //! `f32` (half an ulp), so finite differences of the `f32` stream meet the
 //! limits within `ulp(q)/h` (velocity) and `2·ulp(q)/h²` (acceleration).
 
+// Joint-indexed arrays (limits, radii, Δq) read clearer indexed by joint.
+#![allow(clippy::needless_range_loop)]
+
 mod certify;
 mod profile;
 mod stream;

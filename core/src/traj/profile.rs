@@ -245,7 +245,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             for k in 0..n {
                 let idx = t.corners[k].idx as usize;
                 let c = model.clearance(&path[idx]);
-                if !(c > 0.0) {
+                if c.is_nan() || c <= 0.0 {
                     return Err(TrajError::WaypointInCollision {
                         waypoint: idx,
                         clearance: c,

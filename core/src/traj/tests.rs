@@ -462,9 +462,6 @@ fn speed_fraction_scales_time() {
 #[test]
 fn table_size_is_documented() {
     assert_eq!(Trajectory::<64>::TABLE_BYTES, 20 * 64);
-    assert!(
-        Trajectory::<64>::BYTES <= 20 * 64 + 144,
-        "{}",
-        Trajectory::<64>::BYTES
-    );
+    let bytes = Trajectory::<64>::BYTES;
+    assert!(bytes <= 20 * 64 + 144, "{bytes}");
 }
