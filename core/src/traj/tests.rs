@@ -465,3 +465,48 @@ fn table_size_is_documented() {
     let bytes = Trajectory::<64>::BYTES;
     assert!(bytes <= 20 * 64 + 144, "{bytes}");
 }
+
+#[test]
+fn random_obstacles_inside_corners_shrink_blends_safely() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+    let radii = [0.6, 0.5, 0.3, 0.15, 0.1, 0.05];
+    let (mut shrinks, mut stops, mut cases) = (0, 0, 0);
+    for case in 0..60 {
+        let path = random_path(&mut rng, 5, 1.0);
+        let s = Settings {
+            tolerance: 0.3,
+            period: if case % 2 == 0 { PERIOD_CB3 } else { PERIOD_E_SERIES },
+            ..Settings::default()
+        };
+        // One ball inside each corner, as large as keeps the polyline clear.
+        let free_tr = Trajectory::<8>::new(&path, &UR3.limits, &s, &free()).unwrap();
+        let mut balls = vec![];
+        for i in 1..free_tr.n.saturating_sub(1) {
+            if free_tr.corners[i].lambda == 0.0 {
+                continue;
+            }
+            let centre = certify::to_f32(&free_tr.blend(i).at(0.5));
+            let l1 = |q: &Joints| (0..6).map(|j| radii[j] * (q[j] - centre[j]).abs()).sum::<f32>();
+            let mut d = f32::INFINITY;
+            for k in 0..free_tr.n - 1 {
+                let (a, b) = (free_tr.q(k), free_tr.q(k + 1));
+                for m in 0..=2000 {
+                    let u = m as f64 / 2000.0;
+                    d = d.min(l1(&certify::to_f32(&core::array::from_fn(|j| a[j] + u * (b[j] - a[j])))));
+                }
+            }
+            // A corner that folds back on itself leaves no room inside.
+            if d > 0.02 {
+                balls.push((centre, 0.5 * d));
+            }
+        }
+        let model = Balls { radii, balls };
+        let tr = Trajectory::<8>::new(&path, &UR3.limits, &s, &model).unwrap();
+        check(&tr, &path, &UR3.limits, &s, &model);
+        shrinks += tr.stats().shrinks;
+        stops += tr.stats().stops;
+        cases += 1;
+    }
+    assert_eq!(cases, 60);
+    assert!(shrinks > 20, "{shrinks} shrinks, {stops} stops");
+}
