@@ -38,8 +38,8 @@ pub struct ReceiverConfig {
 }
 
 impl ReceiverConfig {
-    /// A UR-like box with the given limits at `rate_hz`: 16 slots, a watchdog of
-    /// ten control periods (at least 20 ms), a status every 4 periods, 10 rad/s² stops, at zero.
+    /// A UR-like box with the given limits at `rate_hz`: 32 slots, a 100 ms
+    /// watchdog, a status every control period, 10 rad/s² stops, at zero.
     pub fn new(
         position_limits: [[f32; 2]; DOF],
         velocity_limits: [f32; DOF],
@@ -50,9 +50,9 @@ impl ReceiverConfig {
             position_limits,
             velocity_limits,
             rate_hz,
-            slots: 16,
-            watchdog_us: (10 * period).max(20_000),
-            status_period_us: 4 * period,
+            slots: 32,
+            watchdog_us: 100_000,
+            status_period_us: period,
             stop_decel: 10.0,
             initial_q: [0.0; DOF],
         }

@@ -17,6 +17,9 @@ use crate::msg::{
 };
 use crate::transport::Transport;
 
+/// How long a loss keeps the sender repeating setpoints in spare line time, µs.
+const LOSS_MEMORY_US: u64 = 1_000_000;
+
 /// A setpoint to stream: joint positions reached `duration_us` after the previous one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointSetpoint {
@@ -43,6 +46,11 @@ pub struct SenderConfig {
     pub box_timeout_us: u32,
     /// `Hello` is repeated this often until answered, µs.
     pub hello_retry_us: u32,
+    /// Give up connecting (state `LinkLost`) after this long without `HelloAck`, µs.
+    pub connect_timeout_us: u32,
+    /// After a loss, spare line time repeats each unacknowledged setpoint at
+    /// most this often, µs (0: never; the box drops the extra copies as duplicates).
+    pub repeat_us: u32,
     /// Deceleration of the stop the sender asks for when it aborts, rad/s².
     pub stop_decel: f32,
     /// Sequence number of `Hello`; the first setpoint is one more.
@@ -51,7 +59,7 @@ pub struct SenderConfig {
 
 impl SenderConfig {
     /// Defaults for `rate_hz`: heartbeat 20 ms, retransmit 25 ms, box lost after 250 ms,
-    /// hello every 50 ms, 10 rad/s² stops, sequence from 0.
+    /// hello every 50 ms for up to 2 s, repeats every 1 ms after a loss, 10 rad/s² stops, sequence from 0.
     pub fn new(
         position_limits: [[f32; 2]; DOF],
         velocity_limits: [f32; DOF],
@@ -65,6 +73,8 @@ impl SenderConfig {
             retransmit_us: 25_000,
             box_timeout_us: 250_000,
             hello_retry_us: 50_000,
+            connect_timeout_us: 2_000_000,
+            repeat_us: 1000,
             stop_decel: 10.0,
             base_seq: 0,
         }
@@ -181,6 +191,8 @@ pub struct SenderCounters {
     pub retransmitted: u64,
     /// Go-back-N rewinds.
     pub rewinds: u64,
+    /// Setpoint frames repeated in spare line time after a loss.
+    pub repeated: u64,
     /// Heartbeats sent.
     pub heartbeats: u64,
     /// Hellos sent.
@@ -224,10 +236,11 @@ pub struct Sender<const W: usize = 32> {
     status_free: u8,
     status_ack: u16,
     next_seq: u16,
-    window: Deque<(u16, SetpointMsg), W>,
+    window: Deque<(u16, SetpointMsg, u64), W>,
     resend: Option<usize>,
     last_rewind: Option<(u16, u64)>,
     last_progress_us: u64,
+    last_loss_us: Option<u64>,
     lookahead: Option<SetpointMsg>,
     source_done: bool,
     pulled: u32,
@@ -268,6 +281,7 @@ impl<const W: usize> Sender<W> {
             resend: None,
             last_rewind: None,
             last_progress_us: 0,
+            last_loss_us: None,
             lookahead: None,
             source_done: false,
             pulled: 0,
@@ -380,7 +394,10 @@ impl<const W: usize> Sender<W> {
             for &b in &buf[..n] {
                 match self.decoder.push(b) {
                     Decoded::Frame(f) => self.handle(now_us, &f),
-                    Decoded::Rejected(_) => self.counters.rx_rejected += 1,
+                    Decoded::Rejected(_) => {
+                        self.counters.rx_rejected += 1;
+                        self.last_loss_us = Some(now_us);
+                    }
                     Decoded::Pending | Decoded::Empty => {}
                 }
             }
@@ -457,6 +474,12 @@ impl<const W: usize> Sender<W> {
         self.apply_ack(ack, now);
         self.status_free = st.free_slots;
         self.status_ack = ack;
+        // The box reported without the oldest setpoint though it was sent long enough ago: lost.
+        if let Some(&(seq, _, sent_us)) = self.window.front()
+            && now.saturating_sub(sent_us) >= u64::from(self.cfg.retransmit_us)
+        {
+            self.rewind(seq, now);
+        }
         if self.rearm_due.is_some() {
             if st.state == BoxState::Ready {
                 self.rearm_due = None;
@@ -499,7 +522,7 @@ impl<const W: usize> Sender<W> {
 
     fn apply_ack(&mut self, ack: u16, now: u64) {
         let mut popped = 0;
-        while let Some(&(seq, _)) = self.window.front() {
+        while let Some(&(seq, _, _)) = self.window.front() {
             if seq_diff(ack, seq) < 0 {
                 break;
             }
@@ -527,6 +550,7 @@ impl<const W: usize> Sender<W> {
             return;
         }
         self.resend = Some(0);
+        self.last_loss_us = Some(now);
         self.last_rewind = Some((expected, now));
         self.last_progress_us = now;
         self.counters.rewinds += 1;
@@ -536,7 +560,8 @@ impl<const W: usize> Sender<W> {
         let silent = now.saturating_sub(self.last_box_rx_us) > u64::from(self.cfg.box_timeout_us);
         match self.state {
             SenderState::Connecting => {
-                if silent {
+                let waited = now.saturating_sub(self.connect_us.unwrap_or(now));
+                if waited > u64::from(self.cfg.connect_timeout_us) {
                     self.state = SenderState::LinkLost;
                 }
             }
@@ -551,8 +576,8 @@ impl<const W: usize> Sender<W> {
         if self.state == SenderState::Streaming
             && self.resend.is_none()
             && !self.window.is_empty()
-            && now.saturating_sub(self.last_progress_us) >= u64::from(self.cfg.retransmit_us)
-            && let Some(&(seq, _)) = self.window.front()
+            && now.saturating_sub(self.last_progress_us) >= 4 * u64::from(self.cfg.retransmit_us)
+            && let Some(&(seq, _, _)) = self.window.front()
         {
             self.last_rewind = None;
             self.rewind(seq, now);
@@ -703,7 +728,9 @@ impl<const W: usize> Sender<W> {
         }
         if self.state == SenderState::Streaming && self.rearm_due.is_none() {
             if let Some(i) = self.resend {
-                if let Some(&(seq, sp)) = self.window.get(i) {
+                if let Some((seq, sp, sent_us)) = self.window.get_mut(i) {
+                    *sent_us = now;
+                    let (seq, sp) = (*seq, *sp);
                     self.resend = if i + 1 < self.window.len() {
                         Some(i + 1)
                     } else {
@@ -725,13 +752,29 @@ impl<const W: usize> Sender<W> {
                     self.last_progress_us = now;
                 }
                 // Room was checked above.
-                let _ = self.window.push_back((seq, sp));
+                let _ = self.window.push_back((seq, sp, now));
                 if sp.last {
                     self.final_seq = Some(seq);
                 }
                 self.sent_any = true;
                 self.counters.setpoints += 1;
                 return Some((seq, Msg::Setpoint(sp)));
+            }
+            // Spare line time after a recent loss: repeat unacknowledged setpoints, oldest first.
+            let lossy = self.last_loss_us.is_some_and(|t| now < t + LOSS_MEMORY_US);
+            if lossy && self.cfg.repeat_us > 0 {
+                let gap = u64::from(self.cfg.repeat_us);
+                let pick = self
+                    .window
+                    .iter()
+                    .position(|&(_, _, sent)| now >= sent + gap);
+                if let Some(i) = pick
+                    && let Some((seq, sp, sent_us)) = self.window.get_mut(i)
+                {
+                    *sent_us = now;
+                    self.counters.repeated += 1;
+                    return Some((*seq, Msg::Setpoint(*sp)));
+                }
             }
         }
         if now.saturating_sub(self.last_tx_us) >= u64::from(self.cfg.heartbeat_us) {
