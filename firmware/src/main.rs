@@ -13,6 +13,7 @@
 
 mod measure;
 mod uart;
+mod workload;
 
 use core::fmt::Write;
 use cortex_m_rt::entry;
@@ -57,6 +58,27 @@ fn sincos_cost(counter: &InsnCounter, n: u32) -> (u64, u64) {
     )
 }
 
+/// Writes the path as `[[q1,...,q6],...]`, each `f32` in `{:?}` form (exact round trip).
+fn write_path(out: &mut Out, path: &[[f32; 6]]) -> core::fmt::Result {
+    out.write_str("[")?;
+    for (i, q) in path.iter().enumerate() {
+        if i > 0 {
+            out.write_str(",")?;
+        }
+        write!(
+            out,
+            "[{:?},{:?},{:?},{:?},{:?},{:?}]",
+            q[0], q[1], q[2], q[3], q[4], q[5]
+        )?;
+    }
+    out.write_str("]")
+}
+
+/// Instructions as milliseconds on a 168 MHz Cortex-M4F at one instruction per cycle.
+fn ms_at_168mhz(insns: u64) -> f64 {
+    insns as f64 / 168_000.0
+}
+
 #[entry]
 fn main() -> ! {
     let cp = cortex_m::Peripherals::take().expect("first and only take");
@@ -67,44 +89,65 @@ fn main() -> ! {
     const CALIBRATION_LOOPS: u32 = 1_000_000;
     let calibration = measure::calibrate(&counter, CALIBRATION_LOOPS);
 
-    let ok = run(&counter, &mut uart, &mut out);
+    let r = workload::run(&counter, &mut uart);
+    let s = r.outcome.stats;
+    let _ = write!(
+        out,
+        "{{\"status\":\"{}\",\"seed\":{},\"iterations\":{},\"path\":",
+        r.outcome.status.name(),
+        workload::SEED,
+        s.iterations
+    );
+    let _ = write_path(&mut out, r.path);
+    let _ = writeln!(
+        out,
+        ",\"setpoints\":{},\"frames_sent\":{}}}",
+        r.setpoints, r.frames_sent
+    );
 
     let (sincos, loop_overhead) = sincos_cost(&counter, 1000);
     let stack = measure::stack_high_water();
     let _ = writeln!(
         out,
-        "{{\"measure\":{{\"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
+        "{{\"measure\":{{\"error\":\"{}\",\"sender\":\"{:?}\",\"executed\":{},\"link_rounds\":{},\
+         \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length\":{:?},\
+         \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\
+         \"stream_insns\":{},\"stream_insns_per_setpoint\":{},\
+         \"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
          \"sinf_cosf_pair_insns\":{},\"bench_loop_insns\":{},\
-         \"stack_bytes\":{},\"stack_high_water_bytes\":{},\"uart_bytes\":{}}}}}",
+         \"planner_bytes\":{},\"trajectory_bytes\":{},\"scene_bytes\":{},\
+         \"stack_bytes\":{},\"stack_high_water_bytes\":{}}}}}",
+        r.error.unwrap_or(""),
+        r.sender,
+        r.executed,
+        r.link_rounds,
+        uart.bytes_written(),
+        s.nodes[0],
+        s.nodes[1],
+        s.clearance_evals,
+        s.path_length,
+        r.plan_insns,
+        ms_at_168mhz(r.plan_insns),
+        r.goal_insns,
+        r.traj_insns,
+        r.stream_insns,
+        r.stream_insns / (r.setpoints.max(1) as u64),
         2 * u64::from(CALIBRATION_LOOPS),
         calibration,
         measure::INSNS_PER_TICK,
         sincos,
         loop_overhead,
+        workload::PlannerT::BYTES,
+        urplan_core::traj::Trajectory::<{ workload::PATH_POINTS }>::BYTES,
+        core::mem::size_of::<urplan_core::collision::Scene<{ workload::SCENE_BOXES }>>(),
         stack.size,
         stack.high_water,
-        uart.bytes_written(),
     );
+    let ok = r.error.is_none() && r.executed == r.setpoints as u64;
     debug::exit(if ok {
         debug::EXIT_SUCCESS
     } else {
         debug::EXIT_FAILURE
     });
     loop {}
-}
-
-/// The workload. Until the planner lands: forward kinematics of exp1's start.
-fn run(counter: &InsnCounter, uart: &mut uart::Uart0, out: &mut Out) -> bool {
-    let scene = &urplan_core::scenes::EXP1;
-    let (insns, pose) = counter.count(|| {
-        urplan_core::kinematics::forward(&urplan_core::kinematics::UR3.dh, &scene.start_q)
-    });
-    let t = pose.translation.vector;
-    uart.write_all(b"urplan");
-    let _ = writeln!(
-        out,
-        "{{\"fk_start\":[{:?},{:?},{:?}],\"fk_insns\":{}}}",
-        t.x, t.y, t.z, insns
-    );
-    unimplemented!("the planner (core/src/plan) has not landed yet")
 }

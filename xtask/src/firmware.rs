@@ -1,6 +1,10 @@
 //! `cargo xtask firmware [--bless] [--profile]`: builds `firmware/` for the Cortex-M4F, runs it under
 //! QEMU (mps2-an386) with UART0 captured to a file, prints what it printed, and checks
 //! - its exit status (0 = planned and sent),
+//! - determinism: its waypoints equal, bit for bit, those of `urplan plan --scene exp1
+//!   --seed N --json` on the host,
+//! - the link: the bytes from UART0 decode, with the driver's receiver, into exactly the
+//!   setpoint stream the host computes for that path,
 //! - its flash/RAM sizes and stack high-water mark against
 //!   `firmware/expected/urplan-firmware.size` (growth fails; `--bless` records new figures).
 //!
@@ -72,9 +76,13 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
         json_u64(&measure, "stack_high_water_bytes")?,
     );
     report(&figures, &measure);
+    let path =
+        parse_path(plan_line(&out.stdout)?).map_err(|e| format!("the firmware's path: {e}"))?;
+    check_uart(&path, &out.uart)?;
     if want_profile {
         profile(&elf_path())?;
     }
+    check_determinism(&out.stdout, &path)?;
     check_figures(&figures, bless)
 }
 
@@ -449,4 +457,202 @@ fn check_figures(figures: &BTreeMap<&'static str, u64>, bless: bool) -> Result<(
             grew.join(", ")
         ))
     }
+}
+
+/// The `"path"` array of a JSON line, each number parsed from its own text as `f32`
+/// (going through `f64` could round differently), so that equality is bit equality.
+pub fn parse_path(line: &str) -> Result<Vec<[f32; 6]>, String> {
+    let start = line.find("\"path\":").ok_or("no \"path\" field")? + "\"path\":".len();
+    let rest = line[start..].trim_start();
+    let rest = rest.strip_prefix('[').ok_or("\"path\" is not an array")?;
+    let mut path = Vec::new();
+    let mut s = rest.trim_start();
+    loop {
+        if let Some(after) = s.strip_prefix(']') {
+            let _ = after;
+            return Ok(path);
+        }
+        s = s.strip_prefix(',').unwrap_or(s).trim_start();
+        let inner = s
+            .strip_prefix('[')
+            .ok_or_else(|| format!("waypoint {} is not an array", path.len()))?;
+        let close = inner
+            .find(']')
+            .ok_or_else(|| format!("waypoint {} is not closed", path.len()))?;
+        let mut q = [0f32; 6];
+        let mut n = 0;
+        for (j, text) in inner[..close].split(',').enumerate() {
+            let text = text.trim();
+            let v = text
+                .parse::<f32>()
+                .map_err(|e| format!("waypoint {} joint {}: {text:?}: {e}", path.len(), j + 1))?;
+            *q.get_mut(j)
+                .ok_or_else(|| format!("waypoint {} has more than 6 joints", path.len()))? = v;
+            n += 1;
+        }
+        if n != 6 {
+            return Err(format!("waypoint {} has {n} joints, not 6", path.len()));
+        }
+        path.push(q);
+        s = inner[close + 1..].trim_start();
+    }
+}
+
+/// The plan line of the firmware's output: the line with a `"status"` field.
+fn plan_line(stdout: &str) -> Result<&str, String> {
+    stdout
+        .lines()
+        .find(|l| l.starts_with("{\"status\""))
+        .ok_or_else(|| "the firmware printed no plan line ({\"status\":...})".into())
+}
+
+/// Checks that the host's `urplan plan --scene exp1 --seed N --json` gives, bit for bit,
+/// the waypoints the firmware printed.
+fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
+    let line = plan_line(stdout)?;
+    let v: serde_json::Value =
+        serde_json::from_str(line).map_err(|e| format!("the firmware's plan line: {e}"))?;
+    let seed = v
+        .get("seed")
+        .and_then(serde_json::Value::as_u64)
+        .ok_or("the plan line has no seed")?;
+    let mut c = super::cargo();
+    c.args([
+        "run",
+        "--quiet",
+        "--release",
+        "-p",
+        "urplan-host-sim",
+        "--",
+        "plan",
+        "--scene",
+        "exp1",
+        "--seed",
+    ])
+    .arg(seed.to_string())
+    .arg("--json");
+    eprintln!("xtask: plan exp1 on the host: {c:?}");
+    let out = c
+        .output()
+        .map_err(|e| format!("cannot run urplan plan: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "urplan plan failed ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let host_text = String::from_utf8_lossy(&out.stdout);
+    let host = parse_path(&host_text).map_err(|e| format!("urplan plan's path: {e}"))?;
+    if host.len() != fw.len() {
+        return Err(format!(
+            "determinism: the host's path has {} waypoints, the firmware's {}",
+            host.len(),
+            fw.len()
+        ));
+    }
+    for (i, (h, f)) in host.iter().zip(fw).enumerate() {
+        for j in 0..6 {
+            if h[j].to_bits() != f[j].to_bits() {
+                return Err(format!(
+                    "determinism: waypoint {i} joint {}: host {:?} ({:#010x}), firmware {:?} ({:#010x})",
+                    j + 1,
+                    h[j],
+                    h[j].to_bits(),
+                    f[j],
+                    f[j].to_bits()
+                ));
+            }
+        }
+    }
+    eprintln!(
+        "xtask: determinism: the firmware's {} waypoints equal the host's bit for bit (seed {seed})",
+        fw.len()
+    );
+    Ok(())
+}
+
+/// The scene as the trajectory's collision model (as the firmware's `SceneModel`).
+struct SceneModel<'s>(&'s urplan_core::collision::Scene<16>);
+
+impl urplan_core::traj::ClearanceModel for SceneModel<'_> {
+    fn clearance(&self, q: &[f32; 6]) -> f32 {
+        self.0.clearance(q).distance
+    }
+    fn sweep_radii(&self) -> [f32; 6] {
+        self.0.sweep_radii()
+    }
+}
+
+/// Checks that the bytes that came out of UART0 decode, with the driver's `Receiver`,
+/// into exactly the setpoint stream the host computes from the same path: the host
+/// parameterises `path` with the same settings, and a host-side box is fed the UART
+/// bytes frame by frame, running control ticks while it has setpoints buffered.
+fn check_uart(path: &[[f32; 6]], uart: &[u8]) -> Result<(), String> {
+    use urplan_core::kinematics::UR3;
+    use urplan_core::scenes::EXP1;
+    use urplan_core::traj::{Settings, Trajectory};
+    use urplan_driver::msg::rad_to_urad;
+    use urplan_driver::{Receiver, ReceiverConfig};
+
+    let scene =
+        urplan_core::collision::Scene::<16>::from_spec(&EXP1).map_err(|e| format!("exp1: {e}"))?;
+    let traj = Trajectory::<256>::new(path, &UR3.limits, &Settings::default(), &SceneModel(&scene))
+        .map_err(|e| format!("host trajectory: {e}"))?;
+    let rate_hz = (1.0 / traj.period() + 0.5) as u16;
+    let period_us = 1_000_000 / u32::from(rate_hz);
+    let expected: Vec<([i32; 6], u32)> = traj
+        .setpoints()
+        .map(|p| {
+            let q =
+                p.q.map(|x| rad_to_urad(x).expect("a trajectory point is finite and in range"));
+            (q, period_us)
+        })
+        .collect();
+
+    let mut cfg = ReceiverConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
+    cfg.initial_q = EXP1.start_q;
+    let mut rx = Receiver::<32>::new(&cfg).map_err(|e| format!("host receiver: {e:?}"))?;
+    let mut executed: Vec<([i32; 6], u32, bool)> = Vec::new();
+    let mut now_us = 0u64;
+    let mut sink = [0u8; 256];
+    for frame in uart.split_inclusive(|&b| b == 0) {
+        rx.receive(now_us, frame);
+        while rx.free_slots() < cfg.slots {
+            now_us += u64::from(period_us);
+            rx.control_tick(now_us, &mut |e| {
+                executed.push((e.setpoint.q, e.setpoint.duration_us, e.setpoint.last))
+            });
+            while rx.next_output(now_us, &mut sink).is_some() {}
+        }
+        while rx.next_output(now_us, &mut sink).is_some() {}
+    }
+    let c = rx.counters();
+    if c.rejected_other() != 0 {
+        return Err(format!("UART: the host's receiver rejected frames: {c:?}"));
+    }
+    if executed.len() != expected.len() {
+        return Err(format!(
+            "UART: {} setpoints decoded, the host computes {} (receiver counters {c:?})",
+            executed.len(),
+            expected.len()
+        ));
+    }
+    for (k, ((q, d, last), (eq, ed))) in executed.iter().zip(&expected).enumerate() {
+        if q != eq || d != ed {
+            return Err(format!(
+                "UART: setpoint {k}: decoded {q:?} µrad after {d} µs, the host computes {eq:?} after {ed} µs"
+            ));
+        }
+        if *last != (k + 1 == expected.len()) {
+            return Err(format!("UART: setpoint {k} has last = {last}"));
+        }
+    }
+    eprintln!(
+        "xtask: UART: {} bytes decode into the host's {} setpoints exactly ({} µs apart)",
+        uart.len(),
+        expected.len(),
+        period_us
+    );
+    Ok(())
 }

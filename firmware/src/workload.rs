@@ -1,0 +1,236 @@
+//! The firmware's job: plan exp1, time-parameterise the path, stream it.
+//!
+//! The control box's end of the link runs here too (the driver's `Receiver` over an
+//! in-memory `Duplex`), because the sender needs its replies (`HelloAck`, acks, flow
+//! control) and a box on the host would run on the host's wall clock while the firmware
+//! runs on QEMU's instruction-counted virtual clock. Every byte the sender writes also
+//! goes out of UART0, where the host decodes it. Link time is simulated: 1 ms per
+//! round of both ends, so the stream does not depend on how fast the CPU is.
+
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use urplan_core::collision::Scene;
+use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
+use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
+use urplan_core::scenes::EXP1;
+use urplan_core::space::JointSpace;
+use urplan_core::traj::{self, ClearanceModel, Trajectory};
+use urplan_driver::{
+    Duplex, DuplexEnd, JointSetpoint, Receiver, ReceiverConfig, Sender, SenderConfig, SenderState,
+    Transport,
+};
+
+use crate::measure::{InsnCounter, urplan_profile_begin, urplan_profile_end};
+use crate::uart::Uart0;
+
+/// The fixed seed of the plan (`urplan plan --scene exp1 --seed 1` on the host).
+pub const SEED: u64 = 1;
+/// Nodes per tree.
+pub const TREE_NODES: usize = 1024;
+/// Waypoints per path (raw and shortcut), and corners of the trajectory.
+pub const PATH_POINTS: usize = 64;
+/// Boxes the scene holds.
+pub const SCENE_BOXES: usize = 4;
+/// The planner's type; its state is [`PlannerT::BYTES`] bytes.
+pub type PlannerT = Planner<6, TREE_NODES, PATH_POINTS>;
+/// Bytes of buffer each way of the in-memory link to the box.
+const LINK_BYTES: usize = 512;
+/// Link rounds (1 ms each) allowed beyond the trajectory's duration.
+const LINK_SLACK_ROUNDS: u64 = 5_000;
+
+/// The planner's state, in `.bss` (it is too large for the stack).
+static mut PLANNER: PlannerT = PlannerT::new();
+
+/// What the run produced and what it cost.
+pub struct Report<'a> {
+    /// The planner's outcome.
+    pub outcome: Outcome,
+    /// The shortcut path (empty unless solved).
+    pub path: &'a [Joints],
+    /// Setpoints in the trajectory's stream (0 if it was not built).
+    pub setpoints: usize,
+    /// Frames the sender wrote.
+    pub frames_sent: u64,
+    /// Setpoints the box executed.
+    pub executed: u64,
+    /// The sender's final state.
+    pub sender: Option<SenderState>,
+    /// What went wrong, if anything.
+    pub error: Option<&'static str>,
+    /// Instructions of `Planner::solve` (plan and shortcut).
+    pub plan_insns: u64,
+    /// Instructions to compute the goal configurations (IK + clearance).
+    pub goal_insns: u64,
+    /// Instructions of `Trajectory::new`.
+    pub traj_insns: u64,
+    /// Instructions of streaming: setpoint generation, both link ends, UART.
+    pub stream_insns: u64,
+    /// Link rounds (simulated milliseconds) until the sender was done.
+    pub link_rounds: u64,
+}
+
+/// The scene as the trajectory's collision model.
+struct SceneModel<'s>(&'s Scene<SCENE_BOXES>);
+
+impl ClearanceModel for SceneModel<'_> {
+    fn clearance(&self, q: &Joints) -> f32 {
+        self.0.clearance(q).distance
+    }
+    fn sweep_radii(&self) -> [f32; 6] {
+        self.0.sweep_radii()
+    }
+}
+
+/// A transport that copies every byte written to UART0 as well.
+struct TeeUart<'u, T> {
+    inner: T,
+    uart: &'u mut Uart0,
+}
+
+impl<T: Transport> Transport for TeeUart<'_, T> {
+    type Error = T::Error;
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        let n = self.inner.write(buf)?;
+        self.uart.write_all(&buf[..n]);
+        Ok(n)
+    }
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        self.inner.read(buf)
+    }
+    fn advance(&mut self, now_us: u64) {
+        self.inner.advance(now_us)
+    }
+}
+
+/// The setpoint the sender streams for a trajectory point: its position, one control
+/// period after the previous one (the first: one period from the start, where the box is).
+pub fn joint_setpoint(p: &traj::Setpoint, period_us: u32) -> JointSetpoint {
+    JointSetpoint {
+        q: p.q,
+        duration_us: period_us,
+    }
+}
+
+/// Plans, parameterises and streams; see the module docs.
+pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
+    // SAFETY: `run` is called once, from `main`; this is the only reference to PLANNER.
+    let planner: &'static mut PlannerT = unsafe { &mut *&raw mut PLANNER };
+    let mut report = Report {
+        outcome: Outcome {
+            status: Status::IterationLimit,
+            stats: Default::default(),
+        },
+        path: &[],
+        setpoints: 0,
+        frames_sent: 0,
+        executed: 0,
+        sender: None,
+        error: None,
+        plan_insns: 0,
+        goal_insns: 0,
+        traj_insns: 0,
+        stream_insns: 0,
+        link_rounds: 0,
+    };
+    let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
+        Ok(s) => s,
+        Err(_) => {
+            report.error = Some("exp1 does not fit the scene");
+            return report;
+        }
+    };
+    let space = JointSpace::new(&scene);
+    let goal_pose = pose_from_parts(EXP1.goal_position, EXP1.goal_rotation);
+    let (goal_insns, goals) =
+        counter.count(|| space.goal_configurations(&goal_pose, &EXP1.start_q));
+    report.goal_insns = goal_insns;
+    let Ok(goals) = goals else {
+        report.error = Some("no valid goal configuration");
+        return report;
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);
+    let settings = Settings::default();
+    urplan_profile_begin();
+    let (plan_insns, outcome) = counter.count(|| {
+        planner.solve(
+            &space,
+            Algorithm::RrtConnect,
+            &EXP1.start_q,
+            &goals,
+            &settings,
+            &mut rng,
+        )
+    });
+    urplan_profile_end();
+    report.plan_insns = plan_insns;
+    report.outcome = outcome;
+    if outcome.status != Status::Solved {
+        report.error = Some("not solved");
+        return report;
+    }
+    let path: &'static [Joints] = planner.path();
+    report.path = path;
+
+    let model = SceneModel(&scene);
+    let tsettings = traj::Settings::default();
+    let (traj_insns, trajectory) =
+        counter.count(|| Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &model));
+    report.traj_insns = traj_insns;
+    let trajectory = match trajectory {
+        Ok(t) => t,
+        Err(_) => {
+            report.error = Some("trajectory");
+            return report;
+        }
+    };
+    report.setpoints = trajectory.setpoint_count();
+    let (stream_insns, ()) = counter.count(|| stream(&trajectory, uart, &mut report));
+    report.stream_insns = stream_insns;
+    report
+}
+
+/// Streams the trajectory with the driver's sender to a box on an in-memory link,
+/// copying the sender's bytes to UART0.
+fn stream(trajectory: &Trajectory<'_, PATH_POINTS>, uart: &mut Uart0, report: &mut Report<'_>) {
+    let rate_hz = (1.0 / trajectory.period() + 0.5) as u16;
+    let period_us = 1_000_000 / u32::from(rate_hz);
+    let mut scfg = SenderConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
+    scfg.base_seq = 0;
+    let mut rcfg = ReceiverConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
+    rcfg.initial_q = EXP1.start_q;
+    let (Ok(mut sender), Ok(mut receiver)) =
+        (Sender::<32>::new(&scfg, 1), Receiver::<32>::new(&rcfg))
+    else {
+        report.error = Some("link configuration");
+        return;
+    };
+    let link: Duplex<LINK_BYTES> = Duplex::new();
+    let (host_end, mut box_end): (DuplexEnd<'_, LINK_BYTES>, _) = link.ends();
+    let mut host = TeeUart {
+        inner: host_end,
+        uart,
+    };
+    let mut source = trajectory
+        .setpoints()
+        .map(|p| joint_setpoint(&p, period_us));
+    let max_rounds = (f64::from(trajectory.duration()) * 1000.0) as u64 + LINK_SLACK_ROUNDS;
+    let mut executed = 0u64;
+    let mut state = SenderState::Connecting;
+    for round in 0..max_rounds {
+        let now_us = round * 1000;
+        // The in-memory link's error type is uninhabited.
+        let Ok(s) = sender.poll(now_us, &mut host, &mut source);
+        state = s;
+        let Ok(()) = receiver.poll(now_us, &mut box_end, |_| executed += 1);
+        report.link_rounds = round + 1;
+        if !matches!(state, SenderState::Connecting | SenderState::Streaming) {
+            break;
+        }
+    }
+    report.sender = Some(state);
+    report.executed = executed;
+    report.frames_sent = sender.counters().frames;
+    if state != SenderState::Done {
+        report.error = Some("the stream did not complete");
+    }
+}
