@@ -46,18 +46,24 @@
 //! point of the arm moves more than `Σᵢ Rᵢ·|Δqᵢ| < c` metres for a joint step
 //! `Δq` (`Rᵢ` = [`ClearanceModel::sweep_radii`]), and a Bézier's joint
 //! velocity is bounded by twice its largest control-polygon leg, so the check
-//! steps along the curve by what the clearance allows and re-measures. Every
-//! check keeps a slack of `Σᵢ Rᵢ·aᵢ·h²/8` metres, the most a straight chord
-//! between two setpoints `h` seconds apart can stray from the curve, so the
-//! controller's linear interpolation between setpoints is covered too. A
-//! blend that fails is shrunk (its `λ` halved, up to
+//! steps along the curve by what the clearance allows and re-measures.
+//!
+//! The controller moves along the chord between two setpoints, not along the
+//! curve. On a straight piece the chord lies on the segment. Anywhere else it
+//! strays at most `aᵢ·h²/8` per joint from the curve (`|q̈ᵢ| ≤ aᵢ`), so each
+//! blend, and the straight stretch the arm covers within one period before
+//! and after it, is certified with a slack of `Σᵢ Rᵢ·aᵢ·h²/8` metres (7·10⁻⁵ m
+//! for the UR3 at 125 Hz). Interior stops are aligned to the setpoint grid (a
+//! dwell of less than one period), so that no chord cuts a stopped corner.
+//! A blend that fails is shrunk (its `λ` halved, up to
 //! [`Settings::max_shrinks`] times) and, as a last resort, replaced by a full
 //! stop at its waypoint, which follows the certified segments exactly.
 //!
 //! # Quantisation
 //!
 //! Setpoint `k` is at `t = k·h` (the period `h` as given, in `f64`,
-//! reported as `f32`); there are `⌈T/h⌉ + 1` of them for a duration `T`. The
+//! reported as `f32`); there are `⌈T/h⌉ + 1` of them for a duration `T`
+//! (which includes the dwells at interior stops, each `< h`). The
 //! last one is at `⌈T/h⌉·h ≥ T`, where the motion is already at rest, and it
 //! is the goal waypoint itself (bit for bit) with zero velocity; the first is
 //! the start waypoint itself. Because the motion is at rest at both ends and
@@ -134,7 +140,7 @@ pub struct Settings {
 
 impl Default for Settings {
     /// Full speed, CB3 period, 0.05 rad tolerance, segments checked, 6 shrinks,
-    /// 4096 evaluations per curve.
+    /// 16384 evaluations per curve.
     fn default() -> Self {
         Self {
             speed: 1.0,
@@ -142,7 +148,7 @@ impl Default for Settings {
             tolerance: 0.05,
             check_segments: true,
             max_shrinks: 6,
-            certify_budget: 4096,
+            certify_budget: 16384,
         }
     }
 }

@@ -29,6 +29,9 @@ pub(super) struct Corner {
     pub sigma: f32,
     /// Acceleration limit of that segment's scalar, 1/s² (0 for the last).
     pub alpha: f32,
+    /// At an interior stop: time at rest there, seconds (`< h`), so that the
+    /// arm is at rest on the waypoint at a setpoint's time.
+    pub dwell: f32,
 }
 
 const EMPTY: Corner = Corner {
@@ -37,6 +40,7 @@ const EMPTY: Corner = Corner {
     tau_hat: 0.0,
     sigma: 0.0,
     alpha: 0.0,
+    dwell: 0.0,
 };
 
 /// What building a trajectory found and spent.
@@ -59,9 +63,9 @@ pub struct TrajStats {
 /// A time-parameterised path: a table of at most `W` corners, borrowing the
 /// path it was built from. Setpoints come from [`setpoints`](Self::setpoints).
 ///
-/// Size: [`Self::BYTES`] = 20·`W` bytes of corner table
+/// Size: [`Self::BYTES`] = 24·`W` bytes of corner table
 /// ([`Self::TABLE_BYTES`]) plus 144 bytes on a 64-bit host, fewer on a 32-bit
-/// MCU (the path slice, durations, statistics and limits): 1424 bytes for
+/// MCU (the path slice, durations, statistics and limits): 1680 bytes for
 /// `W = 64` on x86-64.
 #[derive(Clone, Debug)]
 pub struct Trajectory<'p, const W: usize> {
@@ -105,7 +109,7 @@ fn limit_error(waypoint: usize, e: LimitError) -> TrajError {
 impl<'p, const W: usize> Trajectory<'p, W> {
     /// Size of a `Trajectory<W>`, bytes.
     pub const BYTES: usize = core::mem::size_of::<Self>();
-    /// Size of its corner table, bytes (20 per corner).
+    /// Size of its corner table, bytes (24 per corner).
     pub const TABLE_BYTES: usize = core::mem::size_of::<[Corner; W]>();
 
     /// Parameterises `path` (waypoints in radians) under `limits` (velocity and
@@ -236,7 +240,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
 
         let radii = model.sweep_radii().map(f64::from);
         let h = t.period;
-        let slack = SLACK_M
+        // Chords between setpoints stray at most a·h²/8 per joint from the
+        // curve; on straight pieces they stay on the line, so only blends
+        // (and the line within one period of them) need that slack.
+        let chord_slack = SLACK_M
             + (0..6)
                 .map(|j| radii[j] * amax[j] * h * h / 8.0)
                 .sum::<f64>();
@@ -261,7 +268,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                     model,
                     &line,
                     &radii,
-                    slack,
+                    SLACK_M,
                     settings.certify_budget,
                     &mut evals,
                 ) {
@@ -281,14 +288,12 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 if lambda == 0.0 || t.corners[i].tau_hat == 0.0 || lambda == certified[i] {
                     continue;
                 }
-                if certify(
-                    model,
-                    &t.blend(i),
-                    &radii,
-                    slack,
-                    settings.certify_budget,
-                    &mut evals,
-                ) {
+                let budget = settings.certify_budget;
+                let ok = certify(model, &t.blend(i), &radii, chord_slack, budget, &mut evals)
+                    && t.blend_approaches(i, h)
+                        .iter()
+                        .all(|line| certify(model, line, &radii, chord_slack, budget, &mut evals));
+                if ok {
                     certified[i] = lambda;
                 } else {
                     shrinks[i] = shrinks[i].saturating_add(1);
@@ -309,8 +314,15 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             }
         }
 
+        // Align every interior stop to the setpoint grid, so that no chord
+        // between two setpoints cuts across a corner.
         let mut duration = 0.0f64;
         for p in 0..t.piece_count() {
+            let k = p / super::stream::MAX_PARTS;
+            if p % super::stream::MAX_PARTS == 0 && k > 0 && t.corners[k].lambda == 0.0 {
+                let dwell = (libm::ceil(duration / h) * h - duration).max(0.0);
+                t.corners[k].dwell = dwell as f32;
+            }
             duration += t.piece(p).dur;
         }
         let steps = libm::ceil(duration / h);
@@ -418,6 +430,29 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             b,
             c: core::array::from_fn(|j| b[j] + vout[j] * tau),
         }
+    }
+
+    /// The straight stretches the arm covers within one period `h` before
+    /// blend `i` starts and after it ends (clipped to their segments).
+    pub(super) fn blend_approaches(&self, i: usize, h: f64) -> [Line; 2] {
+        let bz = self.blend(i);
+        let (d0, d1) = (self.delta(i - 1), self.delta(i));
+        let (s0, s1) = (
+            f64::from(self.corners[i - 1].sigma),
+            f64::from(self.corners[i].sigma),
+        );
+        let (p0, p1) = (self.q(i - 1), self.q(i));
+        // The segment's rate never exceeds σ, so one period covers at most σ·h of it.
+        let back = (s0 * h).min(1.0);
+        let fwd = (s1 * h).min(1.0);
+        let before: [f64; 6] = core::array::from_fn(|j| {
+            (bz.a[j] - back * d0[j]).clamp(p0[j].min(p1[j]), p0[j].max(p1[j]))
+        });
+        let p2 = self.q(i + 1);
+        let after: [f64; 6] = core::array::from_fn(|j| {
+            (bz.c[j] + fwd * d1[j]).clamp(p1[j].min(p2[j]), p1[j].max(p2[j]))
+        });
+        [Line { a: before, b: bz.a }, Line { a: bz.c, b: after }]
     }
 
     /// Corner `i`'s waypoint, velocity in, velocity out (rad/s) and half-duration `τ` (s).

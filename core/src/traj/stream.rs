@@ -5,7 +5,7 @@ use super::Setpoint;
 use super::profile::Trajectory;
 
 /// Pieces per segment: the blend at its first corner, accelerate, cruise, decelerate.
-const MAX_PARTS: usize = 4;
+pub(super) const MAX_PARTS: usize = 4;
 
 /// A stretch of constant joint acceleration: `q(τ) = q0 + v0·τ + a·τ²/2`,
 /// `0 ≤ τ ≤ dur`.
@@ -99,7 +99,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         let (k, part) = (p / MAX_PARTS, p % MAX_PARTS);
         if part == 0 {
             if k == 0 || self.corners[k].lambda == 0.0 {
-                return Piece::at_rest(self.q(k));
+                // A stop (or the start): at rest on the waypoint until the next setpoint time.
+                let mut rest = Piece::at_rest(self.q(k));
+                rest.dur = f64::from(self.corners[k].dwell);
+                return rest;
             }
             let (q, vin, vout, tau) = self.blend_parts(k);
             if tau <= 0.0 {
@@ -184,7 +187,10 @@ impl<const W: usize> Iterator for Setpoints<'_, '_, W> {
             });
         }
         let count = tr.piece_count();
-        while t > self.t0 + self.piece.dur && self.next_piece < count {
+        // 1 ns of grace: a stop's dwell is stored in f32 (±0.5 ns), and a
+        // setpoint meant to land on the rest there must not slip into the
+        // next piece by that much.
+        while t > self.t0 + self.piece.dur + 1e-9 && self.next_piece < count {
             self.t0 += self.piece.dur;
             self.piece = tr.piece(self.next_piece);
             self.next_piece += 1;

@@ -137,7 +137,18 @@ fn check<const W: usize>(
             ar = ar.max(((acc.abs() - tol_a).max(0.0) / f64::from(a[j])) as f32);
         }
     }
-    assert!(tr.duration() <= tr.stop_and_go_duration() * (1.0 + 1e-5) + 1e-6);
+    // Blending never loses to stopping (up to the grid-aligning dwells at stops).
+    let dwells = tr.stats().stops as f32 * h;
+    assert!(tr.duration() <= tr.stop_and_go_duration() * (1.0 + 1e-5) + dwells + 1e-6);
+    // The arm rests exactly on every stopped waypoint at some setpoint.
+    for (idx, lambda) in tr.corner_speeds() {
+        if lambda == 0.0 {
+            assert!(
+                sp.iter().any(|p| p.q == path[idx] && p.qd == [0.0; 6]),
+                "stop at waypoint {idx} on the grid"
+            );
+        }
+    }
     (vr, ar)
 }
 
@@ -250,7 +261,8 @@ fn zero_tolerance_stops_at_every_corner() {
     };
     let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
     assert_eq!(tr.stats().stops, 2);
-    assert!((tr.duration() - tr.stop_and_go_duration()).abs() < 1e-5);
+    let excess = tr.duration() - tr.stop_and_go_duration();
+    assert!((-1e-5..2.0 * s.period).contains(&excess), "{excess}");
     check(&tr, &path, &UR3.limits, &s, &model);
     let s = Settings {
         tolerance: 0.1,
@@ -461,9 +473,9 @@ fn speed_fraction_scales_time() {
 
 #[test]
 fn table_size_is_documented() {
-    assert_eq!(Trajectory::<64>::TABLE_BYTES, 20 * 64);
+    assert_eq!(Trajectory::<64>::TABLE_BYTES, 24 * 64);
     let bytes = Trajectory::<64>::BYTES;
-    assert!(bytes <= 20 * 64 + 144, "{bytes}");
+    assert!(bytes <= 24 * 64 + 144, "{bytes}");
 }
 
 #[test]
@@ -475,7 +487,11 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
         let path = random_path(&mut rng, 5, 1.0);
         let s = Settings {
             tolerance: 0.3,
-            period: if case % 2 == 0 { PERIOD_CB3 } else { PERIOD_E_SERIES },
+            period: if case % 2 == 0 {
+                PERIOD_CB3
+            } else {
+                PERIOD_E_SERIES
+            },
             ..Settings::default()
         };
         // One ball inside each corner, as large as keeps the polyline clear.
@@ -486,13 +502,19 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
                 continue;
             }
             let centre = certify::to_f32(&free_tr.blend(i).at(0.5));
-            let l1 = |q: &Joints| (0..6).map(|j| radii[j] * (q[j] - centre[j]).abs()).sum::<f32>();
+            let l1 = |q: &Joints| {
+                (0..6)
+                    .map(|j| radii[j] * (q[j] - centre[j]).abs())
+                    .sum::<f32>()
+            };
             let mut d = f32::INFINITY;
             for k in 0..free_tr.n - 1 {
                 let (a, b) = (free_tr.q(k), free_tr.q(k + 1));
                 for m in 0..=2000 {
                     let u = m as f64 / 2000.0;
-                    d = d.min(l1(&certify::to_f32(&core::array::from_fn(|j| a[j] + u * (b[j] - a[j])))));
+                    d = d.min(l1(&certify::to_f32(&core::array::from_fn(|j| {
+                        a[j] + u * (b[j] - a[j])
+                    }))));
                 }
             }
             // A corner that folds back on itself leaves no room inside.
