@@ -16,6 +16,11 @@ use crate::msg::{
 };
 use crate::transport::Transport;
 
+/// How long a loss (a rejected frame or a gap) keeps the box reporting fast, µs.
+const LOSS_MEMORY_US: u64 = 1_000_000;
+/// Status period while reporting fast, µs.
+const LOSSY_STATUS_US: u64 = 500;
+
 /// How the box is set up.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReceiverConfig {
@@ -249,6 +254,8 @@ pub struct Receiver<const N: usize = 32> {
     last_due_us: u64,
     next_tick_us: Option<u64>,
     next_status_us: u64,
+    last_status_us: u64,
+    last_loss_us: Option<u64>,
     status_due: bool,
     box_seq: u16,
     out: Deque<(u16, Msg), 8>,
@@ -311,6 +318,8 @@ impl<const N: usize> Receiver<N> {
             last_due_us: 0,
             next_tick_us: None,
             next_status_us: 0,
+            last_status_us: 0,
+            last_loss_us: None,
             status_due: false,
             box_seq: 0,
             out: Deque::new(),
@@ -409,6 +418,15 @@ impl<const N: usize> Receiver<N> {
             }
             self.next_tick_us = Some(tick);
         }
+        // After a loss, report more often (every LOSSY_STATUS_US, as the line allows):
+        // the host's flow control and retransmissions run on these reports.
+        if self
+            .last_loss_us
+            .is_some_and(|l| now_us < l + LOSS_MEMORY_US)
+            && now_us >= self.last_status_us + LOSSY_STATUS_US
+        {
+            self.status_due = true;
+        }
         self.transmit(now_us, t)
     }
 
@@ -419,7 +437,10 @@ impl<const N: usize> Receiver<N> {
             match self.decoder.push(b) {
                 Decoded::Pending => {}
                 Decoded::Empty => self.counters.empty += 1,
-                Decoded::Rejected(e) => self.counters.count(e),
+                Decoded::Rejected(e) => {
+                    self.counters.count(e);
+                    self.last_loss_us = Some(now_us);
+                }
                 Decoded::Frame(f) => {
                     self.counters.frames += 1;
                     self.handle(now_us, &f);
@@ -573,6 +594,7 @@ impl<const N: usize> Receiver<N> {
         }
         if d > 1 {
             self.counters.gaps += 1;
+            self.last_loss_us = Some(now);
             self.gap_nak(now);
             return;
         }
@@ -786,6 +808,7 @@ impl<const N: usize> Receiver<N> {
             m
         } else if self.status_due && self.session.is_some() {
             self.status_due = false;
+            self.last_status_us = now_us;
             self.next_status_us = now_us + u64::from(self.status_period_us);
             (
                 self.session.map_or(0, |s| s.epoch),

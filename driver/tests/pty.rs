@@ -1,0 +1,126 @@
+//! 10 000 setpoints through a real pseudo-terminal pair, with the fault
+//! injector dropping 5 % and corrupting 1 % of the bytes each way.
+//!
+//! Time is simulated (250 µs steps); each end reads exactly the bytes the
+//! other end has written so far, so a run is reproducible from its seeds.
+#![cfg(unix)]
+
+mod common;
+
+use std::cell::Cell;
+use std::io::{Read, Write};
+use std::rc::Rc;
+use std::time::Duration;
+
+use common::*;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::SeedableRng;
+use serialport::{SerialPort, TTYPort};
+use urplan_driver::msg::*;
+use urplan_driver::{FaultConfig, FaultInjector, Paced, Sender, SenderState, Transport};
+
+/// One end of the pty: counts what it writes, and reads only what the other end wrote.
+struct PtyEnd {
+    port: TTYPort,
+    written: Rc<Cell<u64>>,
+    peer_written: Rc<Cell<u64>>,
+    read: u64,
+}
+
+impl Transport for PtyEnd {
+    type Error = std::io::Error;
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        let n = self.port.write(buf)?;
+        self.written.set(self.written.get() + n as u64);
+        Ok(n)
+    }
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        let outstanding = self.peer_written.get() - self.read;
+        if outstanding == 0 {
+            return Ok(0);
+        }
+        let k = buf.len().min(outstanding as usize);
+        // Blocks (up to the port timeout) until the kernel hands the bytes over.
+        let n = self.port.read(&mut buf[..k])?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+fn pty_pair() -> (PtyEnd, PtyEnd) {
+    let (mut host, mut bx) = TTYPort::pair().expect("a pseudo-terminal pair");
+    host.set_timeout(Duration::from_secs(2)).unwrap();
+    bx.set_timeout(Duration::from_secs(2)).unwrap();
+    let (hw, bw) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
+    (
+        PtyEnd {
+            port: host,
+            written: hw.clone(),
+            peer_written: bw.clone(),
+            read: 0,
+        },
+        PtyEnd {
+            port: bx,
+            written: bw,
+            peer_written: hw,
+            read: 0,
+        },
+    )
+}
+
+#[test]
+fn ten_thousand_setpoints_through_a_lossy_pty() {
+    let (host, bx) = pty_pair();
+    let faults = FaultConfig {
+        drop: 0.05,
+        corrupt: 0.01,
+        ..Default::default()
+    };
+    let mut a = Paced::new(
+        FaultInjector::<_, _, 1024>::new(host, Xoshiro256PlusPlus::seed_from_u64(1), faults),
+        1_000_000,
+    );
+    let mut b = Paced::new(
+        FaultInjector::<_, _, 1024>::new(bx, Xoshiro256PlusPlus::seed_from_u64(2), faults),
+        1_000_000,
+    );
+    let rate = 125;
+    let mut s: Sender<32> = Sender::new(&host_cfg(rate), 77).unwrap();
+    let mut r = rx(rate);
+    let sent = motion(10_000, rate);
+    let mut now = 0;
+    let log = run(
+        &mut s,
+        &mut r,
+        &mut a,
+        &mut b,
+        &mut sent.iter().copied(),
+        &mut now,
+        250,
+        400_000_000,
+    );
+    // Nothing out of order, every executed setpoint exactly as sent.
+    let executed = check_exact(&log, &sent, &s);
+    let inj = (a.inner().stats(), b.inner().stats());
+    eprintln!(
+        "pty: {:?} after {} simulated s, {executed} executed; host {:?}; box {:?}; faults {:?}",
+        s.state(),
+        now as f64 * 1e-6,
+        s.counters(),
+        r.counters(),
+        inj
+    );
+    assert!(inj.0.dropped > 0 && inj.0.corrupted > 0 && inj.1.dropped > 0);
+    assert!(r.counters().crc > 0 && r.counters().rejected_other() > 0);
+    match s.state() {
+        SenderState::Done => {
+            assert_eq!(executed, 10_000);
+            assert_eq!(r.state(), BoxState::Ready);
+        }
+        // Otherwise a controlled stop with its reason.
+        other => {
+            assert_eq!(r.state(), BoxState::Faulted, "host ended {other:?}");
+            assert_ne!(r.fault(), FaultCode::None);
+        }
+    }
+}
