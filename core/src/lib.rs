@@ -22,6 +22,9 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+// `!(x >= 0.0)` is how this crate says "not a valid number, or NaN": the
+// negation is what makes NaN fail the test.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod collision;
 pub mod geometry;

@@ -1,1 +1,152 @@
 //! Fixed-capacity trees, RRT, RRT-Connect and path shortcutting.
+//!
+//! All planner state lives in one caller-owned [`Planner`] whose size is a
+//! compile-time constant ([`Planner::BYTES`]); nothing grows. Running out of
+//! tree or path capacity, or of iterations, is a normal [`Status`].
+//!
+//! ```
+//! use rand_core::SeedableRng;
+//! use urplan_core::plan::{Algorithm, Planner, Settings, Status};
+//! use urplan_core::space::PointSpace;
+//!
+//! // The thesis's 2-D demo: a point around a wall with one gap.
+//! let mut space = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.01);
+//! space.add_box([[0.45, 0.55], [0.0, 0.45]]).unwrap();
+//! space.add_box([[0.45, 0.55], [0.55, 1.0]]).unwrap();
+//! let mut planner: Planner<2, 512, 64> = Planner::new();
+//! let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+//! let settings = Settings { step: 0.05, ..Settings::default() };
+//! let out = planner.solve(&space, Algorithm::RrtConnect, &[0.1, 0.1], &[[0.9, 0.9]], &settings, &mut rng);
+//! assert_eq!(out.status, Status::Solved);
+//! assert_eq!(planner.path().first(), Some(&[0.1, 0.1]));
+//! assert_eq!(planner.path().last(), Some(&[0.9, 0.9]));
+//! ```
+
+mod planner;
+mod shortcut;
+mod tree;
+
+pub use planner::Planner;
+pub use shortcut::path_length;
+pub use tree::{NodeId, Tree};
+
+/// Which planner to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Algorithm {
+    /// RRT (LaValle 1998) with goal bias.
+    Rrt,
+    /// RRT-Connect (Kuffner & LaValle 2000): two trees, EXTEND / CONNECT,
+    /// swapped every iteration; the goal tree is rooted at every goal.
+    RrtConnect,
+}
+
+/// Planner settings. Lengths are in the space's units (radians for the
+/// joint space, metres for point spaces).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Longest extension of a tree towards a sample.
+    pub step: f32,
+    /// RRT only: probability of sampling a goal configuration instead of a
+    /// uniform sample.
+    pub goal_bias: f32,
+    /// RRT only: a new node within this distance of a goal tries to connect
+    /// to it by a straight motion.
+    pub goal_radius: f32,
+    /// Samples drawn before giving up ([`Status::IterationLimit`]).
+    pub max_iterations: u32,
+    /// Run the thesis's greedy shortcut pass on the solution.
+    pub greedy_shortcut: bool,
+    /// Randomized shortcut attempts after the greedy pass.
+    pub shortcut_attempts: u32,
+}
+
+impl Default for Settings {
+    /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, 20 000 samples,
+    /// greedy pass plus 25 random shortcuts.
+    fn default() -> Self {
+        Self {
+            step: 0.5,
+            goal_bias: 0.05,
+            goal_radius: 0.5,
+            max_iterations: 20_000,
+            greedy_shortcut: true,
+            shortcut_attempts: 25,
+        }
+    }
+}
+
+/// Which fixed capacity ran out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Capacity {
+    /// A tree is full (`N` nodes).
+    Tree,
+    /// The solution has more waypoints than the path holds (`P`).
+    Path,
+    /// More goal configurations than the goal tree holds.
+    Goals,
+}
+
+/// How a planning run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Status {
+    /// A path was found; [`Planner::path`] holds it.
+    Solved,
+    /// The start is in collision or outside the bounds; its clearance, metres.
+    InvalidStart {
+        /// Clearance of the start (negative, or `-∞` outside the bounds).
+        clearance: f32,
+    },
+    /// No goal configuration is valid (none given, or all in collision or
+    /// out of bounds); the best clearance among them.
+    InvalidGoal {
+        /// Best clearance among the goals (`-∞` if none was given).
+        clearance: f32,
+    },
+    /// `max_iterations` samples were drawn without a solution.
+    IterationLimit,
+    /// A fixed capacity ran out before a solution was found.
+    CapacityExhausted(Capacity),
+}
+
+impl Status {
+    /// Short name, as in the JSON reports: `Solved`, `InvalidStart`, ...
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Solved => "Solved",
+            Status::InvalidStart { .. } => "InvalidStart",
+            Status::InvalidGoal { .. } => "InvalidGoal",
+            Status::IterationLimit => "IterationLimit",
+            Status::CapacityExhausted(_) => "CapacityExhausted",
+        }
+    }
+}
+
+/// What a planning run did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Samples drawn (the thesis's iteration count).
+    pub iterations: u32,
+    /// Nodes in the start tree and the goal tree (RRT: the goal roots).
+    pub nodes: [u32; 2],
+    /// Configurations checked as candidate nodes or path points.
+    pub state_checks: u32,
+    /// Clearance evaluations of any kind, including motion certification.
+    pub clearance_evals: u32,
+    /// Length of the path as found, in the space's units (0 if unsolved).
+    pub path_length_raw: f32,
+    /// Length after shortcutting.
+    pub path_length: f32,
+}
+
+/// Status and statistics of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// How it ended.
+    pub status: Status,
+    /// What it did.
+    pub stats: Stats,
+}
+
+#[cfg(test)]
+mod tests;

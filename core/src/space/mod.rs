@@ -1,2 +1,248 @@
 //! Configuration spaces the planners search: the UR3's joint space and the
 //! thesis's 2-D/3-D point spaces.
+//!
+//! A [`Space`] supplies two primitive facts about a configuration: its
+//! clearance (metres to the nearest obstacle, minus the margin; negative in
+//! collision) and a bound on how far any point of the robot can move along a
+//! straight motion. Everything else, sampling, steering and above all the
+//! certified motion check, is built on those two here, once, for every space.
+
+mod joint;
+mod point;
+
+pub use joint::{GoalError, JointSpace};
+pub use point::{MAX_POINT_BOXES, PointSpace};
+
+use rand_core::Rng;
+
+/// Below this clearance (metres) a configuration met while certifying a
+/// motion counts as a collision: 0.1 mm. The certified walk advances by
+/// `(clearance − MOTION_EPS/2) / bound`, so every point of a certified
+/// motion keeps a clearance of at least `MOTION_EPS/2` (it stays out of the
+/// margin, strictly), and each step advances by at least
+/// `MOTION_EPS/(2·bound)`: a motion that grazes an obstacle is rejected after
+/// a bounded number of steps instead of creeping towards it forever. The
+/// floor never makes a colliding motion pass; it only makes the check
+/// conservative by 0.1 mm.
+pub const MOTION_EPS: f32 = 1e-4;
+
+/// Counts of the work a planner asked of its space.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Configurations checked as candidate tree nodes or path points.
+    pub state_checks: u32,
+    /// Clearance evaluations of any kind (states and motion steps).
+    pub clearance_evals: u32,
+}
+
+/// A D-dimensional configuration space with obstacles.
+pub trait Space<const D: usize> {
+    /// Sampling bounds `[lower, upper]` per coordinate.
+    fn bounds(&self) -> &[[f32; 2]; D];
+
+    /// Clearance of `q`, metres: the smallest distance from the robot to any
+    /// obstacle minus the safety margin. Negative (or `-∞`) when `q` is in
+    /// collision or outside the bounds.
+    fn clearance(&self, q: &[f32; D]) -> f32;
+
+    /// An upper bound, metres, on how far any point of the robot moves
+    /// along the straight motion from `a` to `b` (for the joint space:
+    /// `Σᵢ Rᵢ·|bᵢ − aᵢ|` with the sweep radii `Rᵢ`).
+    fn motion_bound(&self, a: &[f32; D], b: &[f32; D]) -> f32;
+
+    /// A configuration drawn uniformly within [`bounds`](Self::bounds).
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> [f32; D] {
+        let mut q = [0.0; D];
+        for (x, [lo, hi]) in q.iter_mut().zip(self.bounds().iter()) {
+            *x = lo + (hi - lo) * unit(rng);
+        }
+        q
+    }
+
+    /// Distance between configurations: Euclidean, in the space's units.
+    fn distance(&self, a: &[f32; D], b: &[f32; D]) -> f32 {
+        libm::sqrtf(distance_squared(a, b))
+    }
+
+    /// The point at most `step` from `from` on the way to `to`.
+    fn steer(&self, from: &[f32; D], to: &[f32; D], step: f32) -> [f32; D] {
+        let d = self.distance(from, to);
+        if d <= step {
+            return *to;
+        }
+        lerp(from, to, step / d)
+    }
+
+    /// Clearance of a candidate state, counted as a state check.
+    fn check_state(&self, q: &[f32; D], counters: &mut Counters) -> f32 {
+        counters.state_checks += 1;
+        counters.clearance_evals += 1;
+        self.clearance(q)
+    }
+
+    /// Certifies the straight motion from `a` (clearance `ca`) to `b`
+    /// (clearance `cb`), both already measured.
+    ///
+    /// No point of the motion is sampled blindly. With `L` =
+    /// [`motion_bound`](Self::motion_bound)`(a, b)` bounding how far any
+    /// point of the robot moves over the whole segment, a configuration at
+    /// parameter `t` with clearance `c` certifies every `t'` with
+    /// `|t' − t| ≤ (c − MOTION_EPS/2) / L`: no point of the robot can have
+    /// reached an obstacle there. The check bisects: an interval whose two
+    /// ends' certified stretches overlap is done; otherwise its midpoint is
+    /// measured and both halves are examined (depth first). A measured
+    /// clearance below [`MOTION_EPS`] is a collision (found early: the
+    /// first points measured are the midpoints). Every point of a valid
+    /// motion keeps a clearance of at least `MOTION_EPS/2`.
+    ///
+    /// The pending intervals live on a fixed stack of 64; each level halves
+    /// the interval and stops once it is shorter than `MOTION_EPS/L`, so the
+    /// stack cannot fill for `L` below 10⁸ m. If it ever did, the motion
+    /// would be reported invalid (never wrongly valid).
+    fn motion_valid(
+        &self,
+        a: &[f32; D],
+        ca: f32,
+        b: &[f32; D],
+        cb: f32,
+        counters: &mut Counters,
+    ) -> bool {
+        if !(ca >= MOTION_EPS && cb >= MOTION_EPS) {
+            return false;
+        }
+        let l = self.motion_bound(a, b);
+        if !l.is_finite() {
+            return false;
+        }
+        if l <= 0.0 {
+            return true;
+        }
+        let reach = |c: f32| (c - 0.5 * MOTION_EPS) / l;
+        // (t0, reach at t0, t1, reach at t1)
+        let mut stack: heapless::Vec<[f32; 4], 64> = heapless::Vec::new();
+        let _ = stack.push([0.0, reach(ca), 1.0, reach(cb)]);
+        while let Some([t0, r0, t1, r1]) = stack.pop() {
+            if r0 + r1 >= t1 - t0 {
+                continue;
+            }
+            let tm = 0.5 * (t0 + t1);
+            let c = self.clearance(&lerp(a, b, tm));
+            counters.clearance_evals += 1;
+            if !(c >= MOTION_EPS) {
+                return false;
+            }
+            let rm = reach(c);
+            if stack.push([tm, rm, t1, r1]).is_err() || stack.push([t0, r0, tm, rm]).is_err() {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// A uniform `f32` in `[0, 1)` from the generator's next 32 bits (24 of
+/// them), the same on every target.
+pub fn unit<R: Rng + ?Sized>(rng: &mut R) -> f32 {
+    (rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// Squared Euclidean distance.
+#[inline]
+pub fn distance_squared<const D: usize>(a: &[f32; D], b: &[f32; D]) -> f32 {
+    let mut s = 0.0;
+    for i in 0..D {
+        let d = a[i] - b[i];
+        s += d * d;
+    }
+    s
+}
+
+/// `a + t·(b − a)`.
+#[inline]
+pub fn lerp<const D: usize>(a: &[f32; D], b: &[f32; D], t: f32) -> [f32; D] {
+    let mut q = [0.0; D];
+    for i in 0..D {
+        q[i] = a[i] + t * (b[i] - a[i]);
+    }
+    q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 1-D space with a wall at [0.5, 0.5 + width] and unit Lipschitz bound.
+    struct Wall {
+        bounds: [[f32; 2]; 1],
+        lo: f32,
+        hi: f32,
+    }
+
+    impl Space<1> for Wall {
+        fn bounds(&self) -> &[[f32; 2]; 1] {
+            &self.bounds
+        }
+        fn clearance(&self, q: &[f32; 1]) -> f32 {
+            let x = q[0];
+            if x < self.lo {
+                self.lo - x
+            } else if x > self.hi {
+                x - self.hi
+            } else {
+                -(x - self.lo).min(self.hi - x)
+            }
+        }
+        fn motion_bound(&self, a: &[f32; 1], b: &[f32; 1]) -> f32 {
+            (b[0] - a[0]).abs()
+        }
+    }
+
+    #[test]
+    fn a_thin_wall_is_never_stepped_over() {
+        for width in [1e-3, 1e-4, 0.0] {
+            let w = Wall {
+                bounds: [[0.0, 1.0]],
+                lo: 0.5,
+                hi: 0.5 + width,
+            };
+            let mut c = Counters::default();
+            let (a, b) = ([0.0], [1.0]);
+            let ok = w.motion_valid(&a, w.clearance(&a), &b, w.clearance(&b), &mut c);
+            assert!(!ok, "crossed a wall {width} m thick");
+        }
+        let w = Wall {
+            bounds: [[0.0, 1.0]],
+            lo: 0.5,
+            hi: 0.501,
+        };
+        let mut c = Counters::default();
+        assert!(w.motion_valid(&[0.0], 0.5, &[0.4], 0.11, &mut c));
+        assert_eq!(
+            c.clearance_evals, 0,
+            "two clearances that cover the segment need no step"
+        );
+    }
+
+    #[test]
+    fn endpoints_below_eps_fail() {
+        let w = Wall {
+            bounds: [[0.0, 1.0]],
+            lo: 0.5,
+            hi: 0.6,
+        };
+        let mut c = Counters::default();
+        assert!(!w.motion_valid(&[0.0], 0.5, &[0.5], 0.0, &mut c));
+        assert!(!w.motion_valid(&[0.0], f32::NAN, &[0.1], 0.4, &mut c));
+    }
+
+    #[test]
+    fn steer_stops_at_the_step() {
+        let w = Wall {
+            bounds: [[0.0, 1.0]],
+            lo: 0.5,
+            hi: 0.6,
+        };
+        assert_eq!(w.steer(&[0.0], &[0.3], 0.1), [0.1]);
+        assert_eq!(w.steer(&[0.0], &[0.05], 0.1), [0.05]);
+    }
+}

@@ -1,0 +1,144 @@
+//! Path shortcutting: the thesis's greedy pass, then random shortcuts,
+//! every new motion certified like any tree edge.
+
+use super::Settings;
+use crate::space::{Counters, Space, lerp, unit};
+use heapless::Vec;
+use rand_core::Rng;
+
+/// Length of a polyline, in the space's units.
+pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
+    path.windows(2)
+        .map(|w| libm::sqrtf(crate::space::distance_squared(&w[0], &w[1])))
+        .sum()
+}
+
+/// Shortens `path` in place (`clearance[k]` is the clearance of `path[k]`).
+/// The result never gets longer, keeps both ends, and every new straight
+/// motion in it is certified by [`Space::motion_valid`].
+pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
+    space: &S,
+    path: &mut Vec<[f32; D], P>,
+    clearance: &mut Vec<f32, P>,
+    settings: &Settings,
+    rng: &mut R,
+    counters: &mut Counters,
+) {
+    if settings.greedy_shortcut {
+        greedy(space, path, clearance, counters);
+    }
+    for _ in 0..settings.shortcut_attempts {
+        if path.len() < 3 {
+            break;
+        }
+        random_shortcut(space, path, clearance, rng, counters);
+    }
+}
+
+/// The thesis's pass: from each kept waypoint, jump to the farthest later
+/// waypoint reachable by a valid straight motion, dropping those between.
+fn greedy<const D: usize, const P: usize, S: Space<D>>(
+    space: &S,
+    path: &mut Vec<[f32; D], P>,
+    clearance: &mut Vec<f32, P>,
+    counters: &mut Counters,
+) {
+    let n = path.len();
+    if n < 3 {
+        return;
+    }
+    // Compacts in place: `kept` waypoints are final, `i` is the last kept.
+    let mut kept = 1;
+    let mut i = 0;
+    while i < n - 1 {
+        let mut j = n - 1;
+        while j > i + 1
+            && !space.motion_valid(&path[i], clearance[i], &path[j], clearance[j], counters)
+        {
+            j -= 1;
+        }
+        path[kept] = path[j];
+        clearance[kept] = clearance[j];
+        kept += 1;
+        i = j;
+    }
+    path.truncate(kept);
+    clearance.truncate(kept);
+}
+
+/// One random shortcut: two random points on the path (by arc length) on
+/// different segments, joined straight when that motion is valid.
+fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
+    space: &S,
+    path: &mut Vec<[f32; D], P>,
+    clearance: &mut Vec<f32, P>,
+    rng: &mut R,
+    counters: &mut Counters,
+) {
+    let total = path_length(path);
+    if !(total > 0.0) {
+        return;
+    }
+    let (mut s1, mut s2) = (unit(rng) * total, unit(rng) * total);
+    if s1 > s2 {
+        core::mem::swap(&mut s1, &mut s2);
+    }
+    let (i, t1) = locate(path, s1);
+    let (j, t2) = locate(path, s2);
+    // Same segment: a straight line already. Adjacent segments add a waypoint.
+    if j <= i || (j == i + 1 && path.len() >= P) {
+        return;
+    }
+    let a = lerp(&path[i], &path[i + 1], t1);
+    let b = lerp(&path[j], &path[j + 1], t2);
+    let ca = space.check_state(&a, counters);
+    let cb = space.check_state(&b, counters);
+    if !space.motion_valid(&a, ca, &b, cb, counters) {
+        return;
+    }
+    // New path: path[..=i], a, b, path[j+1..]; a and b lie on certified
+    // segments, so their sub-segments are certified too.
+    let mut k = i + 1;
+    let tail = j + 1;
+    let removed = tail - k; // waypoints i+1 ..= j
+    if removed == 1 {
+        // One waypoint becomes two: shift the tail right by one.
+        let _ = path.push([0.0; D]);
+        let _ = clearance.push(0.0);
+        for m in (tail + 1..path.len()).rev() {
+            path[m] = path[m - 1];
+            clearance[m] = clearance[m - 1];
+        }
+        path[k] = a;
+        clearance[k] = ca;
+        path[k + 1] = b;
+        clearance[k + 1] = cb;
+        return;
+    }
+    path[k] = a;
+    clearance[k] = ca;
+    k += 1;
+    path[k] = b;
+    clearance[k] = cb;
+    k += 1;
+    for m in tail..path.len() {
+        path[k] = path[m];
+        clearance[k] = clearance[m];
+        k += 1;
+    }
+    path.truncate(k);
+    clearance.truncate(k);
+}
+
+/// The segment index and the fraction along it at arc length `s`.
+fn locate<const D: usize>(path: &[[f32; D]], s: f32) -> (usize, f32) {
+    let mut acc = 0.0;
+    for k in 0..path.len() - 1 {
+        let len = libm::sqrtf(crate::space::distance_squared(&path[k], &path[k + 1]));
+        if s <= acc + len && len > 0.0 {
+            return (k, ((s - acc) / len).clamp(0.0, 1.0));
+        }
+        acc += len;
+    }
+    (path.len() - 2, 1.0)
+}

@@ -1,0 +1,212 @@
+//! Planner tests on the thesis's scenes in joint space and on point spaces.
+
+use super::*;
+use crate::collision::Scene;
+use crate::kinematics::{Joints, forward, pose_from_parts};
+use crate::scenes::{ALL, SceneSpec};
+use crate::space::{JointSpace, PointSpace, Space, lerp};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+fn goal_pose(spec: &SceneSpec) -> crate::kinematics::Pose {
+    pose_from_parts(spec.goal_position, spec.goal_rotation)
+}
+
+/// An independent dense check of a straight joint motion: samples every
+/// 1e-3 rad of the largest joint change (not the planner's certified walk).
+fn dense_valid(scene: &Scene<8>, a: &Joints, b: &Joints) -> bool {
+    let span = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max);
+    let n = (span / 1e-3).ceil().max(1.0) as usize;
+    (0..=n).all(|k| scene.clearance(&lerp(a, b, k as f32 / n as f32)).distance >= 0.0)
+}
+
+fn solve_scene(
+    spec: &SceneSpec,
+    algorithm: Algorithm,
+    seed: u64,
+) -> (Outcome, std::vec::Vec<Joints>, Scene<8>) {
+    let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+    let space = JointSpace::new(&scene);
+    let goals = space
+        .goal_configurations(&goal_pose(spec), &spec.start_q)
+        .unwrap();
+    let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let out = planner.solve(
+        &space,
+        algorithm,
+        &spec.start_q,
+        &goals,
+        &Settings::default(),
+        &mut rng,
+    );
+    (out, planner.path().to_vec(), scene)
+}
+
+#[test]
+fn joint_space_plans_are_valid_in_every_scene() {
+    for spec in ALL {
+        for algorithm in [Algorithm::RrtConnect, Algorithm::Rrt] {
+            let mut solved = 0;
+            for seed in 0..6 {
+                let (out, path, scene) = solve_scene(spec, algorithm, seed);
+                if algorithm == Algorithm::RrtConnect {
+                    assert_eq!(
+                        out.status,
+                        Status::Solved,
+                        "{} seed {seed}: {out:?}",
+                        spec.name
+                    );
+                } else if out.status != Status::Solved {
+                    // RRT in six dimensions may fill its tree first; that must be said.
+                    assert_eq!(out.status, Status::CapacityExhausted(Capacity::Tree));
+                    continue;
+                }
+                solved += 1;
+                assert_eq!(path[0], spec.start_q);
+                assert!(out.stats.path_length <= out.stats.path_length_raw + 1e-4);
+                let end = forward(&crate::kinematics::UR3.dh, path.last().unwrap());
+                let goal = goal_pose(spec);
+                let base = [spec.robot_base[0], spec.robot_base[1], spec.robot_base[2]];
+                let p = end.translation.vector;
+                let dp = ((p.x + base[0] - goal.translation.vector.x).powi(2)
+                    + (p.y + base[1] - goal.translation.vector.y).powi(2)
+                    + (p.z + base[2] - goal.translation.vector.z).powi(2))
+                .sqrt();
+                assert!(dp < 1e-4, "{}: goal missed by {dp} m", spec.name);
+                for q in &path {
+                    assert!(scene.limits().contains(q));
+                }
+                for w in path.windows(2) {
+                    assert!(
+                        dense_valid(&scene, &w[0], &w[1]),
+                        "{} seed {seed}: segment collides",
+                        spec.name
+                    );
+                }
+            }
+            assert!(
+                solved >= 3,
+                "{} {algorithm:?}: only {solved}/6 solved",
+                spec.name
+            );
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_path() {
+    let a = solve_scene(&crate::scenes::EXP1, Algorithm::RrtConnect, 42);
+    let b = solve_scene(&crate::scenes::EXP1, Algorithm::RrtConnect, 42);
+    assert_eq!(a.1, b.1);
+    assert_eq!(a.0, b.0);
+}
+
+#[test]
+fn failures_are_statuses() {
+    let spec = &crate::scenes::EXP1;
+    let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+    let space = JointSpace::new(&scene);
+    let goals = space
+        .goal_configurations(&goal_pose(spec), &spec.start_q)
+        .unwrap();
+    let mut planner: std::boxed::Box<Planner<6, 4, 128>> = std::boxed::Box::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let s = Settings::default();
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &spec.start_q,
+        &goals,
+        &s,
+        &mut rng,
+    );
+    assert_eq!(out.status, Status::CapacityExhausted(Capacity::Tree));
+    let few = Settings {
+        max_iterations: 2,
+        ..s
+    };
+    let mut big: std::boxed::Box<Planner<6, 1024, 128>> = std::boxed::Box::default();
+    let out = big.solve(
+        &space,
+        Algorithm::Rrt,
+        &spec.start_q,
+        &goals,
+        &few,
+        &mut rng,
+    );
+    assert_eq!(out.status, Status::IterationLimit);
+    assert_eq!(out.stats.iterations, 2);
+    // exp1's IK solution 0: the elbow 6.8 mm inside slab_B's margin.
+    let inside = [
+        2.4933495, -0.8465562, 1.620442, -0.7738858, 0.92255324, -1.5707964,
+    ];
+    assert!(scene.clearance(&inside).distance < 0.0);
+    let out = big.solve(&space, Algorithm::RrtConnect, &inside, &goals, &s, &mut rng);
+    assert!(
+        matches!(out.status, Status::InvalidStart { clearance } if clearance < 0.0),
+        "{out:?}"
+    );
+    let out = big.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &spec.start_q,
+        &[inside],
+        &s,
+        &mut rng,
+    );
+    assert!(matches!(out.status, Status::InvalidGoal { .. }));
+    let out = big.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &spec.start_q,
+        &[],
+        &s,
+        &mut rng,
+    );
+    assert!(matches!(out.status, Status::InvalidGoal { .. }));
+    let nan = [f32::NAN; 6];
+    let out = big.solve(&space, Algorithm::RrtConnect, &nan, &goals, &s, &mut rng);
+    assert!(matches!(out.status, Status::InvalidStart { .. }));
+    assert!(big.path().is_empty());
+}
+
+#[test]
+fn point_spaces_plan_around_a_thin_plate() {
+    // A 1 mm plate across the whole box except a gap near the top.
+    let mut space = PointSpace::<3>::new([[0.0, 1.0]; 3], 0.0);
+    space
+        .add_box([[0.5, 0.501], [0.0, 1.0], [0.0, 0.8]])
+        .unwrap();
+    let mut planner: std::boxed::Box<Planner<3, 2048, 64>> = std::boxed::Box::default();
+    for seed in 0..10 {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let settings = Settings {
+            step: 0.1,
+            goal_radius: 0.1,
+            ..Settings::default()
+        };
+        for algorithm in [Algorithm::Rrt, Algorithm::RrtConnect] {
+            let out = planner.solve(
+                &space,
+                algorithm,
+                &[0.1, 0.5, 0.2],
+                &[[0.9, 0.5, 0.2]],
+                &settings,
+                &mut rng,
+            );
+            assert_eq!(out.status, Status::Solved);
+            for w in planner.path().windows(2) {
+                let n = 10_000;
+                for k in 0..=n {
+                    let p = lerp(&w[0], &w[1], k as f32 / n as f32);
+                    assert!(space.clearance(&p) >= 0.0, "{p:?} inside the plate");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,137 @@
+//! The UR3's joint space in a scene.
+
+use super::Space;
+use crate::collision::{Clearance, Scene};
+use crate::kinematics::{DOF, IkError, IkOptions, Joints, Pose, UR3, inverse};
+use core::fmt;
+use nalgebra::{Matrix3, Rotation3, Translation3, Vector3};
+
+/// The six joints of the UR3 within the scene's position limits; distance
+/// is Euclidean in radians, clearance is the scene's whole-arm clearance.
+#[derive(Clone, Copy, Debug)]
+pub struct JointSpace<'s, const B: usize> {
+    scene: &'s Scene<B>,
+    bounds: [[f32; 2]; DOF],
+    sweep: [f32; DOF],
+}
+
+/// Why no goal configuration could be planned to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum GoalError {
+    /// The goal pose has no IK solution.
+    Ik(IkError),
+    /// Every IK solution (or the given goal configuration) is in collision;
+    /// the clearance of the best one and where it is smallest.
+    InCollision(Clearance),
+    /// A given goal configuration breaks the joint limits.
+    OutOfLimits(crate::kinematics::LimitError),
+    /// No goal configuration was given.
+    Empty,
+}
+
+impl fmt::Display for GoalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GoalError::Ik(e) => write!(f, "goal pose: {e}"),
+            GoalError::InCollision(c) => write!(
+                f,
+                "every goal configuration collides (best clearance {:.4} m, capsule {} against {:?})",
+                c.distance, c.capsule, c.obstacle
+            ),
+            GoalError::OutOfLimits(e) => write!(f, "goal configuration: {e}"),
+            GoalError::Empty => write!(f, "no goal configuration given"),
+        }
+    }
+}
+
+impl core::error::Error for GoalError {}
+
+impl<'s, const B: usize> JointSpace<'s, B> {
+    /// The joint space of `scene`, bounded by the scene's joint limits.
+    pub fn new(scene: &'s Scene<B>) -> Self {
+        Self {
+            scene,
+            bounds: scene.limits().position,
+            sweep: scene.sweep_radii(),
+        }
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &'s Scene<B> {
+        self.scene
+    }
+
+    /// A flange pose given in the world, expressed in the robot base frame.
+    pub fn world_to_base(&self, world: &Pose) -> Pose {
+        let b = self.scene.base();
+        let r = Matrix3::from_columns(&[b.x.into(), b.y.into(), b.z.into()]);
+        let base = Pose::from_parts(
+            Translation3::from(Vector3::from(b.origin)),
+            Rotation3::from_matrix_unchecked(r),
+        );
+        base.inverse() * world
+    }
+
+    /// The collision-free IK solutions of a flange pose given in the world,
+    /// each as the 2π-equivalent nearest to `near` (normally the start).
+    pub fn goal_configurations(
+        &self,
+        world: &Pose,
+        near: &Joints,
+    ) -> Result<heapless::Vec<Joints, 8>, GoalError> {
+        let pose = self.world_to_base(world);
+        let opts = IkOptions {
+            near: Some(*near),
+            free_q6: near[5],
+        };
+        let sols = inverse(&UR3.dh, self.scene.limits(), &pose, &opts).map_err(GoalError::Ik)?;
+        let mut out = heapless::Vec::new();
+        let mut best: Option<Clearance> = None;
+        for q in sols.iter() {
+            let c = self.scene.clearance(q);
+            if c.distance >= 0.0 {
+                let _ = out.push(*q); // at most 8 IK solutions
+            } else if best.is_none_or(|b| c.distance > b.distance) {
+                best = Some(c);
+            }
+        }
+        match (out.is_empty(), best) {
+            (false, _) => Ok(out),
+            (true, Some(c)) => Err(GoalError::InCollision(c)),
+            (true, None) => Err(GoalError::Empty),
+        }
+    }
+
+    /// Checks given goal configurations: within limits and collision-free.
+    pub fn check_goal(&self, q: &Joints) -> Result<(), GoalError> {
+        self.scene
+            .limits()
+            .check(q)
+            .map_err(GoalError::OutOfLimits)?;
+        let c = self.scene.clearance(q);
+        if c.distance >= 0.0 {
+            Ok(())
+        } else {
+            Err(GoalError::InCollision(c))
+        }
+    }
+}
+
+impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
+    fn bounds(&self) -> &[[f32; 2]; DOF] {
+        &self.bounds
+    }
+
+    fn clearance(&self, q: &Joints) -> f32 {
+        self.scene.clearance(q).distance
+    }
+
+    fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {
+        let mut l = 0.0;
+        for i in 0..DOF {
+            l += self.sweep[i] * (b[i] - a[i]).abs();
+        }
+        l
+    }
+}
