@@ -4,7 +4,7 @@
 //! segment, i.e. a point. All lengths are metres in a common frame.
 
 use super::shapes::Aabb;
-use super::vec3::Vec3;
+use super::vec3::{Vec3, fmax, fmin};
 
 /// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
 /// segments, θ ≲ 1e-6 rad) two segments are treated as parallel and their
@@ -20,7 +20,7 @@ pub fn point_segment_distance_squared(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     let dd = d.norm_squared();
     let w = p - a;
     let t = if dd > 0.0 {
-        (w.dot(d) / dd).clamp(0.0, 1.0)
+        fmin(fmax(w.dot(d) / dd, 0.0), 1.0)
     } else {
         0.0
     };
@@ -51,10 +51,16 @@ pub fn segment_segment_distance_squared(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) 
             return (p1 + d1 * s - p2 - d2 * t).norm_squared();
         }
     }
-    point_segment_distance_squared(p1, p2, q2)
-        .min(point_segment_distance_squared(q1, p2, q2))
-        .min(point_segment_distance_squared(p2, p1, q1))
-        .min(point_segment_distance_squared(q2, p1, q1))
+    fmin(
+        fmin(
+            point_segment_distance_squared(p1, p2, q2),
+            point_segment_distance_squared(q1, p2, q2),
+        ),
+        fmin(
+            point_segment_distance_squared(p2, p1, q1),
+            point_segment_distance_squared(q2, p1, q1),
+        ),
+    )
 }
 
 /// Distance between segments `p1`–`q1` and `p2`–`q2` (see
@@ -67,9 +73,9 @@ pub fn segment_segment_distance(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
 /// Squared distance from point `p` to box `b` (0 inside).
 #[inline]
 pub fn point_aabb_distance_squared(p: Vec3, b: &Aabb) -> f32 {
-    let ex = (b.min.x - p.x).max(p.x - b.max.x).max(0.0);
-    let ey = (b.min.y - p.y).max(p.y - b.max.y).max(0.0);
-    let ez = (b.min.z - p.z).max(p.z - b.max.z).max(0.0);
+    let ex = fmax(fmax(b.min.x - p.x, p.x - b.max.x), 0.0);
+    let ey = fmax(fmax(b.min.y - p.y, p.y - b.max.y), 0.0);
+    let ez = fmax(fmax(b.min.z - p.z, p.z - b.max.z), 0.0);
     ex * ex + ey * ey + ez * ez
 }
 
@@ -78,63 +84,61 @@ pub fn point_aabb_distance_squared(p: Vec3, b: &Aabb) -> f32 {
 /// Along the segment `p(t) = a + t·(b − a)`, each axis is below, inside or
 /// above the box's slab, switching only where `p(t)` crosses a face plane (at
 /// most six parameters). Between consecutive switches the squared distance
-/// is an explicit quadratic in `t`, minimised in closed form and clamped to
-/// the piece; the smallest piece minimum is the exact answer.
+/// is an explicit quadratic in `t`. The squared distance is convex in `t`, so
+/// walking the pieces in order, the first piece whose quadratic's minimiser
+/// does not lie beyond the piece holds the minimum, at that minimiser
+/// clamped to the piece: exact, with no search.
 pub fn segment_aabb_distance_squared(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
-    let d = b - a;
+    let d = (b - a).to_array();
+    let a = a.to_array();
+    let (lo, hi) = (bx.min.to_array(), bx.max.to_array());
     let mut ts = [0.0f32; 8];
     let mut n = 1;
     for k in 0..3 {
-        let dk = d.get(k);
-        if dk != 0.0 {
-            for bound in [bx.min.get(k), bx.max.get(k)] {
-                let t = (bound - a.get(k)) / dk;
+        if d[k] != 0.0 {
+            let inv = 1.0 / d[k];
+            for t in [(lo[k] - a[k]) * inv, (hi[k] - a[k]) * inv] {
                 if t > 0.0 && t < 1.0 {
-                    ts[n] = t;
+                    // Insertion into the sorted prefix.
+                    let mut j = n;
+                    while j > 1 && ts[j - 1] > t {
+                        ts[j] = ts[j - 1];
+                        j -= 1;
+                    }
+                    ts[j] = t;
                     n += 1;
                 }
             }
         }
     }
     ts[n] = 1.0;
-    n += 1;
-    // Insertion sort of at most 8 values.
-    for i in 1..n {
-        let mut j = i;
-        while j > 0 && ts[j - 1] > ts[j] {
-            ts.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-    let mut best = f32::INFINITY;
-    for w in ts[..n].windows(2) {
+    let mut t = 1.0;
+    for w in ts[..=n].windows(2) {
         let (t0, t1) = (w[0], w[1]);
-        let pm = a + d * (0.5 * (t0 + t1));
+        let tm = 0.5 * (t0 + t1);
         // On this piece each axis outside its slab contributes (c_k + d_k t)².
         let (mut num, mut den) = (0.0f32, 0.0f32);
         for k in 0..3 {
-            let (pk, lo, hi) = (pm.get(k), bx.min.get(k), bx.max.get(k));
-            let c = if pk < lo {
-                a.get(k) - lo
-            } else if pk > hi {
-                a.get(k) - hi
+            let pk = a[k] + d[k] * tm;
+            let c = if pk < lo[k] {
+                a[k] - lo[k]
+            } else if pk > hi[k] {
+                a[k] - hi[k]
             } else {
                 continue;
             };
-            num += c * d.get(k);
-            den += d.get(k) * d.get(k);
+            num += c * d[k];
+            den += d[k] * d[k];
         }
-        let t = if den > 0.0 {
-            (-num / den).clamp(t0, t1)
-        } else {
-            t0
-        };
-        best = best.min(point_aabb_distance_squared(a + d * t, bx));
-        if best == 0.0 {
+        // Minimiser of this piece's quadratic (anywhere when it is flat: t0).
+        let tu = if den > 0.0 { -num / den } else { t0 };
+        if tu < t1 {
+            t = fmax(tu, t0);
             break;
         }
     }
-    best
+    let p = Vec3::new(a[0] + d[0] * t, a[1] + d[1] * t, a[2] + d[2] * t);
+    point_aabb_distance_squared(p, bx)
 }
 
 /// Distance from segment `a`–`b` to box `bx` (see [`segment_aabb_distance_squared`]).
@@ -146,20 +150,19 @@ pub fn segment_aabb_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
 /// inside the closed box, or `None` when the segment misses it.
 #[inline]
 fn clip(a: Vec3, d: Vec3, bx: &Aabb) -> Option<(f32, f32)> {
+    let (a, d) = (a.to_array(), d.to_array());
+    let (lo, hi) = (bx.min.to_array(), bx.max.to_array());
     let (mut t0, mut t1) = (0.0f32, 1.0f32);
     for k in 0..3 {
-        let (ak, dk, lo, hi) = (a.get(k), d.get(k), bx.min.get(k), bx.max.get(k));
-        if dk == 0.0 {
-            if ak < lo || ak > hi {
+        if d[k] == 0.0 {
+            if a[k] < lo[k] || a[k] > hi[k] {
                 return None;
             }
         } else {
-            let (mut ta, mut tb) = ((lo - ak) / dk, (hi - ak) / dk);
-            if ta > tb {
-                core::mem::swap(&mut ta, &mut tb);
-            }
-            t0 = t0.max(ta);
-            t1 = t1.min(tb);
+            let inv = 1.0 / d[k];
+            let (ta, tb) = ((lo[k] - a[k]) * inv, (hi[k] - a[k]) * inv);
+            t0 = fmax(t0, fmin(ta, tb));
+            t1 = fmin(t1, fmax(ta, tb));
             if t0 > t1 {
                 return None;
             }
@@ -179,35 +182,37 @@ pub fn segment_depth_in_aabb(a: Vec3, b: Vec3, bx: &Aabb) -> Option<f32> {
     let d = b - a;
     let (t0, t1) = clip(a, d, bx)?;
     // Face k: depth_k(t) = c[k] + m[k]·t.
+    let (a, d) = (a.to_array(), d.to_array());
+    let (lo, hi) = (bx.min.to_array(), bx.max.to_array());
     let mut c = [0.0f32; 6];
     let mut m = [0.0f32; 6];
     for k in 0..3 {
-        c[2 * k] = a.get(k) - bx.min.get(k);
-        m[2 * k] = d.get(k);
-        c[2 * k + 1] = bx.max.get(k) - a.get(k);
-        m[2 * k + 1] = -d.get(k);
+        c[2 * k] = a[k] - lo[k];
+        m[2 * k] = d[k];
+        c[2 * k + 1] = hi[k] - a[k];
+        m[2 * k + 1] = -d[k];
     }
     let f = |t: f32| {
         let mut v = f32::INFINITY;
         for j in 0..6 {
-            v = v.min(c[j] + m[j] * t);
+            v = fmin(v, c[j] + m[j] * t);
         }
         v
     };
-    let mut best = f(t0).max(f(t1));
+    let mut best = fmax(f(t0), f(t1));
     for i in 0..6 {
         for j in i + 1..6 {
             let dm = m[i] - m[j];
             if dm != 0.0 {
                 let t = (c[j] - c[i]) / dm;
                 if t > t0 && t < t1 {
-                    best = best.max(f(t));
+                    best = fmax(best, f(t));
                 }
             }
         }
     }
     // A segment that only grazes the box reaches depth 0, not a rounding-negative one.
-    Some(best.max(0.0))
+    Some(fmax(best, 0.0))
 }
 
 /// Signed distance from segment `a`–`b` to box `bx`, metres: the distance

@@ -18,4 +18,5 @@ pub use distance::{
     segment_segment_distance, segment_segment_distance_squared,
 };
 pub use shapes::{Aabb, Capsule};
+pub(crate) use vec3::fmin;
 pub use vec3::{Frame, Vec3};

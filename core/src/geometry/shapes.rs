@@ -3,7 +3,7 @@
 use super::distance::{
     point_aabb_distance_squared, segment_aabb_signed_distance, segment_segment_distance,
 };
-use super::vec3::Vec3;
+use super::vec3::{Vec3, fmin};
 
 /// An axis-aligned box `[min, max]`, metres, in the frame given by context
 /// (the world for scene obstacles). A box with `min == max` on an axis is flat.
@@ -60,10 +60,10 @@ impl Aabb {
 /// (negative when the point is outside on some axis).
 #[inline]
 pub(crate) fn depth(b: &Aabb, p: Vec3) -> f32 {
-    let dx = (p.x - b.min.x).min(b.max.x - p.x);
-    let dy = (p.y - b.min.y).min(b.max.y - p.y);
-    let dz = (p.z - b.min.z).min(b.max.z - p.z);
-    dx.min(dy).min(dz)
+    let dx = fmin(p.x - b.min.x, b.max.x - p.x);
+    let dy = fmin(p.y - b.min.y, b.max.y - p.y);
+    let dz = fmin(p.z - b.min.z, b.max.z - p.z);
+    fmin(fmin(dx, dy), dz)
 }
 
 /// A capsule: every point within `radius` of the segment `a`–`b`, metres.
@@ -100,7 +100,7 @@ impl Capsule {
     /// Signed distance to the floor plane z = 0 (the half-space z ≤ 0 is
     /// solid), metres: the lower endpoint's height minus the radius.
     pub fn signed_distance_to_floor(&self) -> f32 {
-        self.a.z.min(self.b.z) - self.radius
+        fmin(self.a.z, self.b.z) - self.radius
     }
 }
 

@@ -9,6 +9,19 @@
 
 use core::ops::{Add, AddAssign, Mul, Neg, Sub};
 
+/// `min` for finite inputs, compiled to one `minss` (no NaN handling,
+/// unlike `f32::min`; for NaN the result is `b`).
+#[inline(always)]
+pub(crate) fn fmin(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// `max` for finite inputs, compiled to one `maxss` (for NaN the result is `b`).
+#[inline(always)]
+pub(crate) fn fmax(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
 /// A point or direction in 3-D, metres (frame given by context).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vec3 {

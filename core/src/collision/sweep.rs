@@ -1,0 +1,222 @@
+//! Sweep radii: per joint, how far from its axis the capsules it moves can
+//! reach, in any configuration. The planner's certified edge check rests on it.
+
+use super::robot::{CapsuleSpec, Tool, spec_points};
+use crate::geometry::Vec3;
+use crate::kinematics::{DOF, DhParams};
+
+/// Upper bound on the distance from joint `i`'s axis to any point of the
+/// capsules joint `i` moves, for every configuration of every joint.
+///
+/// `R[i]` (0-based, joint `i + 1`, axis `z_i` of DH frame `i`) bounds the
+/// distance from that axis to every point of every capsule on DH frames
+/// `≥ i + 1` and of the tool (frame 6). Frame-0 capsules move with no joint.
+///
+/// # Use
+/// A point of the arm moves, for a joint step `Δq` along a straight
+/// joint-space segment, by at most `Σᵢ R[i]·|Δqᵢ|` (its velocity is
+/// `Σᵢ ωᵢ × (point − axisᵢ)`). The same sum bounds how much any capsule–box,
+/// capsule–floor or capsule–capsule distance can change, since for a
+/// self-collision pair only the joints between the two capsules' frames move
+/// one relative to the other, and each such joint moves the outer capsule
+/// by at most its `R[i]·|Δqᵢ|`. So a step is collision-free when
+/// `Σᵢ R[i]·|Δqᵢ|` is below the clearance at its start.
+///
+/// # How it is computed
+/// A capsule's distance from a line is at most its segment's distance plus
+/// its radius, and a segment's distance from a line is largest at an
+/// endpoint (convexity), so each endpoint is bounded and the radius added.
+/// For an endpoint `e` on frame `k`, walk the chain inwards: in frame `k − 1`
+/// the point is `Rot(z, θ_k)·B_k·e` with `B_k = Trans(z, d_k)·Trans(x, a_k)·Rot(x, α_k)`,
+/// so its cylindrical coordinates about `z_{k−1}` are exact: radius
+/// `ρ = |(B_k e)_xy|`, height `h = (B_k e)_z`, and any azimuth `φ` (θ_k free).
+/// Going one frame further in, `B_j` maps the circle `(ρ cos φ, ρ sin φ, h)`
+/// to a point at distance `|(a_j + ρ cos φ, cos α_j·ρ sin φ − sin α_j·h)|` from
+/// axis `z_{j−1}` and height `d_j + sin α_j·ρ sin φ + cos α_j·h`. Keeping, per
+/// level, the largest `ρ` and the interval of `h` (an over-approximation of
+/// the reachable `(ρ, h)` set, so every step is conservative), the maxima
+/// over `φ` are, exactly for the box:
+/// `|a_j| + ρ` when `sin α_j = 0`; `√((|a_j| + ρ)² + max h²)` when
+/// `cos α_j = 0` (the UR family has only these); and the triangle-inequality
+/// bound `√(a_j² + sin²α_j·max h²) + ρ` for any other twist. The only slack is
+/// the decoupling of `ρ` and `h` at the twisted (±90°) links.
+pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>) -> [f32; DOF] {
+    let mut r = [0.0f32; DOF];
+    let mut visit = |frame: usize, e: Vec3, radius: f32| {
+        if frame == 0 || frame > DOF {
+            return;
+        }
+        // Joint `frame` (index frame − 1): exact cylindrical coordinates.
+        let v = link_fixed(dh, frame - 1, e);
+        let mut rho = libm::sqrtf(v.x * v.x + v.y * v.y);
+        let (mut lo, mut hi) = (v.z, v.z);
+        r[frame - 1] = r[frame - 1].max(rho + radius);
+        for j in (0..frame - 1).rev() {
+            let (a, d) = (dh.a[j], dh.d[j]);
+            let (sa, ca) = (dh.sin_alpha[j], dh.cos_alpha[j]);
+            let hmax2 = (lo * lo).max(hi * hi);
+            let next_rho = if sa == 0.0 {
+                libm::fabsf(a) + rho
+            } else if ca == 0.0 {
+                let x = libm::fabsf(a) + rho;
+                libm::sqrtf(x * x + hmax2)
+            } else {
+                libm::sqrtf(a * a + sa * sa * hmax2) + rho
+            };
+            let (c0, c1) = (ca * lo, ca * hi);
+            let spread = libm::fabsf(sa) * rho;
+            lo = d + c0.min(c1) - spread;
+            hi = d + c0.max(c1) + spread;
+            rho = next_rho;
+            r[j] = r[j].max(rho + radius);
+        }
+    };
+    for c in capsules {
+        let (p, q) = spec_points(c);
+        visit(c.frame as usize, p, c.radius);
+        visit(c.frame as usize, q, c.radius);
+    }
+    if let Some(t) = tool {
+        let (p, q) = t.endpoints();
+        visit(DOF, Vec3::from_array(p), t.radius);
+        visit(DOF, Vec3::from_array(q), t.radius);
+    }
+    r
+}
+
+/// `B_i·e = Trans(z, d_i)·Trans(x, a_i)·Rot(x, α_i)·e`: a point of frame
+/// `i + 1` in frame `i` before the joint rotation.
+fn link_fixed(dh: &DhParams, i: usize, e: Vec3) -> Vec3 {
+    let (sa, ca) = (dh.sin_alpha[i], dh.cos_alpha[i]);
+    Vec3::new(
+        e.x + dh.a[i],
+        ca * e.y - sa * e.z,
+        sa * e.y + ca * e.z + dh.d[i],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::robot::{UR3_CAPSULES, world_frames};
+    use crate::geometry::Frame;
+    use crate::kinematics::{Joints, UR3, UR5};
+    use rand_core::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The largest distance from joint i's axis to a moved capsule point, at q.
+    fn measured(
+        dh: &DhParams,
+        caps: &[CapsuleSpec],
+        tool: Option<&Tool>,
+        q: &Joints,
+    ) -> [f32; DOF] {
+        let f = world_frames(dh, &Frame::IDENTITY, q);
+        let mut out = [0.0f32; DOF];
+        let mut pts: Vec<(usize, Vec3, f32)> = Vec::new();
+        for c in caps {
+            let (p, r) = spec_points(c);
+            let fr = f[c.frame as usize];
+            pts.push((c.frame as usize, fr.point(p), c.radius));
+            pts.push((c.frame as usize, fr.point(r), c.radius));
+        }
+        if let Some(t) = tool {
+            let (p, r) = t.endpoints();
+            pts.push((6, f[6].point(Vec3::from_array(p)), t.radius));
+            pts.push((6, f[6].point(Vec3::from_array(r)), t.radius));
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            let axis = f[i];
+            for &(frame, p, radius) in &pts {
+                if frame > i {
+                    let w = p - axis.origin;
+                    let along = w.dot(axis.z);
+                    let radial = (w - axis.z * along).norm();
+                    *o = o.max(radial + radius);
+                }
+            }
+        }
+        out
+    }
+
+    fn sampled_max(
+        dh: &DhParams,
+        caps: &[CapsuleSpec],
+        tool: Option<&Tool>,
+        n: usize,
+    ) -> [f32; DOF] {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut worst = [0.0f32; DOF];
+        for _ in 0..n {
+            let mut q = [0.0f32; DOF];
+            for qi in &mut q {
+                *qi = (rng.next_u32() as f32 / u32::MAX as f32) * 2.0 * core::f32::consts::PI
+                    - core::f32::consts::PI;
+            }
+            let m = measured(dh, caps, tool, &q);
+            for i in 0..DOF {
+                worst[i] = worst[i].max(m[i]);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn bound_holds_and_is_tight_on_sampled_configurations() {
+        let tool = Tool {
+            length: 0.15,
+            radius: 0.03,
+        };
+        for tool in [None, Some(&tool)] {
+            let bound = sweep_radii(&UR3.dh, &UR3_CAPSULES, tool);
+            let seen = sampled_max(&UR3.dh, &UR3_CAPSULES, tool, 20_000);
+            std::println!("tool {tool:?}\n bound   {bound:?}\n sampled {seen:?}");
+            for i in 0..DOF {
+                assert!(
+                    seen[i] <= bound[i] + 1e-5,
+                    "joint {}: sampled {} > bound {}",
+                    i + 1,
+                    seen[i],
+                    bound[i]
+                );
+                // Tight: within 10% of what 20 000 random configurations reach.
+                assert!(
+                    bound[i] <= seen[i] * 1.10,
+                    "joint {}: bound {} loose vs sampled {}",
+                    i + 1,
+                    bound[i],
+                    seen[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bound_holds_for_another_model() {
+        // The same capsules on a UR5 chain: the bound depends on the DH data, not on UR3 constants.
+        let bound = sweep_radii(&UR5.dh, &UR3_CAPSULES, None);
+        let seen = sampled_max(&UR5.dh, &UR3_CAPSULES, None, 5_000);
+        for i in 0..DOF {
+            assert!(
+                seen[i] <= bound[i] + 1e-5,
+                "joint {}: sampled {} > bound {}",
+                i + 1,
+                seen[i],
+                bound[i]
+            );
+        }
+    }
+
+    #[test]
+    fn wrist3_and_tool_on_the_last_axis() {
+        // Joint 6 only turns capsules lying on its own axis: R6 is their radius.
+        let tool = Tool {
+            length: 0.1,
+            radius: 0.05,
+        };
+        let r = sweep_radii(&UR3.dh, &UR3_CAPSULES, Some(&tool));
+        assert!((r[5] - 0.05).abs() < 1e-7);
+        let r = sweep_radii(&UR3.dh, &UR3_CAPSULES, None);
+        assert!((r[5] - 0.038).abs() < 1e-7);
+    }
+}
