@@ -100,6 +100,15 @@ pub trait ClearanceModel {
     fn sweep_radii(&self) -> [f32; 6];
 }
 
+impl<const B: usize> ClearanceModel for crate::collision::Scene<B> {
+    fn clearance(&self, q: &Joints) -> f32 {
+        crate::collision::Scene::clearance(self, q).distance
+    }
+    fn sweep_radii(&self) -> [f32; 6] {
+        crate::collision::Scene::sweep_radii(self)
+    }
+}
+
 /// One joint setpoint of the stream.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Setpoint {

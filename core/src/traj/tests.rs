@@ -532,3 +532,32 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
     assert_eq!(cases, 60);
     assert!(shrinks > 20, "{shrinks} shrinks, {stops} stops");
 }
+
+/// exp3's start to its goal through a waypoint off the straight line, in the real scene.
+#[test]
+fn exp3_hand_made_path_in_the_real_scene() {
+    use crate::collision::Scene;
+    use crate::scenes::EXP3;
+    let scene: Scene<8> = Scene::from_spec(&EXP3).unwrap();
+    let (a, b) = (EXP3.start_q, EXP3.goal_q_candidates[0]);
+    let mid: Joints =
+        core::array::from_fn(|j| 0.5 * (a[j] + b[j]) + [0.05, 0.1, -0.1, 0.0, 0.0, 0.3][j]);
+    let path = [a, mid, b];
+    for rate in [PERIOD_CB3, PERIOD_E_SERIES] {
+        let s = Settings {
+            period: rate,
+            ..Settings::default()
+        };
+        let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &scene).unwrap();
+        let (v, a) = check(&tr, &path, &UR3.limits, &s, &scene);
+        std::println!(
+            "exp3 hand-made, h = {rate}: {} s blended, {} s stop-and-go, {} setpoints, ratios v {v} a {a}, {:?}",
+            tr.duration(),
+            tr.stop_and_go_duration(),
+            tr.setpoint_count(),
+            tr.stats()
+        );
+        assert_eq!(tr.stats().blends, 1);
+        assert!(tr.duration() < tr.stop_and_go_duration());
+    }
+}
