@@ -1,0 +1,193 @@
+//! Trajectories of real planned paths in the thesis's three scenes: every
+//! guarantee of `urplan_core::traj` re-checked from the setpoints alone, with
+//! a dense collision check of the chords between setpoints that does not use
+//! the trajectory's certified walk.
+
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use urplan_core::collision::Scene;
+use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
+use urplan_core::plan::{Algorithm, Planner, Settings, Status};
+use urplan_core::scenes::ALL;
+use urplan_core::space::JointSpace;
+use urplan_core::traj::{
+    PERIOD_CB3, PERIOD_E_SERIES, Setpoint, Settings as TrajSettings, Trajectory,
+};
+
+type P = Planner<6, 4096, 128>;
+
+/// The distance from `x` to the next `f32` above it.
+fn ulp(x: f32) -> f64 {
+    let a = x.abs();
+    f64::from(a.next_up() - a)
+}
+
+/// Checks every guarantee on the stream of `tr`; returns the largest
+/// finite-difference velocity and acceleration ratios to the (scaled) limits,
+/// the acceleration one net of `f32` rounding.
+fn check(
+    tr: &Trajectory<'_, 128>,
+    path: &[Joints],
+    s: &TrajSettings,
+    scene: &Scene<8>,
+    what: &str,
+) -> (f64, f64) {
+    let h = f64::from(s.period);
+    let sp: Vec<Setpoint> = tr.setpoints().collect();
+    let v: [f64; 6] = core::array::from_fn(|j| f64::from(UR3.limits.velocity[j] * s.speed));
+    let a: [f64; 6] =
+        core::array::from_fn(|j| f64::from(UR3.limits.acceleration[j] * s.speed * s.speed));
+    assert_eq!(sp.len(), tr.setpoint_count(), "{what}");
+    assert_eq!(sp[0].q, path[0], "{what}: first setpoint is the start");
+    assert_eq!(
+        sp.last().unwrap().q,
+        *path.last().unwrap(),
+        "{what}: last setpoint is the goal"
+    );
+    assert_eq!(sp[0].qd, [0.0; 6], "{what}");
+    assert_eq!(sp.last().unwrap().qd, [0.0; 6], "{what}");
+    let (mut vr, mut ar) = (0.0f64, 0.0f64);
+    for (k, p) in sp.iter().enumerate() {
+        assert_eq!(p.t, (k as f64 * h) as f32, "{what}: setpoint {k} at k·h");
+        assert!(
+            UR3.limits.contains(&p.q),
+            "{what}: setpoint {k} outside the position limits"
+        );
+        assert!(
+            scene.clearance(&p.q).distance > 0.0,
+            "{what}: setpoint {k} in collision"
+        );
+    }
+    for k in 0..sp.len() - 1 {
+        let (p0, p1) = (&sp[k], &sp[k + 1]);
+        for j in 0..6 {
+            let fd = (f64::from(p1.q[j]) - f64::from(p0.q[j])) / h;
+            let tol = ulp(p0.q[j].abs().max(p1.q[j].abs())) / h;
+            assert!(
+                fd.abs() <= v[j] + tol,
+                "{what}: fd velocity {k} joint {j}: {fd}"
+            );
+            vr = vr.max(fd.abs() / v[j]);
+            let jump = f64::from(p1.qd[j] - p0.qd[j]).abs();
+            assert!(
+                jump <= a[j] * h * (1.0 + 1e-5) + 1e-6,
+                "{what}: velocity jump {k} joint {j}: {jump}"
+            );
+        }
+        // Dense: at most 1e-3 rad of the largest joint change between checks.
+        let span = (0..6)
+            .map(|j| (p1.q[j] - p0.q[j]).abs())
+            .fold(0.0, f32::max);
+        let n = (span / 1e-3).ceil().max(1.0) as usize;
+        for m in 1..n {
+            let u = m as f32 / n as f32;
+            let q: Joints = core::array::from_fn(|j| p0.q[j] + u * (p1.q[j] - p0.q[j]));
+            assert!(
+                scene.clearance(&q).distance > 0.0,
+                "{what}: chord {k} in collision at {u}"
+            );
+        }
+    }
+    for k in 1..sp.len() - 1 {
+        for j in 0..6 {
+            let (q0, q1, q2) = (sp[k - 1].q[j], sp[k].q[j], sp[k + 1].q[j]);
+            let acc = (f64::from(q2) - 2.0 * f64::from(q1) + f64::from(q0)) / (h * h);
+            let tol = 2.0 * ulp(q0.abs().max(q1.abs()).max(q2.abs())) / (h * h);
+            assert!(
+                acc.abs() <= a[j] + tol,
+                "{what}: fd acceleration {k} joint {j}: {acc}"
+            );
+            ar = ar.max((acc.abs() - tol).max(0.0) / a[j]);
+        }
+    }
+    (vr, ar)
+}
+
+#[test]
+fn planned_paths_in_every_scene_meet_every_guarantee() {
+    let mut planner: Box<P> = Box::default();
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let goals = space
+            .goal_configurations(
+                &pose_from_parts(spec.goal_position, spec.goal_rotation),
+                &spec.start_q,
+            )
+            .unwrap();
+        let (mut blended, mut stop_go, mut runs, mut stops, mut shrinks) =
+            (0.0f64, 0.0f64, 0, 0, 0);
+        let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
+        for seed in 0..8u64 {
+            let algorithm = if seed % 2 == 0 {
+                Algorithm::RrtConnect
+            } else {
+                Algorithm::Rrt
+            };
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let out = planner.solve(
+                &space,
+                algorithm,
+                &spec.start_q,
+                &goals,
+                &Settings::default(),
+                &mut rng,
+            );
+            if out.status != Status::Solved {
+                assert_eq!(
+                    algorithm,
+                    Algorithm::Rrt,
+                    "{} seed {seed}: RRT-Connect failed",
+                    spec.name
+                );
+                continue;
+            }
+            // The shortcut path and the raw one (more, sharper corners).
+            for (kind, path) in [
+                ("shortcut", planner.path().to_vec()),
+                ("raw", planner.raw_path().to_vec()),
+            ] {
+                for (period, speed) in
+                    [(PERIOD_CB3, 1.0), (PERIOD_E_SERIES, 1.0), (PERIOD_CB3, 0.4)]
+                {
+                    let s = TrajSettings {
+                        period,
+                        speed,
+                        ..TrajSettings::default()
+                    };
+                    let what = format!("{} seed {seed} {kind} h={period} s={speed}", spec.name);
+                    let tr = Trajectory::<128>::new(&path, &UR3.limits, &s, &scene)
+                        .unwrap_or_else(|e| panic!("{what}: {e}"));
+                    let (v, a) = check(&tr, &path, &s, &scene, &what);
+                    worst_v = worst_v.max(v);
+                    worst_a = worst_a.max(a);
+                    let dwell = tr.stats().stops as f32 * period;
+                    assert!(
+                        tr.duration() <= tr.stop_and_go_duration() + dwell + 1e-5,
+                        "{what}"
+                    );
+                    if kind == "shortcut" && period == PERIOD_CB3 && speed == 1.0 {
+                        blended += f64::from(tr.duration());
+                        stop_go += f64::from(tr.stop_and_go_duration());
+                        runs += 1;
+                        stops += tr.stats().stops;
+                        shrinks += tr.stats().shrinks;
+                    }
+                }
+            }
+        }
+        assert!(runs >= 4, "{}: only {runs} plans", spec.name);
+        assert!(
+            worst_a > 0.9,
+            "{}: the acceleration limit is never used ({worst_a})",
+            spec.name
+        );
+        println!(
+            "{}: {runs} shortcut paths at 125 Hz, full speed: mean {:.3} s blended vs {:.3} s stop-and-go; \
+             {stops} stops, {shrinks} blend shrinks; worst fd ratios v {worst_v:.4} a {worst_a:.4}",
+            spec.name,
+            blended / runs as f64,
+            stop_go / runs as f64
+        );
+    }
+}
