@@ -5,6 +5,8 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 use crate::kin_cmd;
+use crate::{bench, clearance_cmd, model_cmd, plan_cmd};
+use crate::{frame_cmd, link_cmd};
 
 /// urplan: whole-arm motion planning for the UR3.
 #[derive(Parser, Debug)]
@@ -20,8 +22,20 @@ pub struct Cli {
 pub enum Command {
     /// Forward kinematics: the flange pose of a joint configuration.
     Fk(kin_cmd::FkArgs),
+    /// Plan a motion on a scene (joint space or the thesis's point spaces).
+    Plan(plan_cmd::PlanArgs),
+    /// Benchmarks: the thesis's planning protocol, or kinematics timings.
+    Bench(bench::BenchArgs),
     /// Inverse kinematics: every joint configuration reaching a flange pose.
     Ik(kin_cmd::IkArgs),
+    /// The robot model as compiled in: capsules, ignored pairs, joint limits, sweep radii.
+    Model(model_cmd::ModelArgs),
+    /// Clearance of a joint configuration in a scene (signed distance minus the margin).
+    Clearance(clearance_cmd::ClearanceArgs),
+    /// Stream a synthetic motion to the simulated control box over a pty pair.
+    LinkTest(link_cmd::LinkTestArgs),
+    /// Decode or encode one link frame.
+    Frame(frame_cmd::FrameArgs),
 }
 
 /// Runs the command line; errors are one line on stderr and a nonzero exit.
@@ -29,7 +43,13 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Fk(a) => kin_cmd::fk(a),
+        Command::Plan(a) => plan_cmd::plan(a),
+        Command::Bench(a) => bench::bench(a),
         Command::Ik(a) => kin_cmd::ik(a),
+        Command::Model(a) => model_cmd::model(a),
+        Command::Clearance(a) => clearance_cmd::clearance(a),
+        Command::LinkTest(a) => link_cmd::link_test(a),
+        Command::Frame(a) => frame_cmd::frame(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,290 @@
+//! `urplan bench`: the thesis's protocol (many seeded plans, statistics
+//! beside the thesis's published figures) and kinematics timings.
+
+use clap::{Args, ValueEnum};
+use serde_json::{Value, json};
+use std::hint::black_box;
+use std::io::IsTerminal;
+use std::time::Instant;
+use urplan_core::kinematics::{IkOptions, UR3, forward, inverse};
+use urplan_core::plan::Status;
+
+use crate::output::{CliResult, err, num, print_json};
+use crate::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg};
+use crate::scene_file::load;
+
+/// What to benchmark.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchWhat {
+    /// Many seeded planning runs on a scene (the thesis's protocol).
+    Plan,
+    /// Time per FK, IK and clearance call.
+    Kinematics,
+}
+
+/// Arguments of `urplan bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// What to benchmark.
+    #[arg(value_enum, default_value = "plan")]
+    pub what: BenchWhat,
+    /// The problem (for `plan`).
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Number of runs, seeds 0 .. runs-1 (the thesis ran about 150).
+    #[arg(long, default_value_t = 150)]
+    pub runs: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The thesis's published row (Table of chapter 4) for a scene and planner:
+/// mean, median, max, min iterations; mean, median, max, min time (s).
+fn thesis_row(scene: &str, algo: AlgoArg) -> Option<([f64; 4], [f64; 4])> {
+    Some(match (scene, algo) {
+        ("exp1", AlgoArg::Rrt) => (
+            [755.95, 340.0, 4740.0, 100.0],
+            [0.4353, 0.1282, 4.5450, 0.0604],
+        ),
+        ("exp1", AlgoArg::Connect) => ([38.538, 32.0, 63.0, 26.0], [0.0418, 0.02152, 0.5, 0.0121]),
+        ("exp2", AlgoArg::Rrt) => (
+            [307.0, 180.0, 3570.0, 60.0],
+            [0.1353, 0.0882, 4.4199, 0.0304],
+        ),
+        ("exp2", AlgoArg::Connect) => (
+            [34.811, 32.0, 90.0, 16.0],
+            [0.02611, 0.01953, 0.05497, 0.0098],
+        ),
+        ("exp3", AlgoArg::Rrt) => (
+            [74.4711, 70.0, 250.0, 40.0],
+            [0.02103, 0.01093, 0.05899, 0.00571],
+        ),
+        ("exp3", AlgoArg::Connect) => ([7.0671, 5.0, 90.0, 4.0], [0.0019, 0.0011, 0.0506, 0.0009]),
+        _ => return None,
+    })
+}
+
+/// Mean, median, max, min, p95 of a sample (NaN when empty).
+fn summary(xs: &[f64]) -> (f64, f64, f64, f64, f64) {
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    let p95 = v[((0.95 * n as f64).ceil() as usize).clamp(1, n) - 1];
+    (
+        v.iter().sum::<f64>() / n as f64,
+        median,
+        v[n - 1],
+        v[0],
+        p95,
+    )
+}
+
+/// Runs `urplan bench`.
+pub fn bench(a: BenchArgs) -> CliResult {
+    match a.what {
+        BenchWhat::Plan => bench_plan(a),
+        BenchWhat::Kinematics => bench_kinematics(a.json),
+    }
+}
+
+fn bench_plan(a: BenchArgs) -> CliResult {
+    if a.runs == 0 {
+        return Err(err("--runs must be at least 1"));
+    }
+    let problem = Problem::new(&a.problem)?;
+    let mut planners = Planners::new();
+    let bar = if !a.json && std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(a.runs);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
+    let mut failures: Vec<(u64, String)> = vec![];
+    let mut bytes = 0;
+    for seed in 0..a.runs {
+        let r = problem.run(seed, &mut planners);
+        bytes = r.planner_bytes;
+        if r.outcome.status == Status::Solved {
+            iters.push(r.outcome.stats.iterations as f64);
+            times.push(r.planning_time_s);
+            raw_len.push(r.outcome.stats.path_length_raw as f64);
+            short_len.push(r.outcome.stats.path_length as f64);
+        } else {
+            failures.push((seed, r.outcome.status.name().to_string()));
+        }
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let solved = iters.len();
+    let it = summary(&iters);
+    let t = summary(&times);
+    let rl = summary(&raw_len);
+    let sl = summary(&short_len);
+    let thesis = thesis_row(&problem.loaded.name, a.problem.algo);
+    if a.json {
+        let thesis_json = match thesis {
+            Some((ti, tt)) => json!({
+                "iterations": {"mean": ti[0], "median": ti[1], "max": ti[2], "min": ti[3]},
+                "time_s": {"mean": tt[0], "median": tt[1], "max": tt[2], "min": tt[3]},
+                "space": "point3d (end-effector point, Python)",
+            }),
+            None => Value::Null,
+        };
+        print_json(&json!({
+            "scene": problem.loaded.name,
+            "algo": a.problem.algo.name(),
+            "space": a.problem.space.name(),
+            "runs": a.runs,
+            "solved": solved,
+            "success_rate": solved as f64 / a.runs as f64,
+            "iterations": {"mean": it.0, "median": it.1, "max": it.2, "min": it.3},
+            "time_s": {"mean": t.0, "median": t.1, "p95": t.4, "max": t.2, "min": t.3},
+            "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
+            "planner_bytes": bytes,
+            "failures": failures.iter().map(|(s, w)| json!({"seed": s, "status": w})).collect::<Vec<_>>(),
+            "thesis": thesis_json,
+        }));
+    } else {
+        let unit = if a.problem.space == SpaceArg::Joint {
+            "rad"
+        } else {
+            "m"
+        };
+        println!(
+            "scene {}  algo {}  space {}  runs {}  solved {} ({:.1} %)  planner {} bytes",
+            problem.loaded.name,
+            a.problem.algo.name(),
+            a.problem.space.name(),
+            a.runs,
+            solved,
+            100.0 * solved as f64 / a.runs as f64,
+            bytes
+        );
+        println!(
+            "{:<22} {:>12} {:>12} {:>12} {:>12} {:>12}",
+            "", "mean", "median", "p95", "max", "min"
+        );
+        println!(
+            "{:<22} {:>12.2} {:>12.1} {:>12} {:>12.0} {:>12.0}",
+            "iterations (urplan)", it.0, it.1, "", it.2, it.3
+        );
+        if let Some((ti, _)) = thesis {
+            println!(
+                "{:<22} {:>12.2} {:>12.1} {:>12} {:>12.0} {:>12.0}",
+                "iterations (thesis)", ti[0], ti[1], "", ti[2], ti[3]
+            );
+        }
+        println!(
+            "{:<22} {:>12.4} {:>12.4} {:>12.4} {:>12.4} {:>12.4}",
+            "time ms (urplan)",
+            t.0 * 1e3,
+            t.1 * 1e3,
+            t.4 * 1e3,
+            t.2 * 1e3,
+            t.3 * 1e3
+        );
+        if let Some((_, tt)) = thesis {
+            println!(
+                "{:<22} {:>12.4} {:>12.4} {:>12} {:>12.4} {:>12.4}",
+                "time ms (thesis)",
+                tt[0] * 1e3,
+                tt[1] * 1e3,
+                "",
+                tt[2] * 1e3,
+                tt[3] * 1e3
+            );
+            println!(
+                "(the thesis planned the end-effector point in Python; urplan plans {} space)",
+                a.problem.space.name()
+            );
+        }
+        println!(
+            "path length median: raw {:.4} {unit}, shortcut {:.4} {unit}",
+            rl.1, sl.1
+        );
+        for (seed, why) in failures.iter().take(10) {
+            println!("seed {seed}: {why}");
+        }
+    }
+    Ok(())
+}
+
+/// Median time per call, nanoseconds, over `batches` batches of `per` calls.
+fn median_ns(batches: usize, per: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut v: Vec<f64> = (0..batches)
+        .map(|b| {
+            let t = Instant::now();
+            for i in 0..per {
+                f(b * per + i);
+            }
+            t.elapsed().as_secs_f64() * 1e9 / per as f64
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn bench_kinematics(json_out: bool) -> CliResult {
+    use rand_core::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+    let lim = UR3.limits.position;
+    let configs: Vec<[f32; 6]> = (0..1024)
+        .map(|_| {
+            let mut q = [0.0f32; 6];
+            for (j, x) in q.iter_mut().enumerate() {
+                let u = (rng.next_u32() >> 8) as f32 / 16_777_216.0;
+                *x = lim[j][0] + (lim[j][1] - lim[j][0]) * u;
+            }
+            q
+        })
+        .collect();
+    let poses: Vec<_> = configs.iter().map(|q| forward(&UR3.dh, q)).collect();
+    let scene = load("exp1")?.scene;
+    let opts = IkOptions::default();
+    let fk = median_ns(200, 1000, |i| {
+        black_box(forward(&UR3.dh, black_box(&configs[i % configs.len()])));
+    });
+    let ik = median_ns(200, 1000, |i| {
+        let _ = black_box(inverse(
+            &UR3.dh,
+            &UR3.limits,
+            black_box(&poses[i % poses.len()]),
+            &opts,
+        ));
+    });
+    let clearance = median_ns(200, 1000, |i| {
+        black_box(scene.clearance(black_box(&configs[i % configs.len()])));
+    });
+    if json_out {
+        print_json(&json!({
+            "fk_ns": num(fk as f32), "ik_ns": num(ik as f32), "clearance_ns": num(clearance as f32),
+            "calls": 200_000, "statistic": "median over 200 batches of 1000 calls, random configurations, exp1 scene"
+        }));
+    } else {
+        println!("median time per call (200 batches x 1000 calls, random configurations)");
+        println!("  fk          {fk:>9.1} ns   (flange pose)");
+        println!("  ik          {ik:>9.1} ns   (all solutions)");
+        println!("  clearance   {clearance:>9.1} ns   (exp1: whole arm vs boxes, floor, self)");
+    }
+    Ok(())
+}
