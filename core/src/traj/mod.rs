@@ -230,6 +230,14 @@ pub enum TrajError {
         /// 0-based index of its last waypoint.
         to: usize,
     },
+    /// A segment's joint rates are not representable in `f32`: it is
+    /// shorter than about 10⁻³⁰ rad, or the speed fraction is below about 10⁻¹⁹.
+    DegenerateSegment {
+        /// 0-based index of the segment's first waypoint in the path.
+        from: usize,
+        /// 0-based index of its last waypoint.
+        to: usize,
+    },
     /// The motion would need more than 2²⁴ setpoints (`f32` time would lose
     /// whole periods).
     TooLong {
@@ -296,6 +304,10 @@ impl fmt::Display for TrajError {
             TrajError::SegmentNotCertified { from, to } => write!(
                 f,
                 "segment from waypoint {from} to {to} could not be certified collision-free"
+            ),
+            TrajError::DegenerateSegment { from, to } => write!(
+                f,
+                "segment from waypoint {from} to {to} is too short (or the speed too small) for its rates to be represented"
             ),
             TrajError::TooLong { duration } => {
                 write!(f, "a {duration} s motion needs more than 2^24 setpoints")

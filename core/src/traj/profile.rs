@@ -211,8 +211,15 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                     alpha = alpha.min(amax[j] / dq[j].abs());
                 }
             }
-            t.corners[k].sigma = sigma as f32;
-            t.corners[k].alpha = alpha as f32;
+            let (sigma, alpha) = (sigma as f32, alpha as f32);
+            // Rates of a segment shorter than ~1e-30 rad overflow f32; a speed
+            // fraction below ~1e-19 underflows them.
+            if !(sigma.is_normal() && alpha.is_normal()) {
+                let (from, to) = (t.corners[k].idx as usize, t.corners[k + 1].idx as usize);
+                return Err(TrajError::DegenerateSegment { from, to });
+            }
+            t.corners[k].sigma = sigma;
+            t.corners[k].alpha = alpha;
         }
         // Blend shape at λ = 1 and the caps on λ that do not depend on other corners.
         let mut cap = [0.0f64; W];
@@ -326,7 +333,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             duration += t.piece(p).dur;
         }
         let steps = libm::ceil(duration / h);
-        if steps > MAX_STEPS {
+        if !(steps <= MAX_STEPS) {
             return Err(TrajError::TooLong {
                 duration: duration as f32,
             });

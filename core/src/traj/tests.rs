@@ -442,6 +442,20 @@ fn bad_input_is_named() {
             capacity: 4
         })
     );
+    let tiny = [[0.0; 6], [1e-40, 0.0, 0.0, 0.0, 0.0, 0.0]];
+    assert_eq!(
+        new(&tiny, &s),
+        Err(TrajError::DegenerateSegment { from: 0, to: 1 })
+    );
+    let small = [[0.0; 6], [1e-20, 0.0, 0.0, 0.0, 0.0, 0.0]];
+    assert!(new(&small, &s).is_ok(), "a 1e-20 rad segment is fine");
+    let slow = Settings { speed: 1e-30, ..s };
+    assert_eq!(
+        new(&ok, &slow),
+        Err(TrajError::DegenerateSegment { from: 0, to: 1 })
+    );
+    let slowish = Settings { speed: 1e-6, ..s };
+    assert!(matches!(new(&ok, &slowish), Err(TrajError::TooLong { .. })));
     let mut lim = UR3.limits;
     lim.acceleration[5] = 0.0;
     let e = Trajectory::<4>::new(&ok, &lim, &s, &model).unwrap_err();
