@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 use crate::kin_cmd;
-use crate::{bench, clearance_cmd, model_cmd, plan_cmd};
+use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
 
 /// urplan: whole-arm motion planning for the UR3.
@@ -22,6 +22,8 @@ pub struct Cli {
 pub enum Command {
     /// Forward kinematics: the flange pose of a joint configuration.
     Fk(kin_cmd::FkArgs),
+    /// The whole job: plan, time the path, stream it to the simulated control box, monitor it.
+    Run(run::RunArgs),
     /// Plan a motion on a scene (joint space or the thesis's point spaces).
     Plan(plan_cmd::PlanArgs),
     /// Benchmarks: the thesis's planning protocol, or kinematics timings.
@@ -43,6 +45,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Fk(a) => kin_cmd::fk(a),
+        Command::Run(a) => run::run(a),
         Command::Plan(a) => plan_cmd::plan(a),
         Command::Bench(a) => bench::bench(a),
         Command::Ik(a) => kin_cmd::ik(a),

@@ -11,5 +11,6 @@ pub mod link_cmd;
 pub mod model_cmd;
 pub mod output;
 pub mod plan_cmd;
+pub mod run;
 pub mod scene_file;
 pub mod traj_cmd;
