@@ -111,11 +111,13 @@ fn main() -> ! {
         out,
         "{{\"measure\":{{\"error\":\"{}\",\"sender\":\"{:?}\",\"executed\":{},\"link_rounds\":{},\
          \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length\":{:?},\
-         \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\
+         \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\"traj_clearance_evals\":{},\
          \"stream_insns\":{},\"stream_insns_per_setpoint\":{},\
+         \"clearance_eval_insns\":{},\"trig_per_eval_insns\":{},\"sincosf_per_eval_insns\":{},\
          \"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
          \"sinf_cosf_pair_insns\":{},\"bench_loop_insns\":{},\
          \"planner_bytes\":{},\"trajectory_bytes\":{},\"scene_bytes\":{},\
+         \"sender_bytes\":{},\"receiver_bytes\":{},\"link_bytes\":{},\
          \"stack_bytes\":{},\"stack_high_water_bytes\":{}}}}}",
         r.error.unwrap_or(""),
         r.sender,
@@ -130,8 +132,12 @@ fn main() -> ! {
         ms_at_168mhz(r.plan_insns),
         r.goal_insns,
         r.traj_insns,
+        r.traj_clearance_evals,
         r.stream_insns,
         r.stream_insns / (r.setpoints.max(1) as u64),
+        r.clearance_eval_insns,
+        r.trig_per_eval_insns,
+        r.sincosf_per_eval_insns,
         2 * u64::from(CALIBRATION_LOOPS),
         calibration,
         measure::INSNS_PER_TICK,
@@ -140,6 +146,9 @@ fn main() -> ! {
         workload::PlannerT::BYTES,
         urplan_core::traj::Trajectory::<{ workload::PATH_POINTS }>::BYTES,
         core::mem::size_of::<urplan_core::collision::Scene<{ workload::SCENE_BOXES }>>(),
+        core::mem::size_of::<workload::SenderT>(),
+        core::mem::size_of::<workload::ReceiverT>(),
+        core::mem::size_of::<workload::LinkT>(),
         stack.size,
         stack.high_water,
     );
@@ -149,5 +158,8 @@ fn main() -> ! {
     } else {
         debug::EXIT_FAILURE
     });
-    loop {}
+    // Only reached without a debugger that ends the run.
+    loop {
+        cortex_m::asm::wfi();
+    }
 }

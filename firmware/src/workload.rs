@@ -14,7 +14,7 @@ use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
 use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
 use urplan_core::scenes::EXP1;
 use urplan_core::space::JointSpace;
-use urplan_core::traj::{self, ClearanceModel, Trajectory};
+use urplan_core::traj::{self, Trajectory};
 use urplan_driver::{
     Duplex, DuplexEnd, JointSetpoint, Receiver, ReceiverConfig, Sender, SenderConfig, SenderState,
     Transport,
@@ -35,6 +35,12 @@ pub const SCENE_BOXES: usize = 4;
 pub type PlannerT = Planner<6, TREE_NODES, PATH_POINTS>;
 /// Bytes of buffer each way of the in-memory link to the box.
 const LINK_BYTES: usize = 512;
+/// The driver's sender, with a retransmit window of 32 setpoints.
+pub type SenderT = Sender<32>;
+/// The simulated control box, buffering up to 32 setpoints.
+pub type ReceiverT = Receiver<32>;
+/// The in-memory link between them.
+pub type LinkT = Duplex<LINK_BYTES>;
 /// Link rounds (1 ms each) allowed beyond the trajectory's duration.
 const LINK_SLACK_ROUNDS: u64 = 5_000;
 
@@ -63,22 +69,19 @@ pub struct Report<'a> {
     pub goal_insns: u64,
     /// Instructions of `Trajectory::new`.
     pub traj_insns: u64,
+    /// Clearance evaluations `Trajectory::new` spent certifying segments and blends.
+    pub traj_clearance_evals: u32,
     /// Instructions of streaming: setpoint generation, both link ends, UART.
     pub stream_insns: u64,
     /// Link rounds (simulated milliseconds) until the sender was done.
     pub link_rounds: u64,
-}
-
-/// The scene as the trajectory's collision model.
-struct SceneModel<'s>(&'s Scene<SCENE_BOXES>);
-
-impl ClearanceModel for SceneModel<'_> {
-    fn clearance(&self, q: &Joints) -> f32 {
-        self.0.clearance(q).distance
-    }
-    fn sweep_radii(&self) -> [f32; 6] {
-        self.0.sweep_radii()
-    }
+    /// Mean instructions of one `Scene::clearance` over the path's waypoints.
+    pub clearance_eval_insns: u64,
+    /// Mean instructions of the six `sinf` + six `cosf` of those configurations
+    /// (what forward kinematics spends on trigonometry per clearance evaluation).
+    pub trig_per_eval_insns: u64,
+    /// The same with six `libm::sincosf` calls (one range reduction per angle).
+    pub sincosf_per_eval_insns: u64,
 }
 
 /// A transport that copies every byte written to UART0 as well.
@@ -113,8 +116,9 @@ pub fn joint_setpoint(p: &traj::Setpoint, period_us: u32) -> JointSetpoint {
 
 /// Plans, parameterises and streams; see the module docs.
 pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
+    let planner_ptr = &raw mut PLANNER;
     // SAFETY: `run` is called once, from `main`; this is the only reference to PLANNER.
-    let planner: &'static mut PlannerT = unsafe { &mut *&raw mut PLANNER };
+    let planner: &'static mut PlannerT = unsafe { &mut *planner_ptr };
     let mut report = Report {
         outcome: Outcome {
             status: Status::IterationLimit,
@@ -129,8 +133,12 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         plan_insns: 0,
         goal_insns: 0,
         traj_insns: 0,
+        traj_clearance_evals: 0,
         stream_insns: 0,
         link_rounds: 0,
+        clearance_eval_insns: 0,
+        trig_per_eval_insns: 0,
+        sincosf_per_eval_insns: 0,
     };
     let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
         Ok(s) => s,
@@ -170,11 +178,15 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     }
     let path: &'static [Joints] = planner.path();
     report.path = path;
+    (
+        report.clearance_eval_insns,
+        report.trig_per_eval_insns,
+        report.sincosf_per_eval_insns,
+    ) = eval_costs(counter, &scene, path);
 
-    let model = SceneModel(&scene);
     let tsettings = traj::Settings::default();
     let (traj_insns, trajectory) =
-        counter.count(|| Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &model));
+        counter.count(|| Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &scene));
     report.traj_insns = traj_insns;
     let trajectory = match trajectory {
         Ok(t) => t,
@@ -184,9 +196,41 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         }
     };
     report.setpoints = trajectory.setpoint_count();
+    report.traj_clearance_evals = trajectory.stats().clearance_evals;
     let (stream_insns, ()) = counter.count(|| stream(&trajectory, uart, &mut report));
     report.stream_insns = stream_insns;
     report
+}
+
+/// Mean instructions of a clearance evaluation, of its twelve `sinf`/`cosf` calls, and
+/// of six `sincosf` calls instead, over the configurations `qs`.
+fn eval_costs(counter: &InsnCounter, scene: &Scene<SCENE_BOXES>, qs: &[Joints]) -> (u64, u64, u64) {
+    use core::hint::black_box;
+    let (mut clearance, mut trig, mut sincos) = (0u64, 0u64, 0u64);
+    for q in qs {
+        clearance += counter.count(|| black_box(scene.clearance(black_box(q)))).0;
+        trig += counter
+            .count(|| {
+                let mut acc = 0.0f32;
+                for &x in q {
+                    acc += libm::sinf(black_box(x)) + libm::cosf(black_box(x));
+                }
+                black_box(acc)
+            })
+            .0;
+        sincos += counter
+            .count(|| {
+                let mut acc = 0.0f32;
+                for &x in q {
+                    let (s, c) = libm::sincosf(black_box(x));
+                    acc += s + c;
+                }
+                black_box(acc)
+            })
+            .0;
+    }
+    let n = qs.len().max(1) as u64;
+    (clearance / n, trig / n, sincos / n)
 }
 
 /// Streams the trajectory with the driver's sender to a box on an in-memory link,
@@ -194,17 +238,14 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
 fn stream(trajectory: &Trajectory<'_, PATH_POINTS>, uart: &mut Uart0, report: &mut Report<'_>) {
     let rate_hz = (1.0 / trajectory.period() + 0.5) as u16;
     let period_us = 1_000_000 / u32::from(rate_hz);
-    let mut scfg = SenderConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
-    scfg.base_seq = 0;
+    let scfg = SenderConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
     let mut rcfg = ReceiverConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
     rcfg.initial_q = EXP1.start_q;
-    let (Ok(mut sender), Ok(mut receiver)) =
-        (Sender::<32>::new(&scfg, 1), Receiver::<32>::new(&rcfg))
-    else {
+    let (Ok(mut sender), Ok(mut receiver)) = (SenderT::new(&scfg, 1), ReceiverT::new(&rcfg)) else {
         report.error = Some("link configuration");
         return;
     };
-    let link: Duplex<LINK_BYTES> = Duplex::new();
+    let link = LinkT::new();
     let (host_end, mut box_end): (DuplexEnd<'_, LINK_BYTES>, _) = link.ends();
     let mut host = TeeUart {
         inner: host_end,

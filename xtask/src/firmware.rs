@@ -66,24 +66,28 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
     ensure_target()?;
     ensure_qemu()?;
     build()?;
-    let sizes = sizes(&elf_path())?;
+    let (mut figures, sections) = sizes(&elf_path())?;
     let out = run_qemu(&elf_path())?;
     print!("{}", out.stdout);
     let measure = measure_line(&out.stdout)?;
-    let mut figures = sizes.clone();
+    let mut s = String::from("xtask: firmware sections (bytes):");
+    for (k, v) in &sections {
+        let _ = write!(s, " {k}={v}");
+    }
+    eprintln!("{s}");
     figures.insert(
         "stack_high_water",
         json_u64(&measure, "stack_high_water_bytes")?,
     );
-    report(&figures, &measure);
+    report(&figures, &measure)?;
+    check_figures(&figures, bless)?;
     let path =
         parse_path(plan_line(&out.stdout)?).map_err(|e| format!("the firmware's path: {e}"))?;
     check_uart(&path, &out.uart)?;
     if want_profile {
         profile(&elf_path())?;
     }
-    check_determinism(&out.stdout, &path)?;
-    check_figures(&figures, bless)
+    check_determinism(&out.stdout, &path)
 }
 
 /// Installs `qemu-system-arm` with apt when it is missing and we are root.
@@ -118,22 +122,53 @@ fn ensure_qemu() -> Result<(), String> {
     )
 }
 
-/// Builds the firmware in its own crate, with its own `.cargo/config.toml` and target dir.
-fn build() -> Result<(), String> {
+/// `cargo <subcommand>` in the firmware crate, with its own `.cargo/config.toml` and
+/// target dir. Source paths are remapped (the repository to `/urplan`, Cargo's home to
+/// `/cargo-home`) so that the panic locations in `.rodata`, and with them the sizes,
+/// do not depend on where the repository was cloned.
+fn firmware_cargo(subcommand: &str) -> Command {
+    let cargo_home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
+    let mut flags = vec![format!("--remap-path-prefix={}=/urplan", root().display())];
+    if let Some(home) = cargo_home {
+        flags.push(format!(
+            "--remap-path-prefix={}=/cargo-home",
+            home.display()
+        ));
+    }
+    let flags: Vec<String> = flags.iter().map(|f| format!("{f:?}")).collect();
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     c.current_dir(firmware_dir())
-        .args(["build", "--release", "--target-dir"])
+        .args([subcommand, "--release", "--target-dir"])
         .arg(firmware_dir().join("target"))
+        // Appended to the linker-script flags of firmware/.cargo/config.toml.
+        .arg("--config")
+        .arg(format!(
+            "target.{EMBEDDED_TARGET}.rustflags=[{}]",
+            flags.join(", ")
+        ))
         // The host's flags would replace the firmware's linker-script flags.
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET")
         .env_remove("CARGO_TARGET_DIR");
-    run("build the firmware", &mut c)
+    c
 }
 
-/// Flash and RAM bytes of the ELF, with the sections they come from (see the module docs).
-fn sizes(elf: &Path) -> Result<BTreeMap<&'static str, u64>, String> {
+/// Builds the firmware and lints it (`clippy -D warnings`; the workspace's clippy run
+/// does not reach it).
+fn build() -> Result<(), String> {
+    run("build the firmware", &mut firmware_cargo("build"))?;
+    let mut lint = firmware_cargo("clippy");
+    lint.args(["--", "-D", "warnings"]);
+    run("clippy on the firmware", &mut lint)
+}
+
+/// Flash and RAM bytes of the ELF (see the module docs), and the bytes of its main sections.
+type Sizes = (BTreeMap<&'static str, u64>, BTreeMap<&'static str, u64>);
+
+fn sizes(elf: &Path) -> Result<Sizes, String> {
     use object::{Object, ObjectSection, SectionFlags};
     let data = std::fs::read(elf).map_err(|e| format!("read {}: {e}", elf.display()))?;
     let file = object::File::parse(&*data).map_err(|e| format!("parse {}: {e}", elf.display()))?;
@@ -178,10 +213,7 @@ fn sizes(elf: &Path) -> Result<BTreeMap<&'static str, u64>, String> {
     let mut m = BTreeMap::new();
     m.insert("flash", flash);
     m.insert("ram", ram);
-    for (k, v) in by_name {
-        m.insert(k, v);
-    }
-    Ok(m)
+    Ok((m, by_name))
 }
 
 /// QEMU's command line for the ELF: mps2-an386, UART0 to `uart_file`, semihosting on,
@@ -377,15 +409,63 @@ fn json_u64(v: &serde_json::Value, key: &str) -> Result<u64, String> {
         .ok_or_else(|| format!("the firmware's measure line has no integer {key:?}"))
 }
 
-fn report(figures: &BTreeMap<&'static str, u64>, measure: &serde_json::Value) {
-    let mut s = String::from("xtask: firmware figures (bytes):");
-    for (k, v) in figures {
-        let _ = write!(s, " {k}={v}");
+fn report(
+    figures: &BTreeMap<&'static str, u64>,
+    measure: &serde_json::Value,
+) -> Result<(), String> {
+    let get = |k: &str| {
+        measure
+            .get(k)
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0)
+    };
+    let cal = measure
+        .get("calibration")
+        .ok_or("the measure line has no calibration")?;
+    let (expected, counted) = (
+        cal.get("expected")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0),
+        cal.get("counted")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0),
+    );
+    // The count is exact to one SysTick tick, plus the few instructions around the loop.
+    if expected == 0 || counted.abs_diff(expected) > 2 * get("insns_per_tick") {
+        return Err(format!(
+            "the instruction counter is off: a loop of {expected} instructions counted {counted}"
+        ));
     }
-    eprintln!("{s}");
-    if let Some(cal) = measure.get("calibration") {
-        eprintln!("xtask: instruction counter calibration: {cal}");
-    }
+    let (flash, statics, stack) = (
+        figures.get("flash").copied().unwrap_or(0),
+        figures.get("ram").copied().unwrap_or(0),
+        figures.get("stack_high_water").copied().unwrap_or(0),
+    );
+    let plan = get("plan_insns");
+    let evals = get("clearance_evals");
+    let trig = evals * get("trig_per_eval_insns");
+    eprintln!(
+        "xtask: firmware: flash {:.1} KiB (goal <= 256), RAM {:.1} KiB statics + {:.1} KiB stack = {:.1} KiB (<= 128), \
+         planner {} B",
+        flash as f64 / 1024.0,
+        statics as f64 / 1024.0,
+        stack as f64 / 1024.0,
+        (statics + stack) as f64 / 1024.0,
+        get("planner_bytes"),
+    );
+    eprintln!(
+        "xtask: firmware: exp1 plan {plan} instructions = {:.1} ms at 168 MHz, 1 instruction/cycle (goal < 100 ms); \
+         {evals} clearance evaluations of ~{} instructions, ~{} of them sinf/cosf (~{:.0} % of the plan)",
+        plan as f64 / 168_000.0,
+        get("clearance_eval_insns"),
+        get("trig_per_eval_insns"),
+        if plan > 0 {
+            100.0 * trig as f64 / plan as f64
+        } else {
+            0.0
+        },
+    );
+    Ok(())
 }
 
 fn read_figures(path: &Path) -> Result<BTreeMap<String, u64>, String> {
@@ -419,7 +499,8 @@ fn read_figures(path: &Path) -> Result<BTreeMap<String, u64>, String> {
 
 fn write_figures(path: &Path, figures: &BTreeMap<&'static str, u64>) -> Result<(), String> {
     let mut s = String::from(
-        "# urplan-firmware: bytes of flash, RAM (statics), stack high-water mark, and per section.\n\
+        "# urplan-firmware: bytes of flash (code, constants, .data image), RAM (statics),\n\
+         # and the stack's measured high-water mark.\n\
          # `cargo xtask firmware` fails when a figure grows past this; `cargo xtask firmware --bless`\n\
          # rewrites the file (commit it with the change that made it grow).\n",
     );
@@ -506,8 +587,9 @@ fn plan_line(stdout: &str) -> Result<&str, String> {
         .ok_or_else(|| "the firmware printed no plan line ({\"status\":...})".into())
 }
 
-/// Checks that the host's `urplan plan --scene exp1 --seed N --json` gives, bit for bit,
-/// the waypoints the firmware printed.
+/// Checks that the host's `urplan plan --scene exp1 --algo connect --space joint --seed N
+/// --json` (default planner settings, like the firmware's) gives, bit for bit, the
+/// waypoints the firmware printed.
 fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
     let line = plan_line(stdout)?;
     let v: serde_json::Value =
@@ -527,6 +609,10 @@ fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
         "plan",
         "--scene",
         "exp1",
+        "--algo",
+        "connect",
+        "--space",
+        "joint",
         "--seed",
     ])
     .arg(seed.to_string())
@@ -572,18 +658,6 @@ fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
     Ok(())
 }
 
-/// The scene as the trajectory's collision model (as the firmware's `SceneModel`).
-struct SceneModel<'s>(&'s urplan_core::collision::Scene<16>);
-
-impl urplan_core::traj::ClearanceModel for SceneModel<'_> {
-    fn clearance(&self, q: &[f32; 6]) -> f32 {
-        self.0.clearance(q).distance
-    }
-    fn sweep_radii(&self) -> [f32; 6] {
-        self.0.sweep_radii()
-    }
-}
-
 /// Checks that the bytes that came out of UART0 decode, with the driver's `Receiver`,
 /// into exactly the setpoint stream the host computes from the same path: the host
 /// parameterises `path` with the same settings, and a host-side box is fed the UART
@@ -597,7 +671,7 @@ fn check_uart(path: &[[f32; 6]], uart: &[u8]) -> Result<(), String> {
 
     let scene =
         urplan_core::collision::Scene::<16>::from_spec(&EXP1).map_err(|e| format!("exp1: {e}"))?;
-    let traj = Trajectory::<256>::new(path, &UR3.limits, &Settings::default(), &SceneModel(&scene))
+    let traj = Trajectory::<256>::new(path, &UR3.limits, &Settings::default(), &scene)
         .map_err(|e| format!("host trajectory: {e}"))?;
     let rate_hz = (1.0 / traj.period() + 0.5) as u16;
     let period_us = 1_000_000 / u32::from(rate_hz);
