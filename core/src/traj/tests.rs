@@ -575,3 +575,41 @@ fn exp3_hand_made_path_in_the_real_scene() {
         assert!(tr.duration() < tr.stop_and_go_duration());
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+    /// Any input at all: an error or a stream that meets the guarantees, never a panic.
+    #[test]
+    fn never_panics_on_any_input(
+        raw in proptest::collection::vec(proptest::array::uniform6(proptest::num::f32::ANY), 0..6),
+        pick in proptest::collection::vec(0usize..8, 0..6),
+        speed in proptest::prop_oneof![0.05f32..=1.0, proptest::num::f32::ANY],
+        tolerance in proptest::prop_oneof![0.0f32..0.5, proptest::num::f32::ANY],
+        e_series in proptest::bool::ANY,
+    ) {
+        // Mix arbitrary floats with in-range values and exact repeats.
+        let mut path: Vec<Joints> = vec![];
+        for (i, q) in raw.iter().enumerate() {
+            let q = match pick.get(i).copied().unwrap_or(0) {
+                0 => *q,
+                1 | 5 | 6 | 7 => q.map(|x| if x.is_finite() { x.clamp(-3.0, 3.0) } else { 0.5 }),
+                2 | 4 => path.last().copied().unwrap_or(*q),
+                _ => q.map(|x| if x.is_finite() { (x % 3.0) * 1e-3 } else { 0.0 }),
+            };
+            path.push(q);
+        }
+        let period = if e_series { PERIOD_E_SERIES } else { PERIOD_CB3 };
+        let s = Settings { speed, tolerance, period, ..Settings::default() };
+        let model = free();
+        match Trajectory::<6>::new(&path, &UR3.limits, &s, &model) {
+            Ok(tr) => {
+                if tr.setpoint_count() < 50_000 {
+                    check(&tr, &path, &UR3.limits, &s, &model);
+                }
+            }
+            Err(e) => {
+                let _ = std::format!("{e}");
+            }
+        }
+    }
+}
