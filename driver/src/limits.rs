@@ -44,6 +44,11 @@ impl fmt::Display for LimitsError {
 
 impl core::error::Error for LimitsError {}
 
+/// Rounding allowance of the speed check, µrad: the two positions of a step
+/// are each rounded to the nearest µrad, so their difference may exceed the
+/// true motion by up to 1 µrad (at 500 Hz, 5·10⁻⁴ rad/s over the limit at most).
+pub const QUANTISATION_SLACK_URAD: u64 = 1;
+
 impl WireLimits {
     /// Limits from radians and rad/s (positions rounded to the nearest µrad,
     /// speeds rounded down to the µrad/s).
@@ -81,6 +86,10 @@ impl WireLimits {
     }
 
     /// Checks `sp` against the limits, moving from `prev` (µrad).
+    ///
+    /// The speed check allows [`QUANTISATION_SLACK_URAD`]: both positions
+    /// were rounded to the µrad, so a motion exactly at the speed limit can
+    /// differ by up to 1 µrad from `v · duration` on the wire.
     // Joint j is read from three arrays at once.
     #[allow(clippy::needless_range_loop)]
     pub fn check(&self, prev: &MicroRad, sp: &SetpointMsg) -> Result<(), Violation> {
@@ -92,6 +101,7 @@ impl WireLimits {
         }
         for j in 0..DOF {
             let dq = (i64::from(sp.q[j]) - i64::from(prev[j])).unsigned_abs();
+            let dq = dq.saturating_sub(QUANTISATION_SLACK_URAD);
             // |Δq| / duration ≤ v  ⇔  |Δq| · 10⁶ ≤ v · duration (µrad, µs, µrad/s).
             if u128::from(dq) * 1_000_000
                 > u128::from(self.velocity[j]) * u128::from(sp.duration_us)
@@ -127,17 +137,17 @@ mod tests {
     }
 
     #[test]
-    fn speed_exactly_at_the_limit_passes_one_urad_more_fails() {
+    fn speed_at_the_limit_plus_rounding_passes_two_urad_more_fails() {
         let l = lim();
         let prev = [0; DOF];
-        // 2 rad/s for 8 ms = 16 000 µrad.
+        // 2 rad/s for 8 ms = 16 000 µrad, plus 1 µrad of rounding.
         let mut sp = SetpointMsg {
-            q: [0, 0, 16_000, 0, 0, 0],
+            q: [0, 0, 16_001, 0, 0, 0],
             duration_us: 8000,
             last: false,
         };
         assert_eq!(l.check(&prev, &sp), Ok(()));
-        sp.q[2] = -16_001;
+        sp.q[2] = -16_002;
         assert_eq!(l.check(&prev, &sp), Err(Violation::Velocity { joint: 2 }));
     }
 

@@ -156,7 +156,7 @@ pub struct RxCounters {
     pub hello_refused: u64,
     /// Setpoints executed.
     pub executed: u64,
-    /// Times the buffer ran dry mid-motion (the box held position).
+    /// Control ticks mid-motion with nothing to execute (the box held position).
     pub underruns: u64,
     /// Watchdog stops.
     pub watchdog_stops: u64,
@@ -211,6 +211,8 @@ struct Session {
     gap_nak: Option<(u16, u64)>,
     /// The setpoint marked `last` is in the buffer or executed.
     final_seen: bool,
+    /// A frame other than `Hello` arrived in this session: the host has our `HelloAck`.
+    host_heard_ack: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -495,6 +497,7 @@ impl<const N: usize> Receiver<N> {
             return;
         };
         s.last_rx_us = now;
+        s.host_heard_ack = true;
         self.session = Some(s);
         match f.msg {
             Msg::Setpoint(sp) => self.setpoint(now, h.seq, &sp),
@@ -539,6 +542,7 @@ impl<const N: usize> Receiver<N> {
                 last_rx_us: now,
                 gap_nak: None,
                 final_seen: false,
+                host_heard_ack: false,
             });
             self.last_executed = h.seq;
             match self.state {
@@ -559,16 +563,18 @@ impl<const N: usize> Receiver<N> {
                 BoxState::Faulted => {}
             }
         }
-        self.queue(
-            h.epoch,
-            Msg::HelloAck {
-                rate_hz: self.rate_hz,
-                slots: self.slots,
-                watchdog_us: self.watchdog_us,
-                q: self.q,
-            },
-        );
+        let ack = self.hello_ack();
+        self.queue(h.epoch, ack);
         self.status_due = true;
+    }
+
+    fn hello_ack(&self) -> Msg {
+        Msg::HelloAck {
+            rate_hz: self.rate_hz,
+            slots: self.slots,
+            watchdog_us: self.watchdog_us,
+            q: self.q,
+        }
     }
 
     fn gap_nak(&mut self, now: u64) {
@@ -734,12 +740,12 @@ impl<const N: usize> Receiver<N> {
         }
         if self.buffer.is_empty() && self.stream_clock_us >= self.last_due_us {
             if self.state == BoxState::Running {
-                self.counters.underruns += 1;
                 self.status_due = true;
             }
             self.state = BoxState::Holding;
             self.stream_clock_us = self.last_due_us;
             if !moved {
+                self.counters.underruns += 1;
                 self.v = [0.0; DOF];
             }
         } else {
@@ -810,10 +816,14 @@ impl<const N: usize> Receiver<N> {
             self.status_due = false;
             self.last_status_us = now_us;
             self.next_status_us = now_us + u64::from(self.status_period_us);
-            (
-                self.session.map_or(0, |s| s.epoch),
-                Msg::Status(self.status_msg()),
-            )
+            let s = self.session?;
+            // Until the host shows it has our HelloAck, the periodic report repeats it.
+            let msg = if s.host_heard_ack {
+                Msg::Status(self.status_msg())
+            } else {
+                self.hello_ack()
+            };
+            (s.epoch, msg)
         } else {
             return None;
         };

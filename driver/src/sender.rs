@@ -59,7 +59,7 @@ pub struct SenderConfig {
 
 impl SenderConfig {
     /// Defaults for `rate_hz`: heartbeat 20 ms, retransmit 25 ms, box lost after 250 ms,
-    /// hello every 50 ms for up to 2 s, repeats every 1 ms after a loss, 10 rad/s² stops, sequence from 0.
+    /// hello every 5 ms for up to 10 s, repeats every 1 ms after a loss, 10 rad/s² stops, sequence from 0.
     pub fn new(
         position_limits: [[f32; 2]; DOF],
         velocity_limits: [f32; DOF],
@@ -72,8 +72,8 @@ impl SenderConfig {
             heartbeat_us: 20_000,
             retransmit_us: 25_000,
             box_timeout_us: 250_000,
-            hello_retry_us: 50_000,
-            connect_timeout_us: 2_000_000,
+            hello_retry_us: 5_000,
+            connect_timeout_us: 10_000_000,
             repeat_us: 1000,
             stop_decel: 10.0,
             base_seq: 0,
@@ -187,6 +187,8 @@ pub struct SenderCounters {
     pub frames: u64,
     /// Setpoints sent (first transmission).
     pub setpoints: u64,
+    /// Bytes of those first transmissions, delimiters included.
+    pub setpoint_bytes: u64,
     /// Setpoint frames sent again.
     pub retransmitted: u64,
     /// Go-back-N rewinds.
@@ -792,9 +794,11 @@ impl<const W: usize> Sender<W> {
     ) -> Result<(), T::Error> {
         for _ in 0..16 {
             if self.tx_start == self.tx_end {
+                let before = self.counters.setpoints;
                 let Some((seq, msg)) = self.next_msg(now, source) else {
                     return Ok(());
                 };
+                let is_new_setpoint = self.counters.setpoints != before;
                 let f = Frame {
                     header: Header {
                         version: VERSION,
@@ -806,6 +810,9 @@ impl<const W: usize> Sender<W> {
                 };
                 match encode(&f, &mut self.tx) {
                     Ok(n) => {
+                        if is_new_setpoint {
+                            self.counters.setpoint_bytes += n as u64;
+                        }
                         self.tx_start = 0;
                         self.tx_end = n;
                         self.counters.frames += 1;

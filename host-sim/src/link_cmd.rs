@@ -1,0 +1,412 @@
+//! `urplan link-test`: the driver's sender streaming a synthetic motion to the
+//! simulated control box over a real pseudo-terminal pair, paced to a baud
+//! rate and through the seeded fault injector, in simulated time.
+
+use std::cell::Cell;
+use std::io::{Read, Write};
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::rand_core::SeedableRng;
+use serde_json::json;
+use serialport::{SerialPort, TTYPort};
+use urplan_core::kinematics::UR3;
+use urplan_driver::msg::rad_to_urad;
+use urplan_driver::{
+    Executed, FaultConfig, FaultInjector, JointSetpoint, Paced, Sender, SenderConfig, SenderState,
+    Transport,
+};
+
+use crate::control_box::{ControlBox, fault_text, ur3_config};
+use crate::output::{CliResult, err, print_json};
+
+/// Arguments of `urplan link-test`.
+#[derive(Args, Debug)]
+pub struct LinkTestArgs {
+    /// Setpoints to stream.
+    #[arg(long, default_value_t = 10_000)]
+    pub setpoints: u32,
+    /// Control rate, Hz: 125 (CB3) or 500 (e-Series).
+    #[arg(long, default_value_t = 125)]
+    pub rate: u16,
+    /// Simulated line rate, baud (8N1, 10 bits a byte); 0 for unlimited.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Chance that a byte is dropped, each direction, 0..1.
+    #[arg(long, default_value_t = 0.0)]
+    pub fault_drop: f64,
+    /// Chance that a byte has a bit flipped, each direction, 0..1.
+    #[arg(long, default_value_t = 0.0)]
+    pub fault_corrupt: f64,
+    /// Seed of the fault injectors.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One end of a pty pair: counts what it writes and reads exactly what the
+/// other end wrote, so simulated time does not race the kernel.
+pub struct PtyEnd {
+    port: TTYPort,
+    written: Rc<Cell<u64>>,
+    peer_written: Rc<Cell<u64>>,
+    read: u64,
+}
+
+impl Transport for PtyEnd {
+    type Error = std::io::Error;
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        let n = self.port.write(buf)?;
+        self.written.set(self.written.get() + n as u64);
+        Ok(n)
+    }
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        let outstanding = self.peer_written.get() - self.read;
+        if outstanding == 0 {
+            return Ok(0);
+        }
+        let k = buf.len().min(outstanding as usize);
+        let n = self.port.read(&mut buf[..k])?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+/// A connected pty pair (host end, box end).
+pub fn pty_pair() -> Result<(PtyEnd, PtyEnd), String> {
+    let (mut host, mut bx) = TTYPort::pair().map_err(|e| format!("pseudo-terminal pair: {e}"))?;
+    for p in [&mut host, &mut bx] {
+        p.set_timeout(Duration::from_secs(2))
+            .map_err(|e| format!("pty timeout: {e}"))?;
+    }
+    let (hw, bw) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
+    Ok((
+        PtyEnd {
+            port: host,
+            written: hw.clone(),
+            peer_written: bw.clone(),
+            read: 0,
+        },
+        PtyEnd {
+            port: bx,
+            written: bw,
+            peer_written: hw,
+            read: 0,
+        },
+    ))
+}
+
+/// A smooth motion within the UR3's limits: joint j follows a sine at 40 %
+/// of its speed limit, one setpoint per control period, starting at zero.
+pub fn synthetic_motion(n: u32, rate_hz: u16) -> Vec<JointSetpoint> {
+    let dt = 1.0 / f64::from(rate_hz);
+    let v = UR3.limits.velocity;
+    (1..=n)
+        .map(|k| {
+            let t = f64::from(k) * dt;
+            let q = std::array::from_fn(|j| {
+                let w = 0.8 + 0.1 * j as f64;
+                (0.4 * f64::from(v[j]) / w * (w * t).sin()) as f32
+            });
+            JointSetpoint {
+                q,
+                duration_us: 1_000_000 / u32::from(rate_hz),
+            }
+        })
+        .collect()
+}
+
+/// What a link test measured.
+#[derive(Debug)]
+pub struct LinkReport {
+    /// Setpoints sent (first transmissions).
+    pub sent: u64,
+    /// Setpoints the box accepted.
+    pub accepted: u64,
+    /// Setpoints executed.
+    pub executed: u64,
+    /// Frames the box rejected for their CRC.
+    pub rejected_crc: u64,
+    /// Frames the box rejected otherwise (COBS, size, version, payload, trailing, stale).
+    pub rejected_other: u64,
+    /// Duplicate setpoints the box dropped.
+    pub duplicates: u64,
+    /// Setpoints the box dropped for a gap before them.
+    pub gaps: u64,
+    /// Executed setpoints whose sequence did not follow the previous one.
+    pub out_of_order_executed: u64,
+    /// Executed setpoints that differ from the one streamed at that place.
+    pub mismatched: u64,
+    /// How it ended.
+    pub outcome: String,
+    /// Mean bytes on the wire of a setpoint frame.
+    pub bytes_per_setpoint: f64,
+    /// Control ticks the box held position mid-motion for want of a setpoint.
+    pub underruns: u64,
+    /// Setpoint frames sent again (go-back-N) or repeated after a loss.
+    pub resent: u64,
+    /// Simulated duration, s.
+    pub sim_s: f64,
+    /// Executed span over its nominal duration (1.0: kept pace).
+    pub pace: f64,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+    /// Host → box frames written to the pty per wall-clock second.
+    pub frames_per_s: f64,
+}
+
+fn exact(e: &Executed, want: &JointSetpoint) -> bool {
+    let q: Option<Vec<i32>> = want.q.iter().map(|&x| rad_to_urad(x)).collect();
+    q.is_some_and(|q| q[..] == e.setpoint.q[..]) && e.setpoint.duration_us == want.duration_us
+}
+
+/// How to stream: the line and its faults, and where the robot stands.
+#[derive(Clone, Copy, Debug)]
+pub struct StreamSetup {
+    /// Control rate, Hz.
+    pub rate: u16,
+    /// Simulated line rate, baud; 0 for unlimited.
+    pub baud: u32,
+    /// Chance that a byte is dropped, each direction.
+    pub fault_drop: f64,
+    /// Chance that a byte has a bit flipped, each direction.
+    pub fault_corrupt: f64,
+    /// Seed of the fault injectors and the session epoch.
+    pub seed: u64,
+    /// Joint positions of the robot when the stream starts, rad.
+    pub initial_q: [f32; 6],
+}
+
+/// Runs one link test.
+pub fn run_link_test(a: &LinkTestArgs) -> Result<LinkReport, String> {
+    let motion = synthetic_motion(a.setpoints, a.rate);
+    let setup = StreamSetup {
+        rate: a.rate,
+        baud: a.baud,
+        fault_drop: a.fault_drop,
+        fault_corrupt: a.fault_corrupt,
+        seed: a.seed,
+        initial_q: [0.0; 6],
+    };
+    stream_over_pty(&motion, &setup).map(|(report, _)| report)
+}
+
+/// Streams `motion` with the driver's sender through a real pty pair, paced
+/// to the baud rate and through the fault injectors, to the simulated
+/// control box, in simulated time; returns what was measured and every
+/// setpoint the box executed.
+pub fn stream_over_pty(
+    motion: &[JointSetpoint],
+    a: &StreamSetup,
+) -> Result<(LinkReport, Vec<Executed>), String> {
+    let (host, bx) = pty_pair()?;
+    let faults = FaultConfig {
+        drop: a.fault_drop as f32,
+        corrupt: a.fault_corrupt as f32,
+        ..Default::default()
+    };
+    let host_rng = Xoshiro256PlusPlus::seed_from_u64(a.seed);
+    let box_rng = Xoshiro256PlusPlus::seed_from_u64(a.seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut host = Paced::new(
+        FaultInjector::<_, _, 1024>::new(host, host_rng, faults),
+        a.baud,
+    );
+    let bx = Paced::new(
+        FaultInjector::<_, _, 1024>::new(bx, box_rng, faults),
+        a.baud,
+    );
+    let scfg = SenderConfig::new(UR3.limits.position, UR3.limits.velocity, a.rate);
+    let mut sender: Sender<64> =
+        Sender::new(&scfg, (a.seed & 0xffff) as u16).map_err(|e| e.to_string())?;
+    let mut box_cfg = ur3_config(a.rate);
+    box_cfg.initial_q = a.initial_q;
+    let mut cb = ControlBox::new(bx, &box_cfg).map_err(|e| e.to_string())?;
+    let mut src = motion.iter().copied();
+    let period = 1_000_000 / u64::from(a.rate);
+    let nominal = motion.len() as u64 * period;
+    let t_end = 10 * nominal + 10_000_000;
+    let dt = 100;
+    let wall = Instant::now();
+    let mut now = 0u64;
+    let mut settle: Option<u64> = None;
+    while now < t_end {
+        let st = sender
+            .poll(now, &mut host, &mut src)
+            .map_err(|e| format!("host pty: {e}"))?;
+        cb.poll(now).map_err(|e| format!("box pty: {e}"))?;
+        if !matches!(
+            st,
+            SenderState::Connecting | SenderState::Streaming | SenderState::Stopping
+        ) {
+            if now >= *settle.get_or_insert(now + 300_000) {
+                break;
+            }
+        } else {
+            settle = None;
+        }
+        now += dt;
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    let log = cb.executed();
+    let mut out_of_order = 0;
+    for w in log.windows(2) {
+        if w[1].seq != w[0].seq.wrapping_add(1) {
+            out_of_order += 1;
+        }
+    }
+    let mismatched = log
+        .iter()
+        .enumerate()
+        .filter(|(k, e)| motion.get(*k).is_none_or(|m| !exact(e, m)))
+        .count();
+    let c = *cb.counters();
+    let sc = *sender.counters();
+    let outcome = match (sender.state(), fault_text(cb.fault())) {
+        (SenderState::Done, _) if log.len() == motion.len() => "completed".to_string(),
+        (_, Some(reason)) => format!("controlled stop: {reason}"),
+        (SenderState::Aborted(e), None) => format!("aborted: {e}"),
+        (s, None) => format!("ended {s:?} with the box {:?}", cb.state()),
+    };
+    let span = match (log.first(), log.last()) {
+        (Some(f), Some(l)) if log.len() > 1 => (l.at_us - f.at_us) as f64,
+        _ => 0.0,
+    };
+    let nominal_span = (log.len().saturating_sub(1) as u64 * period) as f64;
+    let report = LinkReport {
+        sent: sc.setpoints,
+        accepted: c.accepted,
+        executed: log.len() as u64,
+        rejected_crc: c.crc,
+        rejected_other: c.rejected_other(),
+        duplicates: c.duplicates,
+        gaps: c.gaps,
+        out_of_order_executed: out_of_order,
+        mismatched: mismatched as u64,
+        outcome,
+        bytes_per_setpoint: if sc.setpoints > 0 {
+            sc.setpoint_bytes as f64 / sc.setpoints as f64
+        } else {
+            0.0
+        },
+        underruns: c.underruns,
+        resent: sc.retransmitted + sc.repeated,
+        sim_s: now as f64 * 1e-6,
+        pace: if span > 0.0 { nominal_span / span } else { 0.0 },
+        wall_s,
+        frames_per_s: if wall_s > 0.0 {
+            sc.frames as f64 / wall_s
+        } else {
+            0.0
+        },
+    };
+    Ok((report, cb.executed().to_vec()))
+}
+
+fn r3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+/// Runs `urplan link-test`.
+pub fn link_test(a: LinkTestArgs) -> CliResult {
+    if a.rate != 125 && a.rate != 500 {
+        return Err(err(format!(
+            "--rate: {} Hz is not a UR control rate (125 or 500)",
+            a.rate
+        )));
+    }
+    if a.setpoints == 0 || a.setpoints > 1_000_000 {
+        return Err(err(format!(
+            "--setpoints: {} outside 1..=1000000",
+            a.setpoints
+        )));
+    }
+    for (name, p) in [
+        ("--fault-drop", a.fault_drop),
+        ("--fault-corrupt", a.fault_corrupt),
+    ] {
+        if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
+            return Err(err(format!("{name}: {p} is not a probability in [0, 1]")));
+        }
+    }
+    let r = run_link_test(&a).map_err(err)?;
+    // Bits a second the stream needs over what the line carries.
+    let load = if a.baud > 0 {
+        r.bytes_per_setpoint * 10.0 * f64::from(a.rate) / f64::from(a.baud)
+    } else {
+        0.0
+    };
+    if a.json {
+        print_json(&json!({
+            "sent": r.sent,
+            "accepted": r.accepted,
+            "rejected_crc": r.rejected_crc,
+            "rejected_other": r.rejected_other,
+            "duplicates": r.duplicates,
+            "gaps": r.gaps,
+            "out_of_order_executed": r.out_of_order_executed,
+            "mismatched": r.mismatched,
+            "outcome": r.outcome,
+            "bytes_per_setpoint": r3(r.bytes_per_setpoint),
+            "executed": r.executed,
+            "underruns": r.underruns,
+            "resent": r.resent,
+            "rate_hz": a.rate,
+            "baud": a.baud,
+            "line_load": r3(load),
+            "pace": r3(r.pace),
+            "sim_s": r3(r.sim_s),
+            "wall_s": r3(r.wall_s),
+            "frames_per_s": r.frames_per_s.round(),
+        }));
+    } else {
+        println!(
+            "link test      {} setpoints at {} Hz, {} baud, drop {} corrupt {}, seed {}",
+            a.setpoints, a.rate, a.baud, a.fault_drop, a.fault_corrupt, a.seed
+        );
+        println!("outcome        {}", r.outcome);
+        println!(
+            "sent           {:>8}   accepted {:>8}   executed {:>8}",
+            r.sent, r.accepted, r.executed
+        );
+        println!(
+            "rejected       {:>8} CRC, {} other",
+            r.rejected_crc, r.rejected_other
+        );
+        println!(
+            "dropped        {:>8} duplicates, {} behind a gap",
+            r.duplicates, r.gaps
+        );
+        println!(
+            "resent         {:>8}   hold ticks {}",
+            r.resent, r.underruns
+        );
+        println!(
+            "order/content  {} out of order, {} mismatched",
+            r.out_of_order_executed, r.mismatched
+        );
+        println!(
+            "frame          {:.2} bytes a setpoint; line load {:.1} %",
+            r.bytes_per_setpoint,
+            100.0 * load
+        );
+        println!(
+            "pace           {:.3} (1.000: executed at the control rate)",
+            r.pace
+        );
+        println!(
+            "time           {:.3} s simulated, {:.3} s wall, {:.0} frames/s through the pty",
+            r.sim_s, r.wall_s, r.frames_per_s
+        );
+    }
+    if r.out_of_order_executed > 0 || r.mismatched > 0 {
+        return Err(err(format!(
+            "link broke its guarantees: {} executed out of order, {} mismatched",
+            r.out_of_order_executed, r.mismatched
+        )));
+    }
+    Ok(())
+}
