@@ -38,8 +38,13 @@ use crate::kinematics::{DOF, DhParams};
 /// over `φ` are, exactly for the box:
 /// `|a_j| + ρ` when `sin α_j = 0`; `√((|a_j| + ρ)² + max h²)` when
 /// `cos α_j = 0` (the UR family has only these); and the triangle-inequality
-/// bound `√(a_j² + sin²α_j·max h²) + ρ` for any other twist. The only slack is
-/// the decoupling of `ρ` and `h` at the twisted (±90°) links.
+/// bound `√(a_j² + sin²α_j·max h²) + ρ` for any other twist. The box
+/// decouples `ρ` and `h`, which are not both at their maximum together, so a
+/// third bound is carried: the largest distance `D` from the frame's origin
+/// (`ρ² + h² ≤ D²`). At a ±90° link that gives `√(a_j² + 2|a_j|ρ + D²)`, and
+/// whichever of the two is smaller is kept; `D` itself propagates as
+/// `D'² ≤ D² + a_j² + d_j² + 2ρ·√(a_j² + d_j² sin²α_j) + 2·max(d_j cos α_j·h)`
+/// (the maximum over `φ` of `|B_j P|²`), or `D + |(a_j, d_j)|` if smaller.
 pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>) -> [f32; DOF] {
     let mut r = [0.0f32; DOF];
     let mut visit = |frame: usize, e: Vec3, radius: f32| {
@@ -50,24 +55,34 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
         let v = link_fixed(dh, frame - 1, e);
         let mut rho = libm::sqrtf(v.x * v.x + v.y * v.y);
         let (mut lo, mut hi) = (v.z, v.z);
+        let mut dist = v.norm();
         r[frame - 1] = r[frame - 1].max(rho + radius);
         for j in (0..frame - 1).rev() {
-            let (a, d) = (dh.a[j], dh.d[j]);
+            let (a, d) = (libm::fabsf(dh.a[j]), dh.d[j]);
             let (sa, ca) = (dh.sin_alpha[j], dh.cos_alpha[j]);
             let hmax2 = (lo * lo).max(hi * hi);
             let next_rho = if sa == 0.0 {
-                libm::fabsf(a) + rho
+                a + rho
             } else if ca == 0.0 {
-                let x = libm::fabsf(a) + rho;
-                libm::sqrtf(x * x + hmax2)
+                // |(a + ρ cos φ, ∓h)|² ≤ (a + ρ)² + h², and also
+                // = a² + 2aρ cos φ + ρ² cos² φ + h² ≤ a² + 2aρ + dist².
+                let x = a + rho;
+                libm::sqrtf((x * x + hmax2).min(a * a + 2.0 * a * rho + dist * dist))
             } else {
                 libm::sqrtf(a * a + sa * sa * hmax2) + rho
             };
+            // |B·P|² = |P|² + |t|² + 2 t·Rot(x, α)P with t = (a_j, 0, d_j):
+            // t·Rot P = a ρ cos φ + d sin α ρ sin φ + d cos α h.
+            let t2 = a * a + d * d;
+            let cross = rho * libm::sqrtf(a * a + d * d * sa * sa) + (d * ca * lo).max(d * ca * hi);
+            let next_dist =
+                libm::sqrtf((dist * dist + t2 + 2.0 * cross).max(0.0)).min(dist + libm::sqrtf(t2));
             let (c0, c1) = (ca * lo, ca * hi);
             let spread = libm::fabsf(sa) * rho;
             lo = d + c0.min(c1) - spread;
             hi = d + c0.max(c1) + spread;
             rho = next_rho;
+            dist = next_dist;
             r[j] = r[j].max(rho + radius);
         }
     };
@@ -186,6 +201,71 @@ mod tests {
                     i + 1,
                     bound[i],
                     seen[i]
+                );
+            }
+        }
+    }
+
+    /// Coordinate ascent from random starts: a much closer estimate of each
+    /// joint's true maximum than plain sampling, so the bound is tested
+    /// where it is tightest.
+    fn climbed_max(dh: &DhParams, caps: &[CapsuleSpec], tool: Option<&Tool>, joint: usize) -> f32 {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11 + joint as u64);
+        let mut best = 0.0f32;
+        for _ in 0..40 {
+            let mut q = [0.0f32; DOF];
+            for qi in &mut q {
+                *qi = (rng.next_u32() as f32 / u32::MAX as f32) * 6.2 - 3.1;
+            }
+            let mut v = measured(dh, caps, tool, &q)[joint];
+            let mut step = 0.3f32;
+            while step > 1e-4 {
+                let mut improved = false;
+                for k in 0..DOF {
+                    for dir in [-1.0f32, 1.0] {
+                        let mut t = q;
+                        t[k] += dir * step;
+                        let w = measured(dh, caps, tool, &t)[joint];
+                        if w > v {
+                            (q, v, improved) = (t, w, true);
+                        }
+                    }
+                }
+                if !improved {
+                    step *= 0.5;
+                }
+            }
+            best = best.max(v);
+        }
+        best
+    }
+
+    #[test]
+    fn bound_holds_at_local_maxima() {
+        let tool = Tool {
+            length: 0.15,
+            radius: 0.03,
+        };
+        for tool in [None, Some(&tool)] {
+            let bound = sweep_radii(&UR3.dh, &UR3_CAPSULES, tool);
+            let climbed: Vec<f32> = (0..DOF)
+                .map(|i| climbed_max(&UR3.dh, &UR3_CAPSULES, tool, i))
+                .collect();
+            std::println!("tool {tool:?}\n bound   {bound:?}\n climbed {climbed:?}");
+            for i in 0..DOF {
+                assert!(
+                    climbed[i] <= bound[i] + 1e-5,
+                    "joint {}: found {} > bound {}",
+                    i + 1,
+                    climbed[i],
+                    bound[i]
+                );
+                assert!(
+                    bound[i] <= climbed[i] * 1.05,
+                    "joint {}: bound {} loose vs {}",
+                    i + 1,
+                    bound[i],
+                    climbed[i]
                 );
             }
         }
