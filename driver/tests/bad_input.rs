@@ -168,11 +168,12 @@ fn an_out_of_range_setpoint_makes_a_protective_stop_naming_the_joint() {
 #[test]
 fn a_too_fast_setpoint_makes_a_protective_stop_naming_the_joint() {
     let (mut r, mut now) = open(125);
-    // Joint 4 (index 3) may do 2π rad/s: 8 ms allow 50 265 µrad.
+    // Joint 4 (index 3) may do 2π rad/s: 8 ms allow 50 265 µrad, plus 1 µrad
+    // of rounding slack; 50 267 is too far.
     let mut q = [0; 6];
     q[3] = 50_000;
     r.receive(1, &bytes(E, 101, sp(q, 8000, false)));
-    q[3] = 100_266;
+    q[3] = 100_267;
     r.receive(2, &bytes(E, 102, sp(q, 8000, false)));
     assert_eq!(r.counters().accepted, 1);
     assert_eq!(r.counters().limit_rejections, 1);

@@ -57,8 +57,24 @@ struct Monitor {
     deviating: usize,
 }
 
-/// Runs `urplan run`.
+/// Runs `urplan run`: prints the report, fails unless the motion completed safely.
 pub fn run(a: RunArgs) -> CliResult {
+    let (out, result) = execute(&a);
+    if let Some(out) = out {
+        emit(&a, &out);
+    }
+    result
+}
+
+/// The whole job without printing: the report (when planning got that far)
+/// and whether the motion completed safely.
+pub fn execute(a: &RunArgs) -> (Option<serde_json::Map<String, Value>>, CliResult) {
+    let mut report = None;
+    let result = execute_into(a, &mut report);
+    (report, result)
+}
+
+fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>) -> CliResult {
     if a.problem.space != SpaceArg::Joint {
         return Err(err(
             "run: --space must be joint (the robot moves its joints)",
@@ -86,7 +102,7 @@ pub fn run(a: RunArgs) -> CliResult {
             .or(plan.start_error.clone())
             .unwrap_or_else(|| plan.outcome.status.name().into());
         out.insert("outcome".into(), json!(format!("not planned: {why}")));
-        emit(&a, &out);
+        *report = Some(out);
         return Err(err(format!("run: planning failed: {why}")));
     }
     let path: Vec<Joints> = plan
@@ -207,7 +223,7 @@ pub fn run(a: RunArgs) -> CliResult {
         (_, false) => "UNSAFE: the executed motion left the certified path".to_string(),
     };
     out.insert("outcome".into(), json!(outcome));
-    emit(&a, &out);
+    *report = Some(out);
     if !safe {
         return Err(err(
             "run: the monitor saw an unsafe or deviating executed motion",
