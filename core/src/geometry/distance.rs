@@ -7,10 +7,9 @@ use super::shapes::Aabb;
 use super::vec3::{Vec3, fmax, fmin};
 
 /// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
-/// segments, θ ≲ 1e-6 rad) two segments are treated as parallel and their
-/// distance is taken on the boundary of the parameter square, where it is
-/// exact; the interior optimum then differs from it by far less than f32
-/// resolution at robot scale.
+/// segments, θ ≲ 1e-6 rad) two segments are treated as parallel (`s = 0`,
+/// then the boundary): exact for parallel segments, and for θ below the
+/// threshold the distance changes by under θ·length ≈ 1e-7 m at robot scale.
 const PARALLEL_SIN2: f32 = 1e-12;
 
 /// Squared distance from point `p` to segment `a`–`b`.
@@ -30,37 +29,61 @@ pub fn point_segment_distance_squared(p: Vec3, a: Vec3, b: Vec3) -> f32 {
 /// Squared distance between segments `p1`–`q1` and `p2`–`q2`.
 ///
 /// The squared distance between a point of each segment is a convex
-/// quadratic in their parameters `(s, t) ∈ [0, 1]²`. If its stationary point
-/// (the closest points of the two infinite lines) lies inside the square it
-/// is the minimum; otherwise the minimum lies on an edge of the square, i.e.
-/// is the distance from one segment's endpoint to the other segment, and the
-/// smallest of those four is exact. Parallel and degenerate segments take the
-/// boundary path.
+/// quadratic in their parameters `(s, t) ∈ [0, 1]²` (Ericson, *Real-Time
+/// Collision Detection*, 5.1.9): take `s` of the closest points of the two
+/// lines, clamped to `[0, 1]`; the best `t` for it, clamped; if `t` was
+/// clamped, the best `s` for that `t`, clamped. By convexity this is the
+/// exact minimum. `s` is computed as `((p2 − p1) × d2)·n / |n|²` with
+/// `n = d1 × d2`, whose denominator has no cancellation (unlike
+/// `|d1|²|d2|² − (d1·d2)²`); (nearly) parallel segments take `s = 0`, exact
+/// for parallel ones, and degenerate segments (points) are handled apart.
 #[inline]
 pub fn segment_segment_distance_squared(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
     let d1 = q1 - p1;
     let d2 = q2 - p2;
-    let n = d1.cross(d2);
-    let nn = n.norm_squared();
-    // |d1 × d2|² has no cancellation, unlike |d1|²|d2|² − (d1·d2)².
-    if nn > PARALLEL_SIN2 * d1.norm_squared() * d2.norm_squared() {
-        let r = p2 - p1;
-        let s = r.cross(d2).dot(n) / nn;
-        let t = r.cross(d1).dot(n) / nn;
-        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
-            return (p1 + d1 * s - p2 - d2 * t).norm_squared();
+    let r = p1 - p2;
+    let a = d1.norm_squared();
+    let e = d2.norm_squared();
+    let f = d2.dot(r);
+    let (s, t);
+    if a <= f32::MIN_POSITIVE && e <= f32::MIN_POSITIVE {
+        return r.norm_squared();
+    } else if a <= f32::MIN_POSITIVE {
+        s = 0.0;
+        t = clamp01(f / e);
+    } else {
+        let c = d1.dot(r);
+        if e <= f32::MIN_POSITIVE {
+            t = 0.0;
+            s = clamp01(-c / a);
+        } else {
+            let b = d1.dot(d2);
+            let n = d1.cross(d2);
+            let nn = n.norm_squared();
+            let s0 = if nn > PARALLEL_SIN2 * a * e {
+                clamp01((-r).cross(d2).dot(n) / nn)
+            } else {
+                0.0
+            };
+            let tn = b * s0 + f;
+            if tn < 0.0 {
+                t = 0.0;
+                s = clamp01(-c / a);
+            } else if tn > e {
+                t = 1.0;
+                s = clamp01((b - c) / a);
+            } else {
+                t = tn / e;
+                s = s0;
+            }
         }
     }
-    fmin(
-        fmin(
-            point_segment_distance_squared(p1, p2, q2),
-            point_segment_distance_squared(q1, p2, q2),
-        ),
-        fmin(
-            point_segment_distance_squared(p2, p1, q1),
-            point_segment_distance_squared(q2, p1, q1),
-        ),
-    )
+    (r + d1 * s - d2 * t).norm_squared()
+}
+
+#[inline(always)]
+fn clamp01(x: f32) -> f32 {
+    fmin(fmax(x, 0.0), 1.0)
 }
 
 /// Distance between segments `p1`–`q1` and `p2`–`q2` (see

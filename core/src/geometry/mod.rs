@@ -2,8 +2,9 @@
 //! the floor plane; segment–box and segment–segment distance.
 //!
 //! Every distance here is computed in closed form (no sampling, no
-//! iteration count to tune): segment–segment by the stationary point of the
-//! two-parameter quadratic with a boundary fallback, segment–box by
+//! iteration count to tune): segment–segment by clamping the closest points
+//! of the two lines (Ericson's method, with a cancellation-free
+//! denominator), segment–box by
 //! minimising the convex piecewise-quadratic squared distance piece by
 //! piece, and the depth of a segment inside a box by maximising a concave
 //! piecewise-linear function over its finitely many breakpoints.
