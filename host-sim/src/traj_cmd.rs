@@ -37,6 +37,9 @@ pub struct TrajArgs {
         requires = "trajectory"
     )]
     pub blend_tolerance: f32,
+    /// Jerk limit, rad/s³ on every joint (scaled by S³); 0: none.
+    #[arg(long, default_value_t = 0.0, value_name = "J", requires = "trajectory")]
+    pub jerk: f32,
     /// Write one row per setpoint: t,q1..q6,qd1..qd6 (seconds, radians, rad/s).
     #[arg(long, value_name = "FILE", requires = "trajectory")]
     pub csv: Option<PathBuf>,
@@ -49,6 +52,7 @@ impl Default for TrajArgs {
             rate: 125,
             speed: 1.0,
             blend_tolerance: 0.05,
+            jerk: 0.0,
             csv: None,
         }
     }
@@ -75,6 +79,7 @@ pub fn settings(args: &TrajArgs) -> Result<Settings, CliError> {
         speed: args.speed,
         period,
         tolerance: args.blend_tolerance,
+        jerk: args.jerk,
         ..Settings::default()
     })
 }
@@ -86,6 +91,8 @@ struct Ratios {
     acceleration: f64,
     /// The part of an acceleration ratio that `f32` rounding of the setpoints alone can produce.
     rounding: f64,
+    /// Largest |Δ²q̇|/h², rad/s³.
+    jerk: f64,
 }
 
 impl Ratios {
@@ -101,6 +108,8 @@ impl Ratios {
                 let m = cur.q[j].abs().max(prev.q[j].abs()).max(p2.q[j].abs());
                 let ulp = f64::from(m.next_up() - m);
                 self.rounding = self.rounding.max(2.0 * ulp / (h * h) / a);
+                let dd = f64::from(cur.qd[j]) - 2.0 * f64::from(prev.qd[j]) + f64::from(p2.qd[j]);
+                self.jerk = self.jerk.max(dd.abs() / (h * h));
             }
         }
     }
@@ -119,7 +128,8 @@ fn csv_row(w: &mut impl Write, p: &Setpoint) -> std::io::Result<()> {
 /// and `max_acceleration_ratio` (largest |v|/v_max and |a|/a_max over every
 /// joint and setpoint, from finite differences of the setpoints, against the
 /// UR3's limits: at most `speed` and `speed²` up to `f32` rounding, whose
-/// share is `acceleration_ratio_rounding_floor`), the blend statistics, and
+/// share is `acceleration_ratio_rounding_floor`), `max_jerk_rad_s3` (from
+/// second differences of the setpoint velocities), the blend statistics, and
 /// the time to build the trajectory and to generate its whole stream.
 /// Writes the CSV when `args.csv` is set.
 pub fn report<M: ClearanceModel + ?Sized>(
@@ -192,6 +202,9 @@ pub fn report<M: ClearanceModel + ?Sized>(
         "acceleration_ratio_rounding_floor".into(),
         num(ratios.rounding as f32),
     );
+    m.insert("max_jerk_rad_s3".into(), num(ratios.jerk as f32));
+    m.insert("jerk_limit_rad_s3".into(), num(args.jerk));
+    m.insert("jerk_window_s".into(), num(traj.jerk_window()));
     m.insert("blends".into(), st.blends.into());
     m.insert("stops".into(), st.stops.into());
     m.insert("blend_shrinks".into(), st.shrinks.into());
@@ -219,6 +232,7 @@ pub fn table(m: &Map<String, Value>) -> String {
          duration (s)          {} blended, {} stop-and-go\n\
          corners               {} blended, {} stops, {} shrinks\n\
          max ratio to limits   velocity {}, acceleration {} (f32 rounding alone: {})\n\
+         jerk (rad/s^3)        max {} (limit {}, window {} s)\n\
          time (ms)             build {}, whole stream {}",
         g("setpoints"),
         g("rate_hz"),
@@ -231,6 +245,9 @@ pub fn table(m: &Map<String, Value>) -> String {
         g("max_velocity_ratio"),
         g("max_acceleration_ratio"),
         g("acceleration_ratio_rounding_floor"),
+        g("max_jerk_rad_s3"),
+        g("jerk_limit_rad_s3"),
+        g("jerk_window_s"),
         g("trajectory_build_ms"),
         g("stream_generation_ms"),
     )
@@ -283,6 +300,14 @@ mod tests {
         assert_eq!(&last[1..7], &path[2]);
         assert_eq!(&last[7..], &[0.0; 6]);
         assert!(!table(&m).is_empty());
+        let jerky = TrajArgs {
+            jerk: 40.0,
+            ..TrajArgs::default()
+        };
+        let m = report(&path, &Free, &jerky).unwrap();
+        let j = m["max_jerk_rad_s3"].as_f64().unwrap();
+        assert!(j > 20.0 && j <= 40.1, "{j}");
+        assert!(m["duration_s"].as_f64().unwrap() > d + 0.2);
     }
 
     #[test]

@@ -100,6 +100,20 @@ fn check(
             ar = ar.max((acc.abs() - tol).max(0.0) / a[j]);
         }
     }
+    if s.jerk > 0.0 {
+        let jmax = f64::from(s.jerk) * f64::from(s.speed).powi(3);
+        for k in 1..sp.len() - 1 {
+            for j in 0..6 {
+                let (a0, a1, a2) = (sp[k - 1].qd[j], sp[k].qd[j], sp[k + 1].qd[j]);
+                let jerk = (f64::from(a2) - 2.0 * f64::from(a1) + f64::from(a0)) / (h * h);
+                let tol = 2.0 * ulp(a0.abs().max(a1.abs()).max(a2.abs())) / (h * h) + 1e-3;
+                assert!(
+                    jerk.abs() <= jmax + tol,
+                    "{what}: jerk {k} joint {j}: {jerk}"
+                );
+            }
+        }
+    }
     (vr, ar)
 }
 
@@ -118,6 +132,7 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
         let (mut blended, mut stop_go, mut runs, mut stops, mut shrinks) =
             (0.0f64, 0.0f64, 0, 0, 0);
         let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
+        let (mut jerky, mut jerky_stops, mut jerky_shrinks) = (0.0f64, 0, 0);
         for seed in 0..8u64 {
             let algorithm = if seed % 2 == 0 {
                 Algorithm::RrtConnect
@@ -147,31 +162,43 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
                 ("shortcut", planner.path().to_vec()),
                 ("raw", planner.raw_path().to_vec()),
             ] {
-                for (period, speed) in
-                    [(PERIOD_CB3, 1.0), (PERIOD_E_SERIES, 1.0), (PERIOD_CB3, 0.4)]
-                {
+                for (period, speed, jerk) in [
+                    (PERIOD_CB3, 1.0, 0.0),
+                    (PERIOD_E_SERIES, 1.0, 0.0),
+                    (PERIOD_CB3, 0.4, 0.0),
+                    (PERIOD_E_SERIES, 1.0, 100.0),
+                ] {
                     let s = TrajSettings {
                         period,
                         speed,
+                        jerk,
                         ..TrajSettings::default()
                     };
-                    let what = format!("{} seed {seed} {kind} h={period} s={speed}", spec.name);
+                    let what = format!(
+                        "{} seed {seed} {kind} h={period} s={speed} j={jerk}",
+                        spec.name
+                    );
                     let tr = Trajectory::<128>::new(&path, &UR3.limits, &s, &scene)
                         .unwrap_or_else(|e| panic!("{what}: {e}"));
                     let (v, a) = check(&tr, &path, &s, &scene, &what);
                     worst_v = worst_v.max(v);
                     worst_a = worst_a.max(a);
-                    let dwell = tr.stats().stops as f32 * period;
+                    let dwell = tr.stats().stops as f32 * (period + tr.jerk_window());
                     assert!(
                         tr.duration() <= tr.stop_and_go_duration() + dwell + 1e-5,
                         "{what}"
                     );
-                    if kind == "shortcut" && period == PERIOD_CB3 && speed == 1.0 {
+                    if kind == "shortcut" && period == PERIOD_CB3 && speed == 1.0 && jerk == 0.0 {
                         blended += f64::from(tr.duration());
                         stop_go += f64::from(tr.stop_and_go_duration());
                         runs += 1;
                         stops += tr.stats().stops;
                         shrinks += tr.stats().shrinks;
+                    }
+                    if kind == "shortcut" && jerk > 0.0 {
+                        jerky += f64::from(tr.duration());
+                        jerky_stops += tr.stats().stops;
+                        jerky_shrinks += tr.stats().shrinks;
                     }
                 }
             }
@@ -184,10 +211,12 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
         );
         println!(
             "{}: {runs} shortcut paths at 125 Hz, full speed: mean {:.3} s blended vs {:.3} s stop-and-go; \
-             {stops} stops, {shrinks} blend shrinks; worst fd ratios v {worst_v:.4} a {worst_a:.4}",
+             {stops} stops, {shrinks} blend shrinks; worst fd ratios v {worst_v:.4} a {worst_a:.4}; \
+             with jerk <= 100 rad/s^3 at 500 Hz: mean {:.3} s, {jerky_stops} stops, {jerky_shrinks} shrinks",
             spec.name,
             blended / runs as f64,
-            stop_go / runs as f64
+            stop_go / runs as f64,
+            jerky / runs as f64
         );
     }
 }

@@ -35,8 +35,23 @@
 //! This is not Kunz & Stilman's time-optimal parameterisation: a segment's
 //! speed only changes along the straight part, and the corner speed follows a
 //! fixed ratio of the segments' limits, which keeps the construction two
-//! closed-form passes with no phase-plane integration. No jerk limit is
-//! applied (the acceleration is piecewise constant).
+//! closed-form passes with no phase-plane integration.
+//!
+//! # Jerk (optional)
+//!
+//! The motion above has piecewise-constant acceleration. With
+//! [`Settings::jerk`] `= J > 0`, the stream is that motion averaged over a
+//! sliding window of `T = 2·max_j a_j / J` seconds (a moving-average FIR
+//! filter, as in Biagiotti & Melchiorri's FIR trajectory generators): the
+//! average of a velocity- and acceleration-bounded motion obeys the same
+//! bounds, its acceleration `(q̇(t) − q̇(t − T))/T` changes by at most
+//! `2·a/T = J` per second, all joints share the window (still
+//! synchronised), and the motion is `T` longer. The setpoint comes from the
+//! integral of the piecewise-quadratic motion at the window's two ends (two
+//! cursors, no sample buffer). Averaging stays on the line along straight
+//! pieces and cuts curves by at most `a·T²/24` per joint, which the blend
+//! certification adds to its slack (below); interior stops rest for `T` so
+//! that no window mixes the segments before and after them.
 //!
 //! # Collision
 //!
@@ -51,9 +66,10 @@
 //! The controller moves along the chord between two setpoints, not along the
 //! curve. On a straight piece the chord lies on the segment. Anywhere else it
 //! strays at most `aᵢ·h²/8` per joint from the curve (`|q̈ᵢ| ≤ aᵢ`), so each
-//! blend, and the straight stretch the arm covers within one period before
-//! and after it, is certified with a slack of `Σᵢ Rᵢ·aᵢ·h²/8` metres (7·10⁻⁵ m
-//! for the UR3 at 125 Hz). Interior stops are aligned to the setpoint grid (a
+//! blend, and the straight stretch the arm covers within one period (plus
+//! half a jerk window) before and after it, is certified with a slack of
+//! `Σᵢ Rᵢ·aᵢ·(h²/8 + T²/24)` metres (7·10⁻⁵ m for the UR3 at 125 Hz without
+//! a jerk limit). Interior stops are aligned to the setpoint grid (a
 //! dwell of less than one period), so that no chord cuts a stopped corner.
 //! A blend that fails is shrunk (its `λ` halved, up to
 //! [`Settings::max_shrinks`] times) and, as a last resort, replaced by a full
@@ -63,7 +79,8 @@
 //!
 //! Setpoint `k` is at `t = k·h` (the period `h` as given, in `f64`,
 //! reported as `f32`); there are `⌈T/h⌉ + 1` of them for a duration `T`
-//! (which includes the dwells at interior stops, each `< h`). The
+//! (which includes the dwells at interior stops, each `< h` plus the jerk
+//! window, and the jerk window itself). The
 //! last one is at `⌈T/h⌉·h ≥ T`, where the motion is already at rest, and it
 //! is the goal waypoint itself (bit for bit) with zero velocity; the first is
 //! the start waypoint itself. Because the motion is at rest at both ends and
@@ -71,7 +88,9 @@
 //! samples (averages of velocity and acceleration) obey the same limits.
 //! Evaluation is in `f64`; the only error in a setpoint is its rounding to
 //! `f32` (half an ulp), so finite differences of the `f32` stream meet the
-//! limits within `ulp(q)/h` (velocity) and `2·ulp(q)/h²` (acceleration).
+//! limits within `ulp(q)/h` (velocity) and `2·ulp(q)/h²` (acceleration), and
+//! second differences of the `f32` velocities meet a jerk limit within
+//! `2·ulp(q̇)/h²`.
 
 // Joint-indexed arrays (limits, radii, Δq) read clearer indexed by joint.
 #![allow(clippy::needless_range_loop)]
@@ -145,11 +164,14 @@ pub struct Settings {
     /// Most clearance evaluations spent certifying one segment or blend;
     /// beyond it the curve counts as not certified.
     pub certify_budget: u32,
+    /// Jerk limit, rad/s³ on every joint (scaled by `speed³`); 0 = none.
+    /// Met by a moving-average filter of the motion: see the module docs.
+    pub jerk: f32,
 }
 
 impl Default for Settings {
     /// Full speed, CB3 period, 0.05 rad tolerance, segments checked, 6 shrinks,
-    /// 16384 evaluations per curve.
+    /// 16384 evaluations per curve, no jerk limit.
     fn default() -> Self {
         Self {
             speed: 1.0,
@@ -158,6 +180,7 @@ impl Default for Settings {
             check_segments: true,
             max_shrinks: 6,
             certify_budget: 16384,
+            jerk: 0.0,
         }
     }
 }
@@ -175,6 +198,11 @@ pub enum TrajError {
     InvalidPeriod {
         /// The value given, seconds.
         period: f32,
+    },
+    /// The jerk limit is negative, infinite or NaN.
+    InvalidJerk {
+        /// The value given, rad/s³.
+        jerk: f32,
     },
     /// The path tolerance is negative or not finite.
     InvalidTolerance {
@@ -254,6 +282,9 @@ impl fmt::Display for TrajError {
             }
             TrajError::InvalidPeriod { period } => {
                 write!(f, "control period {period} s is not in (0, 1] s")
+            }
+            TrajError::InvalidJerk { jerk } => {
+                write!(f, "jerk limit {jerk} rad/s^3 is not a finite number >= 0")
             }
             TrajError::InvalidTolerance { tolerance } => {
                 write!(

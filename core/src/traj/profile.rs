@@ -64,8 +64,8 @@ pub struct TrajStats {
 /// path it was built from. Setpoints come from [`setpoints`](Self::setpoints).
 ///
 /// Size: [`Self::BYTES`] = 24·`W` bytes of corner table
-/// ([`Self::TABLE_BYTES`]) plus 144 bytes on a 64-bit host, fewer on a 32-bit
-/// MCU (the path slice, durations, statistics and limits): 1680 bytes for
+/// ([`Self::TABLE_BYTES`]) plus 152 bytes on a 64-bit host, fewer on a 32-bit
+/// MCU (the path slice, durations, statistics and limits): 1688 bytes for
 /// `W = 64` on x86-64.
 #[derive(Clone, Debug)]
 pub struct Trajectory<'p, const W: usize> {
@@ -73,6 +73,8 @@ pub struct Trajectory<'p, const W: usize> {
     pub(super) corners: [Corner; W],
     pub(super) n: usize,
     pub(super) period: f64,
+    /// Length of the jerk-limiting moving-average window, seconds (0 = none).
+    pub(super) filter: f64,
     pub(super) steps: u32,
     duration: f64,
     stop_and_go: f64,
@@ -142,6 +144,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         if !(tol.is_finite() && tol >= 0.0) {
             return Err(TrajError::InvalidTolerance { tolerance: tol });
         }
+        let jerk = settings.jerk;
+        if !(jerk.is_finite() && jerk >= 0.0) {
+            return Err(TrajError::InvalidJerk { jerk });
+        }
         let s = f64::from(speed);
         let mut vmax = [0.0f64; 6];
         let mut amax = [0.0f64; 6];
@@ -181,6 +187,13 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             corners: [EMPTY; W],
             n: 0,
             period: f64::from(period),
+            // Averaging over T seconds turns acceleration steps of at most
+            // 2·a into jerks of at most 2·a/T.
+            filter: if jerk > 0.0 {
+                2.0 * amax.iter().fold(0.0f64, |m, &a| m.max(a)) / (f64::from(jerk) * s * s * s)
+            } else {
+                0.0
+            },
             steps: 0,
             duration: 0.0,
             stop_and_go: 0.0,
@@ -198,6 +211,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             }
         }
         let n = t.n;
+        if n < 2 {
+            // At rest on the one waypoint: nothing to filter.
+            t.filter = 0.0;
+        }
         t.stats.waypoints = n;
 
         // Segment rate and acceleration limits, rounded to the stored f32 first
@@ -250,9 +267,12 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         // Chords between setpoints stray at most a·h²/8 per joint from the
         // curve; on straight pieces they stay on the line, so only blends
         // (and the line within one period of them) need that slack.
+        // The jerk filter's average over T seconds lies within a·T²/24 of the
+        // curve at the window's middle (and on the line where the whole window is).
+        let tf = t.filter;
         let chord_slack = SLACK_M
             + (0..6)
-                .map(|j| radii[j] * amax[j] * h * h / 8.0)
+                .map(|j| radii[j] * amax[j] * (h * h / 8.0 + tf * tf / 24.0))
                 .sum::<f64>();
         let mut evals = 0u32;
         if settings.check_segments {
@@ -297,7 +317,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 }
                 let budget = settings.certify_budget;
                 let ok = certify(model, &t.blend(i), &radii, chord_slack, budget, &mut evals)
-                    && t.blend_approaches(i, h)
+                    && t.blend_approaches(i, h + tf / 2.0)
                         .iter()
                         .all(|line| certify(model, line, &radii, chord_slack, budget, &mut evals));
                 if ok {
@@ -321,17 +341,22 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             }
         }
 
-        // Align every interior stop to the setpoint grid, so that no chord
-        // between two setpoints cuts across a corner.
+        // Rest at every interior stop for the filter window (so that no
+        // average mixes the segments before and after it) and up to the next
+        // setpoint time (so that no chord between setpoints cuts the corner).
         let mut duration = 0.0f64;
         for p in 0..t.piece_count() {
             let k = p / super::stream::MAX_PARTS;
             if p % super::stream::MAX_PARTS == 0 && k > 0 && t.corners[k].lambda == 0.0 {
-                let dwell = (libm::ceil(duration / h) * h - duration).max(0.0);
-                t.corners[k].dwell = dwell as f32;
+                let settled = duration + tf;
+                let dwell = (tf + libm::ceil(settled / h) * h - settled).max(0.0);
+                // Rounded up, so that the setpoint falls inside the rest.
+                let d = dwell as f32;
+                t.corners[k].dwell = if f64::from(d) < dwell { d.next_up() } else { d };
             }
             duration += t.piece(p).dur;
         }
+        duration += tf;
         let steps = libm::ceil(duration / h);
         if !(steps <= MAX_STEPS) {
             return Err(TrajError::TooLong {
@@ -349,7 +374,8 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                     2.0 / libm::sqrt(alpha)
                 }
             })
-            .sum();
+            .sum::<f64>()
+            + tf * n.saturating_sub(1) as f64;
         Ok(t)
     }
 
@@ -476,6 +502,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         (self.q(i), vin, vout, lambda * f64::from(c.tau_hat))
     }
 
+    /// Length of the jerk limit's moving-average window, seconds (0 without one).
+    pub fn jerk_window(&self) -> f32 {
+        self.filter as f32
+    }
+
     /// Duration of the motion, seconds (the last setpoint is at
     /// `⌈duration/period⌉·period`).
     pub fn duration(&self) -> f32 {
@@ -483,7 +514,8 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     }
 
     /// Duration of the same path with a full stop at every waypoint (one
-    /// synchronised rest-to-rest trapezoid per segment), seconds.
+    /// synchronised rest-to-rest trapezoid per segment, each lengthened by
+    /// the jerk window if there is one), seconds.
     pub fn stop_and_go_duration(&self) -> f32 {
         self.stop_and_go as f32
     }

@@ -137,16 +137,37 @@ fn check<const W: usize>(
             ar = ar.max(((acc.abs() - tol_a).max(0.0) / f64::from(a[j])) as f32);
         }
     }
+    if settings.jerk > 0.0 {
+        // q̈ is Lipschitz with constant J, so second differences of q̇ are within J.
+        let jmax = f64::from(settings.jerk) * f64::from(s).powi(3);
+        let h = f64::from(h);
+        for k in 1..sp.len().saturating_sub(1) {
+            for j in 0..6 {
+                let (a0, a1, a2) = (sp[k - 1].qd[j], sp[k].qd[j], sp[k + 1].qd[j]);
+                let d2 = f64::from(a2) - 2.0 * f64::from(a1) + f64::from(a0);
+                let u = ulp(a0.abs().max(a1.abs()).max(a2.abs()));
+                let jerk = d2 / (h * h);
+                let tol = 2.0 * f64::from(u) / (h * h) + 1e-3;
+                assert!(
+                    jerk.abs() <= jmax + tol,
+                    "jerk {k} joint {j}: {jerk} > {jmax}"
+                );
+            }
+        }
+    }
     // Blending never loses to stopping (up to the grid-aligning dwells at stops).
-    let dwells = tr.stats().stops as f32 * h;
+    let dwells = tr.stats().stops as f32 * (h + tr.jerk_window());
     assert!(tr.duration() <= tr.stop_and_go_duration() * (1.0 + 1e-5) + dwells + 1e-6);
     // The arm rests exactly on every stopped waypoint at some setpoint.
     for (idx, lambda) in tr.corner_speeds() {
         if lambda == 0.0 {
-            assert!(
-                sp.iter().any(|p| p.q == path[idx] && p.qd == [0.0; 6]),
-                "stop at waypoint {idx} on the grid"
-            );
+            // Exact without a jerk filter; within the f64 integral's rounding with one.
+            let exact = if settings.jerk > 0.0 { 1e-6 } else { 0.0 };
+            let at = |p: &Setpoint| {
+                (0..6).all(|j| (p.q[j] - path[idx][j]).abs() <= exact)
+                    && p.qd.iter().all(|v| v.abs() <= exact)
+            };
+            assert!(sp.iter().any(at), "stop at waypoint {idx} on the grid");
         }
     }
     (vr, ar)
@@ -191,6 +212,7 @@ fn random_paths_meet_every_guarantee() {
                 PERIOD_E_SERIES
             },
             tolerance: [0.05, 0.0, 0.3, 1e-3][case % 4],
+            jerk: [0.0, 0.0, 30.0, 400.0, 0.0][case % 5],
             ..Settings::default()
         };
         let tr = Trajectory::<16>::new(&path, &UR3.limits, &settings, &model).unwrap();
@@ -489,7 +511,7 @@ fn speed_fraction_scales_time() {
 fn table_size_is_documented() {
     assert_eq!(Trajectory::<64>::TABLE_BYTES, 24 * 64);
     let bytes = Trajectory::<64>::BYTES;
-    assert!(bytes <= 24 * 64 + 144, "{bytes}");
+    assert!(bytes <= 24 * 64 + 152, "{bytes}");
 }
 
 #[test]
@@ -506,6 +528,7 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
             } else {
                 PERIOD_E_SERIES
             },
+            jerk: [0.0, 0.0, 100.0][case % 3],
             ..Settings::default()
         };
         // One ball inside each corner, as large as keeps the polyline clear.
@@ -586,6 +609,7 @@ proptest::proptest! {
         speed in proptest::prop_oneof![0.05f32..=1.0, proptest::num::f32::ANY],
         tolerance in proptest::prop_oneof![0.0f32..0.5, proptest::num::f32::ANY],
         e_series in proptest::bool::ANY,
+        jerk in proptest::prop_oneof![proptest::strategy::Just(0.0f32), 10.0f32..1000.0, proptest::num::f32::ANY],
     ) {
         // Mix arbitrary floats with in-range values and exact repeats.
         let mut path: Vec<Joints> = vec![];
@@ -599,7 +623,7 @@ proptest::proptest! {
             path.push(q);
         }
         let period = if e_series { PERIOD_E_SERIES } else { PERIOD_CB3 };
-        let s = Settings { speed, tolerance, period, ..Settings::default() };
+        let s = Settings { speed, tolerance, period, jerk, ..Settings::default() };
         let model = free();
         match Trajectory::<6>::new(&path, &UR3.limits, &s, &model) {
             Ok(tr) => {
@@ -612,4 +636,82 @@ proptest::proptest! {
             }
         }
     }
+}
+
+/// Largest |Δ²q̇|/h² over the stream: the jerk, up to rounding.
+fn max_jerk<const W: usize>(tr: &Trajectory<'_, W>) -> f64 {
+    let sp: Vec<Setpoint> = tr.setpoints().collect();
+    let h = f64::from(tr.period());
+    let mut m = 0.0f64;
+    for k in 1..sp.len() - 1 {
+        for j in 0..6 {
+            let d2 = f64::from(sp[k + 1].qd[j]) - 2.0 * f64::from(sp[k].qd[j])
+                + f64::from(sp[k - 1].qd[j]);
+            m = m.max(d2.abs() / (h * h));
+        }
+    }
+    m
+}
+
+#[test]
+fn jerk_filter_bounds_the_jerk() {
+    let model = free();
+    let path = [
+        [0.0; 6],
+        [1.0, 0.5, 0.0, 0.0, 0.0, 0.0],
+        [1.5, -0.5, 0.3, 0.0, 0.0, 0.0],
+        [0.0; 6],
+    ];
+    for period in [PERIOD_CB3, PERIOD_E_SERIES] {
+        let plain = Settings {
+            period,
+            ..Settings::default()
+        };
+        let tr0 = Trajectory::<4>::new(&path, &UR3.limits, &plain, &model).unwrap();
+        // Acceleration steps of up to 2·5 rad/s² in one period.
+        assert!(
+            max_jerk(&tr0) > 0.5 * 5.0 / f64::from(period),
+            "{}",
+            max_jerk(&tr0)
+        );
+        for (jerk, speed) in [(50.0f32, 1.0f32), (200.0, 1.0), (50.0, 0.5)] {
+            let s = Settings {
+                jerk,
+                speed,
+                ..plain
+            };
+            let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
+            let limit = f64::from(jerk * speed * speed * speed);
+            let got = max_jerk(&tr);
+            // Velocities below 4 rad/s are rounded to f32 within 2.4e-7.
+            let rounding = 2.0 * 2.4e-7 / f64::from(period * period);
+            assert!(
+                got <= limit + rounding && got > 0.5 * limit,
+                "jerk {got} vs {limit}"
+            );
+            // The window is 2·a_max/J, the motion that much longer than unfiltered.
+            let w = 2.0 * 5.0 * speed * speed / (jerk * speed.powi(3));
+            assert!((tr.jerk_window() - w).abs() < 1e-4 * w);
+            let tr_slow =
+                Trajectory::<4>::new(&path, &UR3.limits, &Settings { jerk: 0.0, ..s }, &model)
+                    .unwrap();
+            assert!(
+                (tr.duration() - tr_slow.duration() - w).abs() < 1e-4,
+                "{} {}",
+                tr.duration(),
+                tr_slow.duration()
+            );
+            check(&tr, &path, &UR3.limits, &s, &model);
+        }
+    }
+    let e = Trajectory::<4>::new(
+        &path,
+        &UR3.limits,
+        &Settings {
+            jerk: -1.0,
+            ..Settings::default()
+        },
+        &model,
+    );
+    assert_eq!(e.unwrap_err(), TrajError::InvalidJerk { jerk: -1.0 });
 }
