@@ -248,7 +248,7 @@ fn bench_kinematics(json_out: bool) -> CliResult {
     use rand_core::{Rng, SeedableRng};
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
     let lim = UR3.limits.position;
-    let configs: Vec<[f32; 6]> = (0..1024)
+    let configs: Vec<[f32; 6]> = (0..10_000)
         .map(|_| {
             let mut q = [0.0f32; 6];
             for (j, x) in q.iter_mut().enumerate() {
@@ -275,9 +275,12 @@ fn bench_kinematics(json_out: bool) -> CliResult {
     let clearance = median_ns(200, 1000, |i| {
         black_box(scene.clearance(black_box(&configs[i % configs.len()])));
     });
+    let acc = accuracy(&configs);
     if json_out {
         print_json(&json!({
             "fk_ns": num(fk as f32), "ik_ns": num(ik as f32), "clearance_ns": num(clearance as f32),
+            "fk_max_error_m": acc.fk_m, "fk_max_error_rad": acc.fk_rad,
+            "ik_max_error_m": acc.ik_m, "ik_max_error_rad": acc.ik_rad, "ik_solutions_checked": acc.solutions,
             "calls": 200_000, "statistic": "median over 200 batches of 1000 calls, random configurations, exp1 scene"
         }));
     } else {
@@ -285,6 +288,99 @@ fn bench_kinematics(json_out: bool) -> CliResult {
         println!("  fk          {fk:>9.1} ns   (flange pose)");
         println!("  ik          {ik:>9.1} ns   (all solutions)");
         println!("  clearance   {clearance:>9.1} ns   (exp1: whole arm vs boxes, floor, self)");
+        println!("accuracy over {} random configurations", configs.len());
+        println!(
+            "  fk (f32 vs f64 chain, all 7 frames)   {:.2e} m  {:.2e} rad",
+            acc.fk_m, acc.fk_rad
+        );
+        println!(
+            "  ik (fk of each of {} solutions)     {:.2e} m  {:.2e} rad",
+            acc.solutions, acc.ik_m, acc.ik_rad
+        );
     }
     Ok(())
+}
+
+/// Largest errors measured over a set of configurations.
+struct Accuracy {
+    fk_m: f64,
+    fk_rad: f64,
+    ik_m: f64,
+    ik_rad: f64,
+    solutions: usize,
+}
+
+/// Rotation angle between two rotation matrices (|Ra − Rb|_F = 2√2 sin(θ/2)).
+fn angle_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
+    let fro: f64 = (0..9)
+        .map(|k| (a[k / 3][k % 3] - b[k / 3][k % 3]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    2.0 * (fro / (2.0 * 2f64.sqrt())).min(1.0).asin()
+}
+
+/// FK against an independent float64 DH chain, and IK round trips.
+fn accuracy(configs: &[[f32; 6]]) -> Accuracy {
+    let dh = &UR3.dh;
+    let mut acc = Accuracy {
+        fk_m: 0.0,
+        fk_rad: 0.0,
+        ik_m: 0.0,
+        ik_rad: 0.0,
+        solutions: 0,
+    };
+    let mat = |p: &urplan_core::kinematics::Pose| -> ([f64; 3], [[f64; 3]; 3]) {
+        let r = p.rotation.matrix();
+        let t = p.translation.vector;
+        (
+            [t.x.into(), t.y.into(), t.z.into()],
+            std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)].into())),
+        )
+    };
+    for q in configs {
+        // float64 chain: T = Π Rz(θ) Tz(d) Tx(a) Rx(α).
+        let mut r = [[1.0f64, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut p = [0.0f64; 3];
+        let frames = urplan_core::kinematics::forward_all(dh, q);
+        for i in 0..6 {
+            let (s, c) = f64::from(q[i]).sin_cos();
+            let alpha = [
+                std::f64::consts::FRAC_PI_2,
+                0.0,
+                0.0,
+                std::f64::consts::FRAC_PI_2,
+                -std::f64::consts::FRAC_PI_2,
+                0.0,
+            ][i];
+            let (sa, ca) = alpha.sin_cos();
+            let li = [[c, -s * ca, s * sa], [s, c * ca, -c * sa], [0.0, sa, ca]];
+            let lp = [
+                f64::from(dh.a[i]) * c,
+                f64::from(dh.a[i]) * s,
+                f64::from(dh.d[i]),
+            ];
+            for k in 0..3 {
+                p[k] += r[k][0] * lp[0] + r[k][1] * lp[1] + r[k][2] * lp[2];
+            }
+            r = std::array::from_fn(|a| {
+                std::array::from_fn(|b| (0..3).map(|m| r[a][m] * li[m][b]).sum())
+            });
+            let (fp, fr) = mat(&frames[i + 1]);
+            let dp = (0..3).map(|k| (fp[k] - p[k]).powi(2)).sum::<f64>().sqrt();
+            acc.fk_m = acc.fk_m.max(dp);
+            acc.fk_rad = acc.fk_rad.max(angle_between(&fr, &r));
+        }
+        let target = forward(dh, q);
+        let (tp, tr) = mat(&target);
+        if let Ok(sols) = inverse(dh, &UR3.limits, &target, &IkOptions::default()) {
+            for s in sols.iter() {
+                let (sp, sr) = mat(&forward(dh, s));
+                let dp = (0..3).map(|k| (sp[k] - tp[k]).powi(2)).sum::<f64>().sqrt();
+                acc.ik_m = acc.ik_m.max(dp);
+                acc.ik_rad = acc.ik_rad.max(angle_between(&sr, &tr));
+                acc.solutions += 1;
+            }
+        }
+    }
+    acc
 }

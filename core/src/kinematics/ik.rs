@@ -202,13 +202,16 @@ pub fn check_pose(pose: &Pose) -> Result<(), IkError> {
 
 /// Wraps an angle into `[−π, π)`.
 pub fn wrap_pi(x: f32) -> f32 {
-    let mut y = libm::fmodf(x + PI, TAU);
-    if y < 0.0 {
-        y += TAU;
+    // floorf is exact and cheap; libm's fmodf is a bit-by-bit loop.
+    let y = x - TAU * libm::floorf((x + PI) / TAU);
+    // Rounding may land exactly on ±π or a hair outside.
+    if y >= PI {
+        y - TAU
+    } else if y < -PI {
+        y + TAU
+    } else {
+        y
     }
-    let y = y - PI;
-    // fmodf may return exactly TAU - π = π after rounding.
-    if y >= PI { y - TAU } else { y }
 }
 
 /// The 2π-equivalent of `x` within `[lower, upper]` nearest to `reference`,
