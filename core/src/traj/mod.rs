@@ -8,6 +8,29 @@
 //! [`Setpoint`] every control period, computed on the fly; nothing holds the
 //! whole trajectory.
 //!
+//! ```
+//! use urplan_core::collision::Scene;
+//! use urplan_core::kinematics::{Joints, UR3};
+//! use urplan_core::scenes::EXP3;
+//! use urplan_core::traj::{Settings, Trajectory, PERIOD_E_SERIES};
+//!
+//! let scene: Scene<8> = Scene::from_spec(&EXP3).unwrap();
+//! let (a, b) = (EXP3.start_q, EXP3.goal_q_candidates[0]);
+//! let off = [0.05, 0.1, -0.1, 0.0, 0.0, 0.3];
+//! let mid: Joints = core::array::from_fn(|j| 0.5 * (a[j] + b[j]) + off[j]);
+//! let path = [a, mid, b];
+//! let settings = Settings { period: PERIOD_E_SERIES, ..Settings::default() };
+//! let traj: Trajectory<16> = Trajectory::new(&path, &UR3.limits, &settings, &scene).unwrap();
+//! assert!(traj.duration() < traj.stop_and_go_duration());
+//! let mut n = 0;
+//! for sp in traj.setpoints() {
+//!     assert!(scene.is_valid(&sp.q));
+//!     n += 1;
+//! }
+//! assert_eq!(n, traj.setpoint_count());
+//! assert_eq!(traj.setpoints().last().unwrap().q, b);
+//! ```
+//!
 //! # Method: linear segments, parabolic blends, junction speeds
 //!
 //! Every joint moves in lockstep: on segment `k` (waypoint `k` to `k + 1`,
