@@ -276,6 +276,12 @@ mod tests {
     }
 
     #[test]
+    fn crc_is_mcrf4xx_and_the_frame_buffer_is_114_bytes() {
+        assert_eq!(CRC.checksum(b"123456789"), 0x6F91);
+        assert_eq!(MAX_FRAME, 114);
+    }
+
+    #[test]
     fn too_short_is_rejected() {
         assert_eq!(
             decode_payload(&[1, 2]),

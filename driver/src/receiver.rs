@@ -224,9 +224,9 @@ enum AfterStop {
 
 /// The control-box end of the link, buffering up to `N` setpoints.
 ///
-/// Memory: `N · 40` bytes of setpoint buffer, a [`FrameDecoder`] and a
-/// transmit buffer of [`MAX_FRAME`] bytes each, an 8-message output queue
-/// and about 300 bytes of state.
+/// Memory: 36 bytes a buffer slot plus about 1.5 KiB (a [`FrameDecoder`],
+/// a transmit buffer of [`MAX_FRAME`] bytes, an 8-message output queue and
+/// state): `Receiver<32>` is 2 664 bytes (checked by `tests/sizes.rs`).
 pub struct Receiver<const N: usize = 32> {
     limits: WireLimits,
     rate_hz: u16,

@@ -221,8 +221,9 @@ pub struct BoxInfo {
 }
 
 /// The host end of the link, keeping up to `W` unacknowledged setpoints for
-/// retransmission (`W · 40` bytes), plus a decoder and a transmit buffer of
-/// [`MAX_FRAME`] bytes each.
+/// retransmission: 48 bytes a window slot plus about 0.8 KiB (a decoder, a
+/// transmit buffer of [`MAX_FRAME`] bytes and state): `Sender<32>` is
+/// 2 392 bytes (checked by `tests/sizes.rs`).
 pub struct Sender<const W: usize = 32> {
     cfg: SenderConfig,
     limits: WireLimits,
