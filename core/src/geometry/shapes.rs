@@ -36,6 +36,7 @@ impl Aabb {
     }
 
     /// `true` when `p` lies in the closed box.
+    #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
         p.x >= self.min.x
             && p.x <= self.max.x
@@ -47,6 +48,7 @@ impl Aabb {
 
     /// Signed distance of a point: Euclidean distance outside, minus the
     /// distance to the nearest face inside, metres.
+    #[inline]
     pub fn signed_distance_to_point(&self, p: Vec3) -> f32 {
         if self.contains(p) {
             -depth(self, p)
