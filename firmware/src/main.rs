@@ -1,13 +1,15 @@
 //! urplan on a Cortex-M4F: plans the thesis's experiment 1 with the same `urplan-core`
-//! the host uses, streams the setpoints out of UART0 with `urplan-driver`'s sender, and
-//! reports by semihosting. Runs on QEMU's mps2-an386 (`cargo xtask firmware`).
+//! the host uses, streams the setpoints with `urplan-driver`'s sender (to a simulated box
+//! on an in-memory link, every byte copied to UART0; see `workload`), and reports by
+//! semihosting. Runs on QEMU's mps2-an386 (`cargo xtask firmware`).
 //!
 //! Output (semihosting stdout), one JSON object per line:
 //! 1. the plan: `{"status","seed","iterations","path":[[q1..q6],...],"setpoints","frames_sent"}`,
 //!    waypoints in `{:?}` form, which round-trips `f32` exactly;
 //! 2. the measurements: `{"measure":{...}}` (instructions, stack, sizes of the state).
 //!
-//! Exit status (semihosting): 0 when the plan was solved and sent, 1 otherwise.
+//! Exit status (semihosting): 0 when the plan was solved and the box executed every
+//! setpoint, 1 otherwise (a panic also exits with 1, through `panic-semihosting`).
 #![no_std]
 #![no_main]
 

@@ -378,7 +378,7 @@ fn profile(elf: &Path) -> Result<(), String> {
     };
     let (f64_n, trig_n) = (sum(&soft_f64), sum(&trig));
     println!(
-        "  libm sinf/cosf (own code): {trig_n} ({:.1} %)",
+        "  libm sinf/cosf, own code where not inlined into callers: {trig_n} ({:.1} %)",
         pct(trig_n)
     );
     println!(
@@ -441,6 +441,14 @@ fn report(
         figures.get("ram").copied().unwrap_or(0),
         figures.get("stack_high_water").copied().unwrap_or(0),
     );
+    // No MPU guard on the v7-M stack: a stack that used its last words probably overran
+    // into .bss.
+    if stack + 64 >= get("stack_bytes") {
+        return Err(format!(
+            "the firmware's stack reached {stack} of {} bytes: it probably overflowed into .bss",
+            get("stack_bytes")
+        ));
+    }
     let plan = get("plan_insns");
     let evals = get("clearance_evals");
     let trig = evals * get("trig_per_eval_insns");
@@ -510,6 +518,23 @@ fn write_figures(path: &Path, figures: &BTreeMap<&'static str, u64>) -> Result<(
     std::fs::write(path, s).map_err(|e| format!("write {}: {e}", path.display()))
 }
 
+/// What grew past (or is missing from) `expected`, and what shrank.
+fn compare_figures(
+    expected: &BTreeMap<String, u64>,
+    figures: &BTreeMap<&'static str, u64>,
+) -> (Vec<String>, Vec<String>) {
+    let (mut grew, mut shrank) = (Vec::new(), Vec::new());
+    for (k, &now) in figures {
+        match expected.get(*k) {
+            Some(&was) if now > was => grew.push(format!("{k} grew from {was} to {now} bytes")),
+            Some(&was) if now < was => shrank.push(format!("{k} shrank from {was} to {now} bytes")),
+            Some(_) => {}
+            None => grew.push(format!("{k} ({now} bytes) is not recorded")),
+        }
+    }
+    (grew, shrank)
+}
+
 fn check_figures(figures: &BTreeMap<&'static str, u64>, bless: bool) -> Result<(), String> {
     let path = root().join(SIZE_FILE);
     if bless {
@@ -519,16 +544,9 @@ fn check_figures(figures: &BTreeMap<&'static str, u64>, bless: bool) -> Result<(
     }
     let expected = read_figures(&path)
         .map_err(|e| format!("{e} (record the figures with `cargo xtask firmware --bless`)"))?;
-    let mut grew = Vec::new();
-    for (k, &now) in figures {
-        match expected.get(*k) {
-            Some(&was) if now > was => grew.push(format!("{k} grew from {was} to {now} bytes")),
-            Some(&was) if now < was => {
-                eprintln!("xtask: {k} shrank from {was} to {now} bytes (`--bless` records it)")
-            }
-            Some(_) => {}
-            None => grew.push(format!("{k} ({now} bytes) is not recorded")),
-        }
+    let (grew, shrank) = compare_figures(&expected, figures);
+    for s in shrank {
+        eprintln!("xtask: {s} (`cargo xtask firmware --bless` records it)");
     }
     if grew.is_empty() {
         Ok(())
@@ -549,8 +567,7 @@ pub fn parse_path(line: &str) -> Result<Vec<[f32; 6]>, String> {
     let mut path = Vec::new();
     let mut s = rest.trim_start();
     loop {
-        if let Some(after) = s.strip_prefix(']') {
-            let _ = after;
+        if s.starts_with(']') {
             return Ok(path);
         }
         s = s.strip_prefix(',').unwrap_or(s).trim_start();
@@ -729,4 +746,75 @@ fn check_uart(path: &[[f32; 6]], uart: &[u8]) -> Result<(), String> {
         period_us
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parse_path_reads_each_number_as_f32_exactly() {
+        // 0.1f32 printed by `{:?}` is "0.1"; a value whose f64 parse would round twice
+        // must still come back as the same bits.
+        let x = f32::from_bits(0x3f80_0001); // 1.0000001
+        let line = format!(
+            "{{\"status\":\"Solved\",\"path\":[[0.1,-2.5,{x:?},0.0,-0.0,1e-7],[1,2,3,4,5,6]],\"n\":1}}"
+        );
+        let p = parse_path(&line).unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0][0].to_bits(), 0.1f32.to_bits());
+        assert_eq!(p[0][2].to_bits(), x.to_bits());
+        assert_eq!(p[0][4].to_bits(), (-0.0f32).to_bits());
+        assert_eq!(p[1], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn parse_path_names_the_bad_waypoint() {
+        let e = parse_path("{\"path\":[[1,2,3,4,5,6],[1,2,3]]}").unwrap_err();
+        assert!(e.contains("waypoint 1 has 3 joints"), "{e}");
+        let e = parse_path("{\"path\":[[1,2,3,4,5,x]]}").unwrap_err();
+        assert!(e.contains("waypoint 0 joint 6"), "{e}");
+        assert!(parse_path("{\"status\":1}").is_err());
+        assert_eq!(parse_path("{\"path\":[]}").unwrap(), Vec::<[f32; 6]>::new());
+    }
+
+    #[test]
+    fn growth_fails_and_shrinking_is_reported() {
+        let expected: BTreeMap<String, u64> = [("flash".to_string(), 100), ("ram".to_string(), 50)]
+            .into_iter()
+            .collect();
+        let mut now = BTreeMap::new();
+        now.insert("flash", 100u64);
+        now.insert("ram", 49u64);
+        let (grew, shrank) = compare_figures(&expected, &now);
+        assert!(grew.is_empty());
+        assert_eq!(shrank, ["ram shrank from 50 to 49 bytes"]);
+        now.insert("flash", 101);
+        now.insert("stack_high_water", 7);
+        let (grew, _) = compare_figures(&expected, &now);
+        assert_eq!(
+            grew,
+            [
+                "flash grew from 100 to 101 bytes",
+                "stack_high_water (7 bytes) is not recorded"
+            ]
+        );
+    }
+
+    #[test]
+    fn figures_round_trip_and_bad_lines_are_named() {
+        let dir = std::env::temp_dir().join(format!("urplan-xtask-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("x.size");
+        let mut f = BTreeMap::new();
+        f.insert("flash", 100u64);
+        f.insert("ram", 50u64);
+        write_figures(&file, &f).unwrap();
+        let back = read_figures(&file).unwrap();
+        assert_eq!(back.get("flash"), Some(&100));
+        assert_eq!(back.get("ram"), Some(&50));
+        std::fs::write(&file, "flash 12 34\n").unwrap();
+        assert!(read_figures(&file).unwrap_err().contains(":1:"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
