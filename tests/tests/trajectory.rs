@@ -62,11 +62,8 @@ fn check(
         let (p0, p1) = (&sp[k], &sp[k + 1]);
         for j in 0..6 {
             let fd = (f64::from(p1.q[j]) - f64::from(p0.q[j])) / h;
-            let tol = ulp(p0.q[j].abs().max(p1.q[j].abs())) / h;
-            assert!(
-                fd.abs() <= v[j] + tol,
-                "{what}: fd velocity {k} joint {j}: {fd}"
-            );
+            // Strict: the f32 stream itself, as the driver checks it.
+            assert!(fd.abs() <= v[j], "{what}: fd velocity {k} joint {j}: {fd}");
             vr = vr.max(fd.abs() / v[j]);
             let jump = f64::from(p1.qd[j] - p0.qd[j]).abs();
             assert!(

@@ -64,7 +64,8 @@
 //!
 //! The motion above has piecewise-constant acceleration. With
 //! [`Settings::jerk`] `= J > 0`, the stream is that motion averaged over a
-//! sliding window of `T = 2·max_j a_j / J` seconds (a moving-average FIR
+//! sliding window of `T = 2·max_j a_j / J` seconds, at least one period
+//! (a moving-average FIR
 //! filter, as in Biagiotti & Melchiorri's FIR trajectory generators): the
 //! average of a velocity- and acceleration-bounded motion obeys the same
 //! bounds, its acceleration `(q̇(t) − q̇(t − T))/T` changes by at most
@@ -110,8 +111,12 @@
 //! `C¹` with bounded acceleration in between, finite differences of the
 //! samples (averages of velocity and acceleration) obey the same limits.
 //! Evaluation is in `f64`; the only error in a setpoint is its rounding to
-//! `f32` (half an ulp), so finite differences of the `f32` stream meet the
-//! limits within `ulp(q)/h` (velocity) and `2·ulp(q)/h²` (acceleration), and
+//! `f32` (half an ulp). The speed limits used inside are lowered by `ulp(q)/h`
+//! (at most 5·10⁻⁴ rad/s), so finite-difference velocities of the `f32`
+//! stream meet the limits with no tolerance at all; finite-difference
+//! accelerations meet them within `2·ulp(q)/h²` (up to 0.24 rad/s² at
+//! 500 Hz for |q| ≥ 4 rad: lowering the limit by that much would cost too
+//! much), and
 //! second differences of the `f32` velocities meet a jerk limit within
 //! `2·ulp(q̇)/h²`.
 

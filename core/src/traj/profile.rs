@@ -174,6 +174,16 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         for (w, q) in path.iter().enumerate() {
             limits.check(q).map_err(|e| limit_error(w, e))?;
         }
+        // Rounding the setpoints to f32 moves each by up to half an ulp, so a
+        // finite difference may exceed the true speed by ulp/h: keep that much
+        // below the speed limit (at most 5e-4 rad/s: |q| < 8 rad, h ≥ 2 ms),
+        // so that the f32 stream itself obeys it (the driver checks it).
+        for j in 0..6 {
+            let qmax = path.iter().fold(0.0f32, |m, q| m.max(q[j].abs()));
+            let ulp = f64::from(qmax.next_up() - qmax);
+            let v = vmax[j] - ulp / f64::from(period);
+            vmax[j] = v.max(0.5 * vmax[j]);
+        }
         let distinct = 1 + path.windows(2).filter(|p| p[0] != p[1]).count();
         if distinct > W || path.len() > 65536 {
             return Err(TrajError::TooManyWaypoints {
@@ -189,8 +199,12 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             period: f64::from(period),
             // Averaging over T seconds turns acceleration steps of at most
             // 2·a into jerks of at most 2·a/T.
+            // At least one period: a shorter window would meet a larger jerk
+            // limit anyway, and would divide the integral's rounding by ~0.
             filter: if jerk > 0.0 {
-                2.0 * amax.iter().fold(0.0f64, |m, &a| m.max(a)) / (f64::from(jerk) * s * s * s)
+                let w = 2.0 * amax.iter().fold(0.0f64, |m, &a| m.max(a))
+                    / (f64::from(jerk) * s * s * s);
+                w.max(f64::from(period))
             } else {
                 0.0
             },

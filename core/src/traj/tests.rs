@@ -89,8 +89,11 @@ fn check<const W: usize>(
             let u = ulp(p0.q[j].abs().max(p1.q[j].abs()));
             let fd = (f64::from(p1.q[j]) - f64::from(p0.q[j])) / f64::from(h);
             let tol_v = f64::from(u) / f64::from(h);
+            // Strict: the speed limit keeps ulp/h of head-room for the f32
+            // rounding (unless that is more than half the limit).
+            let allowance = if f64::from(v[j]) > 2e-3 { 0.0 } else { tol_v };
             assert!(
-                fd.abs() <= f64::from(v[j]) + tol_v,
+                fd.abs() <= f64::from(v[j]) + allowance,
                 "fd velocity {k} joint {j}: {fd} > {}",
                 v[j]
             );
