@@ -29,8 +29,9 @@ pub(super) struct Corner {
     pub sigma: f32,
     /// Acceleration limit of that segment's scalar, 1/s² (0 for the last).
     pub alpha: f32,
-    /// At an interior stop: time at rest there, seconds (`< h`), so that the
-    /// arm is at rest on the waypoint at a setpoint's time.
+    /// At an interior stop: time at rest there, seconds (the jerk window plus
+    /// less than one period), so that the arm is at rest on the waypoint at a
+    /// setpoint's time.
     pub dwell: f32,
 }
 
@@ -120,6 +121,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     ///
     /// Repeated waypoints are dropped; a single distinct waypoint gives a
     /// one-setpoint trajectory at rest.
+    ///
+    /// Cost: one clearance evaluation per waypoint plus the certified walks
+    /// (each segment once, each blend once per corner speed tried), and
+    /// about 21·`W` bytes of stack for the corner-speed work arrays.
     pub fn new<M: ClearanceModel + ?Sized>(
         path: &'p [Joints],
         limits: &JointLimits,
@@ -198,9 +203,9 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             n: 0,
             period: f64::from(period),
             // Averaging over T seconds turns acceleration steps of at most
-            // 2·a into jerks of at most 2·a/T.
-            // At least one period: a shorter window would meet a larger jerk
-            // limit anyway, and would divide the integral's rounding by ~0.
+            // 2·a into jerks of at most 2·a/T. At least one period: a shorter
+            // window would meet a larger limit anyway, and would divide the
+            // integral's rounding by almost nothing.
             filter: if jerk > 0.0 {
                 let w = 2.0 * amax.iter().fold(0.0f64, |m, &a| m.max(a))
                     / (f64::from(jerk) * s * s * s);
