@@ -18,8 +18,10 @@ use crate::scene_file::load;
 pub enum BenchWhat {
     /// Many seeded planning runs on a scene (the thesis's protocol).
     Plan,
-    /// Time per FK, IK and clearance call.
+    /// Time per FK, IK and clearance call, and their accuracy.
     Kinematics,
+    /// Bytes of every fixed-capacity structure at the capacities urplan uses.
+    Memory,
 }
 
 /// Arguments of `urplan bench`.
@@ -93,7 +95,71 @@ pub fn bench(a: BenchArgs) -> CliResult {
     match a.what {
         BenchWhat::Plan => bench_plan(a),
         BenchWhat::Kinematics => bench_kinematics(a.json),
+        BenchWhat::Memory => bench_memory(a.json),
     }
+}
+
+/// `size_of` of every capacity-bearing type, as this build lays it out
+/// (64-bit host: pointers and `usize` are 8 bytes; the firmware reports its own).
+fn bench_memory(json_out: bool) -> CliResult {
+    use crate::control_box::BOX_SLOTS;
+    use crate::plan_cmd::{HOST_NODES, HOST_PATH, HostPlanner};
+    use crate::scene_file::MAX_BOXES;
+    use crate::traj_cmd::TRAJ_CAPACITY;
+    use std::mem::size_of;
+    use urplan_core::collision::Scene;
+    use urplan_core::plan::Tree;
+    use urplan_core::traj::Trajectory;
+    let rows: Vec<(String, String, usize)> = vec![
+        (
+            format!("Tree<6, {HOST_NODES}>"),
+            "one tree of the joint-space planner".into(),
+            Tree::<6, HOST_NODES>::BYTES,
+        ),
+        (
+            format!("Planner<6, {HOST_NODES}, {HOST_PATH}>"),
+            "joint-space planner: 2 trees, raw and shortcut paths".into(),
+            HostPlanner::<6>::BYTES,
+        ),
+        (
+            format!("Planner<3, {HOST_NODES}, {HOST_PATH}>"),
+            "3-D point planner".into(),
+            HostPlanner::<3>::BYTES,
+        ),
+        (
+            format!("Scene<{MAX_BOXES}>"),
+            "boxes with names, base, margin, tool, limits, pairs".into(),
+            size_of::<Scene<MAX_BOXES>>(),
+        ),
+        (
+            format!("Trajectory<{TRAJ_CAPACITY}>"),
+            "corner table of the time parameterisation".into(),
+            Trajectory::<TRAJ_CAPACITY>::BYTES,
+        ),
+        (
+            format!("Receiver<{BOX_SLOTS}>"),
+            "control-box side of the link, setpoint buffer".into(),
+            size_of::<urplan_driver::Receiver<BOX_SLOTS>>(),
+        ),
+        (
+            "Sender<64>".into(),
+            "host side of the link, resend window".into(),
+            size_of::<urplan_driver::Sender<64>>(),
+        ),
+    ];
+    if json_out {
+        let v: Vec<Value> = rows
+            .iter()
+            .map(|(t, what, b)| json!({"type": t, "what": what, "bytes": b}))
+            .collect();
+        print_json(&json!({ "sizes": v, "pointer_bytes": size_of::<usize>() }));
+    } else {
+        println!("{:<28} {:>9}  what", "type", "bytes");
+        for (t, what, b) in &rows {
+            println!("{t:<28} {b:>9}  {what}");
+        }
+    }
+    Ok(())
 }
 
 fn bench_plan(a: BenchArgs) -> CliResult {

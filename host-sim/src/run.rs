@@ -244,18 +244,14 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
         return;
     }
     let get = |path: &[&str]| -> String {
-        let mut v: &Value = &Value::Object(out.clone());
-        let owned;
-        for p in path {
-            match v.get(*p) {
-                Some(x) => v = x,
-                None => return "-".into(),
-            }
+        let mut v = out.get(path[0]);
+        for p in &path[1..] {
+            v = v.and_then(|x| x.get(*p));
         }
-        owned = v.clone();
-        match owned {
-            Value::String(s) => s,
-            other => other.to_string(),
+        match v {
+            Some(Value::String(s)) => s.clone(),
+            Some(other) => other.to_string(),
+            None => "-".into(),
         }
     };
     println!(

@@ -33,8 +33,8 @@ pub const SHOULDER_SINGULAR_EPS: f32 = 1e-6;
 /// Largest `|RᵀR − I|` element (and `|det R − 1|`) accepted for a rotation.
 pub const ROTATION_TOLERANCE: f32 = 1e-3;
 
-/// Geometric slack (metres, and unitless for cosines) within which a pose on
-/// the boundary of the workspace is still solved, by clamping.
+/// Slack, metres, within which a pose just outside the boundary of the
+/// workspace (by f32 rounding) is still solved, by clamping to the boundary.
 const BOUNDARY_EPS: f32 = 1e-5;
 
 /// How [`inverse`] picks among solutions and fills free joints.
@@ -303,15 +303,18 @@ pub fn inverse(
             let (px, py) = (t14.translation.vector.x, t14.translation.vector.y);
             let dist2 = px * px + py * py;
             let c3 = (dist2 - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
-            if c3.abs() > 1.0 + BOUNDARY_EPS {
+            if c3.abs() > 1.0 {
+                // Beyond full stretch (c3 > 1) or inside full fold (c3 < −1), in metres.
                 let dist = libm::sqrtf(dist2);
                 let miss = if c3 > 0.0 {
                     dist - (a2.abs() + a3.abs())
                 } else {
                     (a2.abs() - a3.abs()).abs() - dist
                 };
-                best_miss = best_miss.min(miss);
-                continue;
+                if miss > BOUNDARY_EPS {
+                    best_miss = best_miss.min(miss);
+                    continue;
+                }
             }
             let q3a = libm::acosf(c3.clamp(-1.0, 1.0));
             let r14 = t14.rotation.matrix();
@@ -424,7 +427,9 @@ mod tests {
         fn every_solution_reaches_the_pose(q in joints()) {
             for model in ALL_MODELS {
                 let target = forward(&model.dh, &q);
-                let sols = inverse(&model.dh, &model.limits, &target, &IkOptions::default()).unwrap();
+                // q6 as the hint: at the wrist singularity another q6 may make the pose unreachable.
+                let opts = IkOptions { near: None, free_q6: q[5] };
+                let sols = inverse(&model.dh, &model.limits, &target, &opts).unwrap();
                 for s in sols.iter() {
                     let (dp, dr) = pose_error(&forward(&model.dh, s), &target);
                     prop_assert!(dp < 1e-4, "{}: {s:?} misses by {dp} m", model.name);
