@@ -77,10 +77,11 @@ pub struct Report<'a> {
     pub link_rounds: u64,
     /// Mean instructions of one `Scene::clearance` over the path's waypoints.
     pub clearance_eval_insns: u64,
-    /// Mean instructions of the six `sinf` + six `cosf` of those configurations
-    /// (what forward kinematics spends on trigonometry per clearance evaluation).
+    /// Mean instructions of six `sinf` + six `cosf` at those configurations.
     pub trig_per_eval_insns: u64,
-    /// The same with six `libm::sincosf` calls (one range reduction per angle).
+    /// Mean instructions of six `libm::sincosf` at those configurations: the
+    /// trigonometry of one clearance evaluation (the collision model's forward
+    /// kinematics calls `sincosf` once per joint).
     pub sincosf_per_eval_insns: u64,
 }
 

@@ -363,6 +363,7 @@ fn profile(elf: &Path) -> Result<(), String> {
         [
             "libm::math::sinf",
             "libm::math::cosf",
+            "libm::math::sincosf",
             "libm::math::rem_pio2f",
             "libm::math::k_",
         ]
@@ -451,7 +452,8 @@ fn report(
     }
     let plan = get("plan_insns");
     let evals = get("clearance_evals");
-    let trig = evals * get("trig_per_eval_insns");
+    // The collision model's forward kinematics calls `libm::sincosf` once per joint.
+    let trig = evals * get("sincosf_per_eval_insns");
     eprintln!(
         "xtask: firmware: flash {:.1} KiB (goal <= 256), RAM {:.1} KiB statics + {:.1} KiB stack = {:.1} KiB (<= 128), \
          planner {} B",
@@ -463,10 +465,10 @@ fn report(
     );
     eprintln!(
         "xtask: firmware: exp1 plan {plan} instructions = {:.1} ms at 168 MHz, 1 instruction/cycle (goal < 100 ms); \
-         {evals} clearance evaluations of ~{} instructions, ~{} of them sinf/cosf (~{:.0} % of the plan)",
+         {evals} clearance evaluations of ~{} instructions, ~{} of them in six libm::sincosf (~{:.0} % of the plan)",
         plan as f64 / 168_000.0,
         get("clearance_eval_insns"),
-        get("trig_per_eval_insns"),
+        get("sincosf_per_eval_insns"),
         if plan > 0 {
             100.0 * trig as f64 / plan as f64
         } else {

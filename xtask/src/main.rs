@@ -44,6 +44,7 @@ fn test() -> Result<(), String> {
             cargo().args(["build", "--release", "-p", krate, "--no-default-features", "--target", EMBEDDED_TARGET]),
         )?;
     }
+    firmware::firmware(&[])?;
     run("clippy", cargo().args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
     run("rustfmt", cargo().args(["fmt", "--all", "--check"]))?;
     Ok(())
