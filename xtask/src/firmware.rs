@@ -83,7 +83,10 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
     check_figures(&figures, bless)?;
     let path =
         parse_path(plan_line(&out.stdout)?).map_err(|e| format!("the firmware's path: {e}"))?;
-    check_uart(&path, &out.uart)?;
+    let plan: serde_json::Value = serde_json::from_str(plan_line(&out.stdout)?)
+        .map_err(|e| format!("the firmware's plan line: {e}"))?;
+    let frames_sent = json_u64(&plan, "frames_sent")?;
+    check_uart(&path, &out.uart, frames_sent)?;
     if want_profile {
         profile(&elf_path())?;
     }
@@ -407,7 +410,7 @@ fn measure_line(stdout: &str) -> Result<serde_json::Value, String> {
 fn json_u64(v: &serde_json::Value, key: &str) -> Result<u64, String> {
     v.get(key)
         .and_then(serde_json::Value::as_u64)
-        .ok_or_else(|| format!("the firmware's measure line has no integer {key:?}"))
+        .ok_or_else(|| format!("the firmware's output has no integer {key:?}"))
 }
 
 fn report(
@@ -681,7 +684,7 @@ fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
 /// into exactly the setpoint stream the host computes from the same path: the host
 /// parameterises `path` with the same settings, and a host-side box is fed the UART
 /// bytes frame by frame, running control ticks while it has setpoints buffered.
-fn check_uart(path: &[[f32; 6]], uart: &[u8]) -> Result<(), String> {
+fn check_uart(path: &[[f32; 6]], uart: &[u8], frames_sent: u64) -> Result<(), String> {
     use urplan_core::kinematics::UR3;
     use urplan_core::scenes::EXP1;
     use urplan_core::traj::{Settings, Trajectory};
@@ -706,6 +709,13 @@ fn check_uart(path: &[[f32; 6]], uart: &[u8]) -> Result<(), String> {
     let mut cfg = ReceiverConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
     cfg.initial_q = EXP1.start_q;
     let mut rx = Receiver::<32>::new(&cfg).map_err(|e| format!("host receiver: {e:?}"))?;
+    let frames = uart.iter().filter(|&&b| b == 0).count() as u64;
+    if frames != frames_sent || uart.last().is_some_and(|&b| b != 0) {
+        return Err(format!(
+            "UART: {} bytes hold {frames} complete frames, the sender reports {frames_sent} sent",
+            uart.len()
+        ));
+    }
     let mut executed: Vec<([i32; 6], u32, bool)> = Vec::new();
     let mut now_us = 0u64;
     let mut sink = [0u8; 256];
