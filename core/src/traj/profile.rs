@@ -415,6 +415,16 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         // On segment k (σ, α), entering at rate λ_k σ after a blend that used
         // λ_k² σ τ̂_k of it and leaving at λ_{k+1} σ before one using
         // λ_{k+1}² σ τ̂_{k+1}: |σ_out² − σ_in²| ≤ 2α·(1 − both portions).
+        // Every λ is rounded down to the f32 it will be stored as before any
+        // later bound uses it, so the stored values meet every constraint
+        // (a constraint met tightly with a value later rounded down is not).
+        let down = |x: f64| {
+            let l = x as f32;
+            f64::from(if f64::from(l) > x { l.next_down() } else { l })
+        };
+        for l in lam.iter_mut() {
+            *l = down(*l);
+        }
         let bound = |c: &Corner, tau_this: f64, lam_other: f64, tau_other: f64| {
             let (sigma, alpha) = (f64::from(c.sigma), f64::from(c.alpha) * (1.0 - PASS_MARGIN));
             let num =
@@ -430,7 +440,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 lam[k + 1],
                 f64::from(self.corners[k + 1].tau_hat),
             );
-            lam[k] = lam[k].min(b);
+            lam[k] = down(lam[k].min(b));
         }
         for k in 0..n.saturating_sub(2) {
             let c = &self.corners[k];
@@ -440,10 +450,9 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 lam[k],
                 f64::from(c.tau_hat),
             );
-            lam[k + 1] = lam[k + 1].min(b);
+            lam[k + 1] = down(lam[k + 1].min(b));
         }
         for i in 0..n {
-            // Round down so the stored value never exceeds what the passes allow.
             let l = lam[i] as f32;
             self.corners[i].lambda = if f64::from(l) > lam[i] {
                 l.next_down()

@@ -66,8 +66,14 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         let mut alpha_eff = alpha;
         let need = (r_in * r_in - r_out * r_out).abs();
         if need > 2.0 * alpha * dist && dist > 0.0 {
-            // Only by rounding (≈1e-7 relative), well inside the limits' margin.
+            // Only by rounding: the passes keep 1e-6 of head-room in the
+            // stored f32 values (no excess above 1e-12 in any test), and the
+            // table's α is 1e-5 below the true limit.
             alpha_eff = need / (2.0 * dist);
+            debug_assert!(
+                alpha_eff <= alpha * (1.0 + 1e-5),
+                "segment {k}: {alpha_eff} > {alpha}"
+            );
         }
         let peak2 = (2.0 * alpha_eff * dist + r_in * r_in + r_out * r_out) / 2.0;
         let r_peak = libm::sqrt(peak2).min(sigma).max(r_in).max(r_out);
