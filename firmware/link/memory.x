@@ -9,6 +9,7 @@ MEMORY
 }
 
 /* The stack sits between the end of .bss (_stack_end) and the end of RAM (_stack_start):
- * keep at least 16 KiB of it, so that statics crowding the stack out fail at link time. */
-_min_stack = 16K;
-ASSERT(_stack_start - _stack_end >= _min_stack, "urplan-firmware: less than 16 KiB of RAM left for the stack; shrink the planner capacities");
+ * keep at least 32 KiB of it (the measured high-water mark is about 20 KiB), so that
+ * statics crowding the stack out fail at link time. */
+_min_stack = 32K;
+ASSERT(_stack_start - _stack_end >= _min_stack, "urplan-firmware: less than 32 KiB of RAM left for the stack; shrink the planner capacities");
