@@ -89,8 +89,12 @@ impl<T: Transport, R: Rng, const Q: usize> FaultInjector<T, R, Q> {
         self.queue.len()
     }
 
+    // No draw for a zero chance: the generator's stream then depends only on
+    // the faults asked for (reads, whose count may vary with OS timing, draw
+    // only when `split` is set).
     fn chance(&mut self, p: f32) -> bool {
-        u64::from(self.rng.next_u32()) < threshold(p)
+        let t = threshold(p);
+        t > 0 && u64::from(self.rng.next_u32()) < t
     }
 
     fn below(&mut self, n: usize) -> usize {

@@ -140,13 +140,13 @@ pub struct RxCounters {
     pub stale_epoch: u64,
     /// Dropped: a box → host message received by the box.
     pub unexpected: u64,
-    /// Dropped: setpoint already received (sequence at or behind the last in order), or a repeated `Hello`.
+    /// Dropped: setpoint already received (at or behind the last in order, or already kept aside), or a repeated `Hello`.
     pub duplicates: u64,
-    /// Dropped: setpoint ahead of the expected sequence (one before it is missing).
+    /// Setpoints received ahead of the expected sequence (one before is missing): kept aside, not yet executable.
     pub gaps: u64,
     /// Setpoints accepted into the buffer.
     pub accepted: u64,
-    /// Setpoints refused: buffer full.
+    /// Setpoints refused: beyond the free buffer slots.
     pub buffer_full: u64,
     /// Setpoints refused: stopped, stopping or faulted.
     pub refused: u64,
@@ -207,6 +207,8 @@ struct Session {
     /// Last setpoint sequence received in order.
     ack: u16,
     last_rx_us: u64,
+    /// Time of the last setpoint accepted (or of the session's start): the watchdog's reference.
+    last_setpoint_us: u64,
     /// Last Gap Nak sent: (expected seq, time).
     gap_nak: Option<(u16, u64)>,
     /// The setpoint marked `last` is in the buffer or executed.
@@ -224,9 +226,9 @@ enum AfterStop {
 
 /// The control-box end of the link, buffering up to `N` setpoints.
 ///
-/// Memory: 36 bytes a buffer slot plus about 1.5 KiB (a [`FrameDecoder`],
+/// Memory: 68 bytes a slot (in-order buffer and reorder store) plus about 1.5 KiB (a [`FrameDecoder`],
 /// a transmit buffer of [`MAX_FRAME`] bytes, an 8-message output queue and
-/// state): `Receiver<32>` is 2 664 bytes (checked by `tests/sizes.rs`).
+/// state): `Receiver<32>` is 3 696 bytes (checked by `tests/sizes.rs`).
 pub struct Receiver<const N: usize = 32> {
     limits: WireLimits,
     rate_hz: u16,
@@ -243,6 +245,8 @@ pub struct Receiver<const N: usize = 32> {
     after_stop: AfterStop,
     session: Option<Session>,
     buffer: Deque<(u16, SetpointMsg), N>,
+    /// Setpoints received ahead of order: slot i holds sequence `ack + 2 + i`.
+    reorder: [Option<SetpointMsg>; N],
     /// Position the next accepted setpoint moves from, µrad.
     chain_q: MicroRad,
     /// Executed position, µrad.
@@ -311,6 +315,7 @@ impl<const N: usize> Receiver<N> {
             after_stop: AfterStop::Stopped,
             session: None,
             buffer: Deque::new(),
+            reorder: [None; N],
             chain_q: q,
             q,
             qf: q.map(f64::from),
@@ -380,6 +385,7 @@ impl<const N: usize> Receiver<N> {
         if matches!(self.state, BoxState::Faulted | BoxState::Stopped) {
             self.fault = FaultCode::None;
             self.buffer.clear();
+            self.reorder = [None; N];
             self.v = [0.0; DOF];
             self.chain_q = self.q;
             self.state = if self.session.is_some() {
@@ -540,11 +546,14 @@ impl<const N: usize> Receiver<N> {
                 epoch: h.epoch,
                 ack: h.seq,
                 last_rx_us: now,
+                last_setpoint_us: now,
                 gap_nak: None,
                 final_seen: false,
                 host_heard_ack: false,
             });
             self.last_executed = h.seq;
+            // Sequence numbers start again: nothing kept aside belongs to the new session.
+            self.reorder = [None; N];
             match self.state {
                 BoxState::Running | BoxState::Holding => {
                     self.begin_stop(self.stop_decel, AfterStop::Ready)
@@ -592,16 +601,10 @@ impl<const N: usize> Receiver<N> {
     }
 
     fn setpoint(&mut self, now: u64, seq: u16, sp: &SetpointMsg) {
-        let Some(mut s) = self.session else { return };
+        let Some(s) = self.session else { return };
         let d = seq_diff(seq, s.ack);
         if d <= 0 {
             self.counters.duplicates += 1;
-            return;
-        }
-        if d > 1 {
-            self.counters.gaps += 1;
-            self.last_loss_us = Some(now);
-            self.gap_nak(now);
             return;
         }
         match self.state {
@@ -617,11 +620,49 @@ impl<const N: usize> Receiver<N> {
                 return;
             }
         }
-        if self.buffer.len() >= usize::from(self.slots) {
+        // Room for everything up to `seq`: the host's flow-control rule, seen from here.
+        let room = usize::from(self.slots).saturating_sub(self.buffer.len());
+        if d as usize > room {
             self.counters.buffer_full += 1;
             self.nak(seq, NakReason::BufferFull);
             return;
         }
+        if d > 1 {
+            // Ahead of the expected one: kept aside until the ones before it arrive.
+            self.last_loss_us = Some(now);
+            let slot = &mut self.reorder[d as usize - 2];
+            if slot.is_some() {
+                self.counters.duplicates += 1;
+            } else {
+                *slot = Some(*sp);
+                self.counters.gaps += 1;
+            }
+            self.gap_nak(now);
+            return;
+        }
+        if !self.accept_in_order(now, seq, sp) {
+            return;
+        }
+        // Every step of `ack` shifts the setpoints kept aside by one slot;
+        // those that now follow in order go in.
+        loop {
+            let next = self.reorder[0];
+            self.reorder.rotate_left(1);
+            self.reorder[N - 1] = None;
+            let Some(next) = next else { return };
+            let seq = self.session.map_or(0, |s| s.ack).wrapping_add(1);
+            if !self.accept_in_order(now, seq, &next) {
+                return;
+            }
+        }
+    }
+
+    /// Takes the setpoint `ack + 1` into the buffer after the limit checks;
+    /// `false` if it started a protective stop.
+    fn accept_in_order(&mut self, now: u64, seq: u16, sp: &SetpointMsg) -> bool {
+        let Some(mut s) = self.session else {
+            return false;
+        };
         // Received in order: acknowledged whether it passes the limits or not.
         s.ack = seq;
         s.gap_nak = None;
@@ -640,19 +681,24 @@ impl<const N: usize> Receiver<N> {
             };
             self.nak(seq, reason);
             self.protective_stop(code);
-            return;
+            return false;
         }
-        // Checked above: the buffer has room.
-        let _ = self.buffer.push_back((seq, *sp));
+        // The window check in `setpoint` leaves room: `seq − ack ≤ slots − buffered`
+        // holds for every setpoint kept aside as the buffer and `ack` grow together.
+        if self.buffer.push_back((seq, *sp)).is_err() {
+            self.counters.buffer_full += 1;
+            return false;
+        }
         self.counters.accepted += 1;
         self.chain_q = sp.q;
         s.final_seen = sp.last;
-        s.last_rx_us = now;
+        s.last_setpoint_us = now;
         self.session = Some(s);
         if self.state == BoxState::Ready {
             self.state = BoxState::Running;
             self.status_due = true;
         }
+        true
     }
 
     fn protective_stop(&mut self, code: FaultCode) {
@@ -665,6 +711,11 @@ impl<const N: usize> Receiver<N> {
 
     fn begin_stop(&mut self, decel_urad_s2: f64, after: AfterStop) {
         self.buffer.clear();
+        self.reorder = [None; N];
+        if let Some(mut s) = self.session {
+            s.final_seen = false;
+            self.session = Some(s);
+        }
         self.stop_decel_now = decel_urad_s2;
         self.after_stop = after;
         self.qf = self.q.map(f64::from);
@@ -699,7 +750,7 @@ impl<const N: usize> Receiver<N> {
             self.begin_stop(self.stop_decel, AfterStop::Ready);
             return;
         };
-        if !s.final_seen && now.saturating_sub(s.last_rx_us) > u64::from(self.watchdog_us) {
+        if !s.final_seen && now.saturating_sub(s.last_setpoint_us) > u64::from(self.watchdog_us) {
             self.counters.watchdog_stops += 1;
             self.protective_stop(FaultCode::Watchdog);
             return;

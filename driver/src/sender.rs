@@ -19,6 +19,8 @@ use crate::transport::Transport;
 
 /// How long a loss keeps the sender repeating setpoints in spare line time, µs.
 const LOSS_MEMORY_US: u64 = 1_000_000;
+/// Setpoints resent from the gap on after a `Nak Gap`.
+const REWIND_SPAN: usize = 4;
 
 /// A setpoint to stream: joint positions reached `duration_us` after the previous one.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,7 +61,7 @@ pub struct SenderConfig {
 
 impl SenderConfig {
     /// Defaults for `rate_hz`: heartbeat 20 ms, retransmit 25 ms, box lost after 250 ms,
-    /// hello every 5 ms for up to 10 s, repeats every 1 ms after a loss, 10 rad/s² stops, sequence from 0.
+    /// hello every 5 ms for up to 10 s, repeats every 250 µs after a loss, 10 rad/s² stops, sequence from 0.
     pub fn new(
         position_limits: [[f32; 2]; DOF],
         velocity_limits: [f32; DOF],
@@ -74,7 +76,7 @@ impl SenderConfig {
             box_timeout_us: 250_000,
             hello_retry_us: 5_000,
             connect_timeout_us: 10_000_000,
-            repeat_us: 1000,
+            repeat_us: 250,
             stop_decel: 10.0,
             base_seq: 0,
         }
@@ -223,7 +225,7 @@ pub struct BoxInfo {
 /// The host end of the link, keeping up to `W` unacknowledged setpoints for
 /// retransmission: 48 bytes a window slot plus about 0.8 KiB (a decoder, a
 /// transmit buffer of [`MAX_FRAME`] bytes and state): `Sender<32>` is
-/// 2 392 bytes (checked by `tests/sizes.rs`).
+/// 2 400 bytes (checked by `tests/sizes.rs`).
 pub struct Sender<const W: usize = 32> {
     cfg: SenderConfig,
     limits: WireLimits,
@@ -244,6 +246,8 @@ pub struct Sender<const W: usize = 32> {
     last_rewind: Option<(u16, u64)>,
     last_progress_us: u64,
     last_loss_us: Option<u64>,
+    repeat_front: bool,
+    repeat_cursor: usize,
     lookahead: Option<SetpointMsg>,
     source_done: bool,
     pulled: u32,
@@ -285,6 +289,8 @@ impl<const W: usize> Sender<W> {
             last_rewind: None,
             last_progress_us: 0,
             last_loss_us: None,
+            repeat_front: false,
+            repeat_cursor: 0,
             lookahead: None,
             source_done: false,
             pulled: 0,
@@ -734,7 +740,9 @@ impl<const W: usize> Sender<W> {
                 if let Some((seq, sp, sent_us)) = self.window.get_mut(i) {
                     *sent_us = now;
                     let (seq, sp) = (*seq, *sp);
-                    self.resend = if i + 1 < self.window.len() {
+                    // The box keeps setpoints received ahead of order, so a rewind
+                    // resends a few from the gap on; repeats cover the rest.
+                    self.resend = if i + 1 < self.window.len().min(REWIND_SPAN) {
                         Some(i + 1)
                     } else {
                         None
@@ -763,18 +771,31 @@ impl<const W: usize> Sender<W> {
                 self.counters.setpoints += 1;
                 return Some((seq, Msg::Setpoint(sp)));
             }
-            // Spare line time after a recent loss: repeat unacknowledged setpoints, oldest first.
+            // Spare line time after a recent loss: repeat unacknowledged setpoints,
+            // every other repeat the oldest (the box executes nothing past it), the
+            // others round-robin, each at most every `repeat_us`.
             let lossy = self.last_loss_us.is_some_and(|t| now < t + LOSS_MEMORY_US);
-            if lossy && self.cfg.repeat_us > 0 {
+            if lossy && self.cfg.repeat_us > 0 && !self.window.is_empty() {
                 let gap = u64::from(self.cfg.repeat_us);
-                let pick = self
-                    .window
-                    .iter()
-                    .position(|&(_, _, sent)| now >= sent + gap);
+                let len = self.window.len();
+                self.repeat_front = !self.repeat_front;
+                let eligible = |w: &Deque<(u16, SetpointMsg, u64), W>, i: usize| {
+                    w.get(i).is_some_and(|&(_, _, sent)| now >= sent + gap)
+                };
+                let pick = if self.repeat_front && eligible(&self.window, 0) {
+                    Some(0)
+                } else {
+                    (0..len)
+                        .map(|k| (self.repeat_cursor + k) % len)
+                        .find(|&i| eligible(&self.window, i))
+                };
                 if let Some(i) = pick
                     && let Some((seq, sp, sent_us)) = self.window.get_mut(i)
                 {
                     *sent_us = now;
+                    if i != 0 || !self.repeat_front {
+                        self.repeat_cursor = i + 1;
+                    }
                     self.counters.repeated += 1;
                     return Some((*seq, Msg::Setpoint(*sp)));
                 }

@@ -133,8 +133,9 @@ impl<T> Paced<T> {
     pub fn inner(&mut self) -> &mut T {
         &mut self.inner
     }
-    /// Credit banked while idle, bytes: a 16-byte UART FIFO's worth.
-    pub const CAP_BYTES: u64 = 16;
+    /// Credit banked while idle, bytes (a USB-serial packet): larger than a
+    /// simulation step's worth, so stepping does not cost throughput.
+    pub const CAP_BYTES: u64 = 64;
 }
 
 impl<T: Transport> Transport for Paced<T> {
@@ -202,9 +203,9 @@ mod tests {
             while b.read(&mut sink).unwrap() > 0 {}
             t += 100;
         }
-        // 11 520 bytes a second plus the 16 banked at the start.
+        // 11 520 bytes a second plus the 64 banked at the start.
         assert!(
-            (11_520..=11_537).contains(&sent),
+            (11_520..=11_585).contains(&sent),
             "sent {sent} bytes in 1 s"
         );
     }

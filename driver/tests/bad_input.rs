@@ -226,14 +226,19 @@ fn duplicates_reordering_and_gaps() {
     let f = |seq: u16, x: i32| bytes(E, seq, sp([x; 6], 8000, false));
     r.receive(1, &f(101, 1000));
     r.receive(1, &f(101, 1000)); // duplicate
-    r.receive(1, &f(103, 3000)); // ahead: 102 missing
+    r.receive(1, &f(103, 3000)); // ahead: 102 missing; kept aside, not executed
     let out = drain(&mut r, 1);
     assert_eq!(naks(&out), vec![(102, NakReason::Gap)]);
-    r.receive(1, &f(102, 2000)); // the missing one
-    r.receive(1, &f(103, 3000)); // resent
+    assert_eq!(r.counters().accepted, 1);
+    r.receive(1, &f(102, 2000)); // the missing one: 102 and the kept 103 go in, in order
+    assert_eq!(r.counters().accepted, 3);
+    r.receive(1, &f(103, 3000)); // resent: now a duplicate
     r.receive(1, &f(100, 0)); // stale (the Hello's sequence)
     let c = *r.counters();
-    assert_eq!((c.accepted, c.duplicates, c.gaps), (3, 2, 1));
+    assert_eq!((c.accepted, c.duplicates, c.gaps), (3, 3, 1));
+    // Ahead beyond the free slots: refused as overflow, not kept.
+    r.receive(1, &f(103 + 40, 0));
+    assert_eq!(r.counters().buffer_full, 1);
     let mut log = Vec::new();
     ticks(&mut r, &mut now, 5, &mut log);
     let seqs: Vec<u16> = log.iter().map(|e| e.seq).collect();
@@ -389,4 +394,32 @@ fn box_messages_sent_to_the_box_are_unexpected() {
         ),
     );
     assert_eq!(r.counters().unexpected, 1);
+}
+
+#[test]
+fn heartbeats_do_not_feed_the_setpoint_watchdog() {
+    let (mut r, mut now) = open(125);
+    r.receive(now, &bytes(E, 101, sp([1000; 6], 8000, false)));
+    let mut log = Vec::new();
+    for _ in 0..30 {
+        ticks(&mut r, &mut now, 1, &mut log);
+        r.receive(now, &bytes(E, 101, Msg::Heartbeat));
+    }
+    assert_eq!(log.len(), 1);
+    assert_eq!(r.state(), BoxState::Faulted);
+    assert_eq!(r.fault(), FaultCode::Watchdog);
+    // The session itself is alive: the box still answers.
+    assert_eq!(r.session_epoch(), Some(E));
+}
+
+#[test]
+fn a_motion_ended_by_its_last_setpoint_has_no_watchdog_but_the_next_one_does() {
+    let (mut r, mut now) = open(125);
+    r.receive(now, &bytes(E, 101, sp([1000; 6], 8000, true)));
+    let mut log = Vec::new();
+    ticks(&mut r, &mut now, 50, &mut log);
+    assert_eq!((log.len(), r.state()), (1, BoxState::Ready));
+    r.receive(now, &bytes(E, 102, sp([2000; 6], 8000, false)));
+    ticks(&mut r, &mut now, 50, &mut log);
+    assert_eq!(r.fault(), FaultCode::Watchdog);
 }

@@ -135,7 +135,7 @@ pub struct LinkReport {
     pub rejected_other: u64,
     /// Duplicate setpoints the box dropped.
     pub duplicates: u64,
-    /// Setpoints the box dropped for a gap before them.
+    /// Setpoints that reached the box ahead of order (a gap before them), kept aside.
     pub gaps: u64,
     /// Executed setpoints whose sequence did not follow the previous one.
     pub out_of_order_executed: u64,
@@ -377,8 +377,8 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             r.rejected_crc, r.rejected_other
         );
         println!(
-            "dropped        {:>8} duplicates, {} behind a gap",
-            r.duplicates, r.gaps
+            "out of order   {:>8} arrived ahead (kept aside), {} duplicates",
+            r.gaps, r.duplicates
         );
         println!(
             "resent         {:>8}   hold ticks {}",
