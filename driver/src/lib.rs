@@ -10,7 +10,7 @@
 //! | capacity | default | memory |
 //! |---|---|---|
 //! | [`frame::MAX_FRAME`] | 114 bytes | one decoder buffer, one transmit buffer per end |
-//! | `Receiver<N>` setpoint buffer | 32 | 68 bytes a slot (3 696 bytes in all for 32) |
+//! | `Receiver<N>` setpoint buffer | 32 | 68 bytes a slot (3 704 bytes in all for 32) |
 //! | `Sender<W>` retransmit window | 32 | 48 bytes a slot (2 400 bytes in all for 32) |
 //! | `FaultInjector<_, _, Q>` queue | 256 | 16 bytes a byte |
 #![cfg_attr(not(any(test, feature = "std")), no_std)]

@@ -32,7 +32,8 @@ pub struct ReceiverConfig {
     pub rate_hz: u16,
     /// Setpoint buffer slots announced to the host, 1..=N of the receiver.
     pub slots: u8,
-    /// Setpoint watchdog: longest wait for a new setpoint during a motion, µs.
+    /// Setpoint watchdog, µs: how long the box holds mid-motion (buffer run
+    /// dry, no new setpoint) before it makes a controlled stop and faults.
     pub watchdog_us: u32,
     /// Time between two `Status` frames, µs.
     pub status_period_us: u32,
@@ -228,7 +229,7 @@ enum AfterStop {
 ///
 /// Memory: 68 bytes a slot (in-order buffer and reorder store) plus about 1.5 KiB (a [`FrameDecoder`],
 /// a transmit buffer of [`MAX_FRAME`] bytes, an 8-message output queue and
-/// state): `Receiver<32>` is 3 696 bytes (checked by `tests/sizes.rs`).
+/// state): `Receiver<32>` is 3 704 bytes (checked by `tests/sizes.rs`).
 pub struct Receiver<const N: usize = 32> {
     limits: WireLimits,
     rate_hz: u16,
@@ -256,6 +257,8 @@ pub struct Receiver<const N: usize = 32> {
     /// Velocity of the last executed segment, µrad/s.
     v: [f64; DOF],
     last_executed: u16,
+    /// When the box last started holding mid-motion, µs.
+    hold_since_us: u64,
     stream_clock_us: u64,
     last_due_us: u64,
     next_tick_us: Option<u64>,
@@ -321,6 +324,7 @@ impl<const N: usize> Receiver<N> {
             qf: q.map(f64::from),
             v: [0.0; DOF],
             last_executed: 0,
+            hold_since_us: 0,
             stream_clock_us: 0,
             last_due_us: 0,
             next_tick_us: None,
@@ -750,7 +754,13 @@ impl<const N: usize> Receiver<N> {
             self.begin_stop(self.stop_decel, AfterStop::Ready);
             return;
         };
-        if !s.final_seen && now.saturating_sub(s.last_setpoint_us) > u64::from(self.watchdog_us) {
+        // Watchdog: holding mid-motion (the buffer ran dry) with no new setpoint for the timeout.
+        let since = s.last_setpoint_us.max(self.hold_since_us);
+        if self.state == BoxState::Holding
+            && self.buffer.is_empty()
+            && !s.final_seen
+            && now.saturating_sub(since) > u64::from(self.watchdog_us)
+        {
             self.counters.watchdog_stops += 1;
             self.protective_stop(FaultCode::Watchdog);
             return;
@@ -792,6 +802,7 @@ impl<const N: usize> Receiver<N> {
         if self.buffer.is_empty() && self.stream_clock_us >= self.last_due_us {
             if self.state == BoxState::Running {
                 self.status_due = true;
+                self.hold_since_us = now;
             }
             self.state = BoxState::Holding;
             self.stream_clock_us = self.last_due_us;

@@ -6,7 +6,7 @@ use urplan_driver::{FrameDecoder, Receiver, Sender};
 #[test]
 fn state_machines_take_what_the_readme_says() {
     assert!(
-        size_of::<Receiver<32>>() <= 3696,
+        size_of::<Receiver<32>>() <= 3704,
         "{}",
         size_of::<Receiver<32>>()
     );
