@@ -100,6 +100,9 @@ pub struct ProblemArgs {
     /// Iteration (sample) limit.
     #[arg(long)]
     pub max_iterations: Option<u32>,
+    /// RRT: probability of sampling a goal, 0..1.
+    #[arg(long)]
+    pub goal_bias: Option<f32>,
 }
 
 /// Arguments of `urplan plan`.
@@ -164,6 +167,13 @@ impl Problem {
             Some(v) => Some(parse_joints("--goal-joints", v, false)?),
             None => None,
         };
+        if let Some(b) = args.goal_bias
+            && !(0.0..=1.0).contains(&b)
+        {
+            return Err(err(format!(
+                "--goal-bias must be a probability in [0, 1], got {b}"
+            )));
+        }
         if goal_joints.is_some() && args.space != SpaceArg::Joint {
             return Err(err("--goal-joints needs --space joint"));
         }
@@ -195,6 +205,9 @@ impl Problem {
         }
         if let Some(n) = self.args.max_iterations {
             s.max_iterations = n;
+        }
+        if let Some(b) = self.args.goal_bias {
+            s.goal_bias = b;
         }
         if self.args.no_shortcut {
             s.greedy_shortcut = false;

@@ -86,12 +86,12 @@ fn check(
         }
     }
     for k in 1..sp.len() - 1 {
-        for j in 0..6 {
+        for (j, &a_max) in a.iter().enumerate() {
             let (q0, q1, q2) = (sp[k - 1].q[j], sp[k].q[j], sp[k + 1].q[j]);
             let acc = (f64::from(q2) - 2.0 * f64::from(q1) + f64::from(q0)) / (h * h);
             let tol = 2.0 * ulp(q0.abs().max(q1.abs()).max(q2.abs())) / (h * h);
             assert!(
-                acc.abs() <= a[j] + tol,
+                acc.abs() <= a_max + tol,
                 "{what}: fd acceleration {k} joint {j}: {acc}"
             );
             ar = ar.max((acc.abs() - tol).max(0.0) / a[j]);

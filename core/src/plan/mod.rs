@@ -61,12 +61,12 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, 20 000 samples,
+    /// Joint-space defaults: 0.5 rad steps, 20 % goal bias, 20 000 samples,
     /// greedy pass plus 25 random shortcuts.
     fn default() -> Self {
         Self {
             step: 0.5,
-            goal_bias: 0.05,
+            goal_bias: 0.2,
             goal_radius: 0.5,
             max_iterations: 20_000,
             greedy_shortcut: true,
