@@ -377,7 +377,7 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             r.rejected_crc, r.rejected_other
         );
         println!(
-            "out of order   {:>8} arrived ahead (kept aside), {} duplicates",
+            "ahead of order {:>8} (kept aside), {} duplicates",
             r.gaps, r.duplicates
         );
         println!(
