@@ -124,3 +124,45 @@ fn ten_thousand_setpoints_through_a_lossy_pty() {
         }
     }
 }
+
+#[test]
+fn serial_transport_over_a_pty_reads_nothing_as_zero_and_carries_frames() {
+    use urplan_driver::frame::{Decoded, FrameDecoder, MAX_FRAME, encode};
+    use urplan_driver::serial::SerialTransport;
+    let (mut a, mut b) = TTYPort::pair().expect("a pseudo-terminal pair");
+    a.set_timeout(Duration::from_millis(1)).unwrap();
+    b.set_timeout(Duration::from_millis(1)).unwrap();
+    let (mut a, mut b) = (SerialTransport::new(a), SerialTransport::new(b));
+    let mut buf = [0u8; 256];
+    // Nothing sent: a timeout reads as "nothing now".
+    assert_eq!(b.read(&mut buf).unwrap(), 0);
+    let f = Frame {
+        header: Header {
+            version: VERSION,
+            epoch: 1,
+            seq: 2,
+            ack: 3,
+        },
+        msg: Msg::Heartbeat,
+    };
+    let mut out = [0u8; MAX_FRAME];
+    let n = encode(&f, &mut out).unwrap();
+    for _ in 0..3 {
+        assert_eq!(a.write(&out[..n]).unwrap(), n);
+    }
+    let mut d = FrameDecoder::new();
+    let mut got = 0;
+    for _ in 0..1000 {
+        let k = b.read(&mut buf).unwrap();
+        for &x in &buf[..k] {
+            if let Decoded::Frame(g) = d.push(x) {
+                assert_eq!(g, f);
+                got += 1;
+            }
+        }
+        if got == 3 {
+            break;
+        }
+    }
+    assert_eq!(got, 3);
+}
