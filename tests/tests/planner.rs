@@ -4,7 +4,7 @@
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::{Scene, Tool};
-use urplan_core::kinematics::{Joints, UR3, forward, pose_from_parts};
+use urplan_core::kinematics::{Joints, UR3, forward};
 use urplan_core::plan::{Algorithm, Planner, Settings, Status};
 use urplan_core::scenes::{ALL, SceneSpec};
 use urplan_core::space::{Counters, JointSpace, Space, lerp};
@@ -47,14 +47,8 @@ fn pose_error(spec: &SceneSpec, q: &Joints) -> (f32, f32) {
 fn rrt_connect_plans_are_collision_free_in_every_scene() {
     let mut planner: Box<P> = Box::default();
     for spec in ALL {
-        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let (scene, goals) = urplan_tests::scene_and_goals(spec);
         let space = JointSpace::new(&scene);
-        let goals = space
-            .goal_configurations(
-                &pose_from_parts(spec.goal_position, spec.goal_rotation),
-                &spec.start_q,
-            )
-            .unwrap();
         for seed in 0..25 {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
             let out = planner.solve(

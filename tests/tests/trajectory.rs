@@ -6,7 +6,7 @@
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::Scene;
-use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
+use urplan_core::kinematics::{Joints, UR3};
 use urplan_core::plan::{Algorithm, Planner, Settings, Status};
 use urplan_core::scenes::ALL;
 use urplan_core::space::JointSpace;
@@ -118,14 +118,8 @@ fn check(
 fn planned_paths_in_every_scene_meet_every_guarantee() {
     let mut planner: Box<P> = Box::default();
     for spec in ALL {
-        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let (scene, goals) = urplan_tests::scene_and_goals(spec);
         let space = JointSpace::new(&scene);
-        let goals = space
-            .goal_configurations(
-                &pose_from_parts(spec.goal_position, spec.goal_rotation),
-                &spec.start_q,
-            )
-            .unwrap();
         let (mut blended, mut stop_go, mut runs, mut stops, mut shrinks) =
             (0.0f64, 0.0f64, 0, 0, 0);
         let (mut worst_v, mut worst_a) = (0.0f64, 0.0f64);
