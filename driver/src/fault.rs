@@ -141,7 +141,8 @@ impl<T: Transport, R: Rng, const Q: usize> Transport for FaultInjector<T, R, Q> 
         }
         let release = if self.chance(self.cfg.delay) && self.cfg.max_delay_us > 0 {
             self.stats.delayed += 1;
-            self.now_us + 1 + self.below(self.cfg.max_delay_us as usize) as u64
+            self.now_us
+                .saturating_add(1 + self.below(self.cfg.max_delay_us as usize) as u64)
         } else {
             self.now_us
         };

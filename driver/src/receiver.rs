@@ -424,9 +424,16 @@ impl<const N: usize> Receiver<N> {
             // Run every tick due; after a long pause (> 1000 periods) skip ahead instead.
             let behind = (now_us - next) / u64::from(self.period_us);
             let mut tick = if behind > 1000 { now_us } else { next };
-            while tick <= now_us {
+            // At most 1001 ticks: `behind` was bounded above.
+            for _ in 0..=1001 {
+                if tick > now_us {
+                    break;
+                }
                 self.control_tick(tick, &mut on_exec);
-                tick += u64::from(self.period_us);
+                tick = tick.saturating_add(u64::from(self.period_us));
+                if tick == u64::MAX {
+                    break;
+                }
             }
             self.next_tick_us = Some(tick);
         }
@@ -434,8 +441,8 @@ impl<const N: usize> Receiver<N> {
         // the host's flow control and retransmissions run on these reports.
         if self
             .last_loss_us
-            .is_some_and(|l| now_us < l + LOSS_MEMORY_US)
-            && now_us >= self.last_status_us + LOSSY_STATUS_US
+            .is_some_and(|l| now_us < l.saturating_add(LOSS_MEMORY_US))
+            && now_us >= self.last_status_us.saturating_add(LOSSY_STATUS_US)
         {
             self.status_due = true;
         }
@@ -493,7 +500,7 @@ impl<const N: usize> Receiver<N> {
             // Tell the host, at most once per status period.
             if self
                 .no_session_nak_us
-                .is_none_or(|t| now >= t + u64::from(self.status_period_us))
+                .is_none_or(|t| now >= t.saturating_add(u64::from(self.status_period_us)))
             {
                 self.no_session_nak_us = Some(now);
                 self.queue(
@@ -594,7 +601,9 @@ impl<const N: usize> Receiver<N> {
         let Some(mut s) = self.session else { return };
         let expected = s.ack.wrapping_add(1);
         let due = match s.gap_nak {
-            Some((e, t)) => e != expected || now >= t + u64::from(self.status_period_us),
+            Some((e, t)) => {
+                e != expected || now >= t.saturating_add(u64::from(self.status_period_us))
+            }
             None => true,
         };
         if due {
@@ -765,10 +774,12 @@ impl<const N: usize> Receiver<N> {
             self.protective_stop(FaultCode::Watchdog);
             return;
         }
-        self.stream_clock_us += u64::from(self.period_us);
+        self.stream_clock_us = self
+            .stream_clock_us
+            .saturating_add(u64::from(self.period_us));
         let mut moved = false;
         while let Some(&(seq, sp)) = self.buffer.front() {
-            let due = self.last_due_us + u64::from(sp.duration_us);
+            let due = self.last_due_us.saturating_add(u64::from(sp.duration_us));
             if due > self.stream_clock_us {
                 break;
             }
@@ -877,7 +888,7 @@ impl<const N: usize> Receiver<N> {
         } else if self.status_due && self.session.is_some() {
             self.status_due = false;
             self.last_status_us = now_us;
-            self.next_status_us = now_us + u64::from(self.status_period_us);
+            self.next_status_us = now_us.saturating_add(u64::from(self.status_period_us));
             let s = self.session?;
             // Until the host shows it has our HelloAck, the periodic report repeats it.
             let msg = if s.host_heard_ack {

@@ -550,7 +550,7 @@ impl<const W: usize> Sender<W> {
         }
         if let Some((s, t)) = self.last_rewind
             && s == expected
-            && now < t + u64::from(self.cfg.retransmit_us)
+            && now < t.saturating_add(u64::from(self.cfg.retransmit_us))
         {
             return;
         }
@@ -705,7 +705,7 @@ impl<const W: usize> Sender<W> {
         let last_sent = self.next_seq.wrapping_sub(1);
         if self.state == SenderState::Connecting {
             if now >= self.next_hello_us {
-                self.next_hello_us = now + u64::from(self.cfg.hello_retry_us);
+                self.next_hello_us = now.saturating_add(u64::from(self.cfg.hello_retry_us));
                 self.counters.hellos += 1;
                 let msg = Msg::Hello {
                     rate_hz: self.cfg.rate_hz,
@@ -721,7 +721,7 @@ impl<const W: usize> Sender<W> {
         if let Some(t) = self.stop_due
             && now >= t
         {
-            self.stop_due = Some(now + u64::from(self.cfg.retransmit_us));
+            self.stop_due = Some(now.saturating_add(u64::from(self.cfg.retransmit_us)));
             return Some((
                 last_sent,
                 Msg::Stop {
@@ -732,7 +732,7 @@ impl<const W: usize> Sender<W> {
         if let Some(t) = self.rearm_due
             && now >= t
         {
-            self.rearm_due = Some(now + u64::from(self.cfg.retransmit_us));
+            self.rearm_due = Some(now.saturating_add(u64::from(self.cfg.retransmit_us)));
             return Some((last_sent, Msg::Rearm));
         }
         if self.state == SenderState::Streaming && self.rearm_due.is_none() {
@@ -774,13 +774,16 @@ impl<const W: usize> Sender<W> {
             // Spare line time after a recent loss: repeat unacknowledged setpoints,
             // every other repeat the oldest (the box executes nothing past it), the
             // others round-robin, each at most every `repeat_us`.
-            let lossy = self.last_loss_us.is_some_and(|t| now < t + LOSS_MEMORY_US);
+            let lossy = self
+                .last_loss_us
+                .is_some_and(|t| now < t.saturating_add(LOSS_MEMORY_US));
             if lossy && self.cfg.repeat_us > 0 && !self.window.is_empty() {
                 let gap = u64::from(self.cfg.repeat_us);
                 let len = self.window.len();
                 self.repeat_front = !self.repeat_front;
                 let eligible = |w: &Deque<(u16, SetpointMsg, u64), W>, i: usize| {
-                    w.get(i).is_some_and(|&(_, _, sent)| now >= sent + gap)
+                    w.get(i)
+                        .is_some_and(|&(_, _, sent)| now >= sent.saturating_add(gap))
                 };
                 let pick = if self.repeat_front && eligible(&self.window, 0) {
                     Some(0)

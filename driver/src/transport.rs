@@ -159,9 +159,14 @@ impl<T: Transport> Transport for Paced<T> {
     fn advance(&mut self, now_us: u64) {
         let cap = Self::CAP_BYTES * BYTE_CREDIT;
         self.credit = match self.last_us {
-            Some(last) => {
-                (self.credit + now_us.saturating_sub(last) * u64::from(self.baud)).min(cap)
-            }
+            Some(last) => self
+                .credit
+                .saturating_add(
+                    now_us
+                        .saturating_sub(last)
+                        .saturating_mul(u64::from(self.baud)),
+                )
+                .min(cap),
             None => cap,
         };
         self.last_us = Some(now_us);

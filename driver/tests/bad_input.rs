@@ -423,3 +423,31 @@ fn a_motion_ended_by_its_last_setpoint_has_no_watchdog_but_the_next_one_does() {
     ticks(&mut r, &mut now, 50, &mut log);
     assert_eq!(r.fault(), FaultCode::Watchdog);
 }
+
+#[test]
+fn extreme_times_do_not_panic() {
+    use urplan_driver::{Duplex, Sender};
+    let d: Duplex<4096> = Duplex::new();
+    let (mut a, mut b) = d.ends();
+    let mut s: Sender<32> = Sender::new(&host_cfg(125), 1).unwrap();
+    let mut r = rx(125);
+    let sent = motion(100, 125);
+    let mut src = sent.iter().copied();
+    for now in [
+        0,
+        1,
+        u64::MAX / 2,
+        u64::MAX - 10_000,
+        u64::MAX - 1,
+        u64::MAX,
+        u64::MAX,
+    ] {
+        s.poll(now, &mut a, &mut src).unwrap();
+        r.poll(now, &mut b, |_| {}).unwrap();
+    }
+    // Time going backwards is the caller's bug, but must not panic either.
+    for now in [5, 0] {
+        s.poll(now, &mut a, &mut src).unwrap();
+        r.poll(now, &mut b, |_| {}).unwrap();
+    }
+}
