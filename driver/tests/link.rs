@@ -33,7 +33,7 @@ fn a_clean_link_completes_the_stream_exactly() {
             60_000_000,
         );
         assert_eq!(s.state(), SenderState::Done, "rate {rate}");
-        assert_eq!(check_exact(&log, &sent, &s), 1000);
+        assert_eq!(check_exact(&log, &sent), 1000);
         assert_eq!(r.state(), BoxState::Ready);
         assert_eq!(
             r.counters().underruns,
@@ -99,7 +99,7 @@ fn faults_on_both_directions_never_break_order_or_content() {
             250,
             120_000_000,
         );
-        check_exact(&log, &sent, &s);
+        check_exact(&log, &sent);
         let st = s.state();
         eprintln!(
             "seed {seed}: {st:?}, {} executed, {:?}, box {:?}",
@@ -151,7 +151,7 @@ fn stop_mid_stream_ends_in_a_controlled_stop() {
     assert_eq!(s.state(), SenderState::Stopped);
     assert_eq!(r.state(), BoxState::Stopped);
     log.extend(rest);
-    check_exact(&log, &sent, &s);
+    check_exact(&log, &sent);
 }
 
 #[test]
@@ -181,7 +181,7 @@ fn a_silent_box_is_noticed_and_a_silent_host_faults_the_box() {
     assert_eq!(s.state(), SenderState::LinkLost);
     assert_eq!(r.state(), BoxState::Faulted);
     assert_eq!(r.fault(), FaultCode::Watchdog);
-    check_exact(&log, &sent, &s);
+    check_exact(&log, &sent);
     // Reconnect with a new epoch and re-arm: the box then takes a new stream from where it is.
     s.reconnect();
     assert_eq!(s.epoch(), 2);
@@ -288,7 +288,7 @@ fn sequence_wrap_around_in_a_stream() {
         30_000_000,
     );
     assert_eq!(s.state(), SenderState::Done);
-    assert_eq!(check_exact(&log, &sent, &s), 400);
+    assert_eq!(check_exact(&log, &sent), 400);
     assert_eq!(log.last().unwrap().seq, 65_400u16.wrapping_add(400));
 }
 
@@ -313,7 +313,7 @@ fn a_stream_faster_than_the_line_underruns_and_holds_but_completes() {
         60_000_000,
     );
     assert_eq!(s.state(), SenderState::Done);
-    assert_eq!(check_exact(&log, &sent, &s), 1000);
+    assert_eq!(check_exact(&log, &sent), 1000);
     assert!(r.counters().underruns > 0);
     let span = log.last().unwrap().at_us - log[0].at_us;
     // About 40 bytes × 10 bits / 115 200 baud = 3.5 ms a setpoint, not 2 ms.

@@ -100,7 +100,7 @@ fn ten_thousand_setpoints_through_a_lossy_pty() {
         400_000_000,
     );
     // Nothing out of order, every executed setpoint exactly as sent.
-    let executed = check_exact(&log, &sent, &s);
+    let executed = check_exact(&log, &sent);
     let inj = (a.inner().stats(), b.inner().stats());
     eprintln!(
         "pty: {:?} after {} simulated s, {executed} executed; host {:?}; box {:?}; faults {:?}",
