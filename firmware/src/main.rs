@@ -81,6 +81,35 @@ fn ms_at_168mhz(insns: u64) -> f64 {
     insns as f64 / 168_000.0
 }
 
+/// An optional failure as the inside of a JSON string (empty when there is none).
+struct Shown<'a>(Option<&'a workload::Failure>);
+
+/// Escapes what passes through for a JSON string.
+struct JsonEscape<'a, 'b>(&'a mut core::fmt::Formatter<'b>);
+
+impl Write for JsonEscape<'_, '_> {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        for c in s.chars() {
+            match c {
+                '"' => self.0.write_str("\\\"")?,
+                '\\' => self.0.write_str("\\\\")?,
+                c if (c as u32) < 0x20 => write!(self.0, "\\u{:04x}", c as u32)?,
+                c => self.0.write_char(c)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl core::fmt::Display for Shown<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.0 {
+            Some(e) => write!(JsonEscape(f), "{e}"),
+            None => Ok(()),
+        }
+    }
+}
+
 #[entry]
 fn main() -> ! {
     let cp = cortex_m::Peripherals::take().expect("first and only take");
@@ -121,7 +150,7 @@ fn main() -> ! {
          \"planner_bytes\":{},\"trajectory_bytes\":{},\"scene_bytes\":{},\
          \"sender_bytes\":{},\"receiver_bytes\":{},\"link_bytes\":{},\
          \"stack_bytes\":{},\"stack_high_water_bytes\":{}}}}}",
-        r.error.unwrap_or(""),
+        Shown(r.error.as_ref()),
         r.sender,
         r.executed,
         r.link_rounds,

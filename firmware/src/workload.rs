@@ -47,6 +47,36 @@ const LINK_SLACK_ROUNDS: u64 = 5_000;
 /// The planner's state, in `.bss` (it is too large for the stack).
 static mut PLANNER: PlannerT = PlannerT::new();
 
+/// What stopped the run.
+#[derive(Debug)]
+pub enum Failure {
+    /// exp1 does not fit `Scene<SCENE_BOXES>`.
+    Scene(urplan_core::collision::SceneError),
+    /// No valid goal configuration.
+    Goal(urplan_core::space::GoalError),
+    /// The planner ended without a path (its status is in the plan line).
+    NotSolved,
+    /// The path could not be time-parameterised.
+    Trajectory(traj::TrajError),
+    /// The sender or the box refused its configuration.
+    LinkConfig,
+    /// The sender stopped in this state before the box executed the whole stream.
+    Stream(SenderState),
+}
+
+impl core::fmt::Display for Failure {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Failure::Scene(e) => write!(f, "exp1: {e}"),
+            Failure::Goal(e) => write!(f, "goal: {e}"),
+            Failure::NotSolved => write!(f, "not solved"),
+            Failure::Trajectory(e) => write!(f, "trajectory: {e}"),
+            Failure::LinkConfig => write!(f, "link configuration refused"),
+            Failure::Stream(s) => write!(f, "the stream did not complete: sender {s:?}"),
+        }
+    }
+}
+
 /// What the run produced and what it cost.
 pub struct Report<'a> {
     /// The planner's outcome.
@@ -62,7 +92,7 @@ pub struct Report<'a> {
     /// The sender's final state.
     pub sender: Option<SenderState>,
     /// What went wrong, if anything.
-    pub error: Option<&'static str>,
+    pub error: Option<Failure>,
     /// Instructions of `Planner::solve` (plan and shortcut).
     pub plan_insns: u64,
     /// Instructions to compute the goal configurations (IK + clearance).
@@ -143,8 +173,8 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     };
     let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
         Ok(s) => s,
-        Err(_) => {
-            report.error = Some("exp1 does not fit the scene");
+        Err(e) => {
+            report.error = Some(Failure::Scene(e));
             return report;
         }
     };
@@ -153,9 +183,12 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     let (goal_insns, goals) =
         counter.count(|| space.goal_configurations(&goal_pose, &EXP1.start_q));
     report.goal_insns = goal_insns;
-    let Ok(goals) = goals else {
-        report.error = Some("no valid goal configuration");
-        return report;
+    let goals = match goals {
+        Ok(g) => g,
+        Err(e) => {
+            report.error = Some(Failure::Goal(e));
+            return report;
+        }
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);
     let settings = Settings::default();
@@ -174,7 +207,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     report.plan_insns = plan_insns;
     report.outcome = outcome;
     if outcome.status != Status::Solved {
-        report.error = Some("not solved");
+        report.error = Some(Failure::NotSolved);
         return report;
     }
     let path: &'static [Joints] = planner.path();
@@ -191,8 +224,8 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     report.traj_insns = traj_insns;
     let trajectory = match trajectory {
         Ok(t) => t,
-        Err(_) => {
-            report.error = Some("trajectory");
+        Err(e) => {
+            report.error = Some(Failure::Trajectory(e));
             return report;
         }
     };
@@ -243,7 +276,7 @@ fn stream(trajectory: &Trajectory<'_, PATH_POINTS>, uart: &mut Uart0, report: &m
     let mut rcfg = ReceiverConfig::new(UR3.limits.position, UR3.limits.velocity, rate_hz);
     rcfg.initial_q = EXP1.start_q;
     let (Ok(mut sender), Ok(mut receiver)) = (SenderT::new(&scfg, 1), ReceiverT::new(&rcfg)) else {
-        report.error = Some("link configuration");
+        report.error = Some(Failure::LinkConfig);
         return;
     };
     let link = LinkT::new();
@@ -273,6 +306,6 @@ fn stream(trajectory: &Trajectory<'_, PATH_POINTS>, uart: &mut Uart0, report: &m
     report.executed = executed;
     report.frames_sent = sender.counters().frames;
     if state != SenderState::Done {
-        report.error = Some("the stream did not complete");
+        report.error = Some(Failure::Stream(state));
     }
 }
