@@ -29,6 +29,7 @@
 pub mod collision;
 pub mod geometry;
 pub mod kinematics;
+pub mod math;
 pub mod plan;
 pub mod scenes;
 pub mod space;

@@ -132,7 +132,7 @@ impl Tool {
 /// The seven DH frames (0 = robot base … 6 = flange) in the world, for a
 /// robot base placed at `base`. Same chain as [`crate::kinematics::forward_all`]
 /// (`A_i = Rot(z, θ_i)·Trans(z, d_i)·Trans(x, a_i)·Rot(x, α_i)`), written on
-/// [`Frame`] axes so that one link costs one `sincosf` and ~30 flops.
+/// [`Frame`] axes so that one link costs one `math::sincos` and ~30 flops.
 #[inline]
 pub fn world_frames(dh: &DhParams, base: &Frame, q: &Joints) -> [Frame; DOF + 1] {
     chain(dh, base, q, DOF)
@@ -148,7 +148,7 @@ pub(crate) fn chain(dh: &DhParams, base: &Frame, q: &Joints, rotated: usize) -> 
     let mut f = [*base; DOF + 1];
     for i in 0..DOF {
         let (s, c) = if i < rotated {
-            libm::sincosf(q[i])
+            crate::math::sincos(q[i])
         } else {
             (0.0, 1.0)
         };

@@ -396,7 +396,7 @@ impl<const B: usize> Scene<B> {
     /// A configuration with a NaN, infinite or out-of-limits joint gives
     /// `distance = -∞` with [`Obstacle::InvalidJoint`], so it is never valid.
     ///
-    /// Cost: one FK chain (six `sincosf`), then bounding-sphere lower bounds
+    /// Cost: one FK chain (six `math::sincos`), then bounding-sphere lower bounds
     /// skip every exact distance that cannot be the minimum.
     pub fn clearance(&self, q: &Joints) -> Clearance {
         self.evaluate(q, None)

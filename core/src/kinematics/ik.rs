@@ -276,7 +276,7 @@ pub fn inverse(
         if i1 == 1 && phi == 0.0 {
             break; // both q1 branches coincide
         }
-        let (s1, c1) = (libm::sinf(q1), libm::cosf(q1));
+        let (s1, c1) = crate::math::sincos(q1);
         // 2. Wrist 2: z6·z1 = cos q5, and |sin q5| from x6·z1 = s5 c6,
         //    y6·z1 = −s5 s6 (better conditioned than sin(acos(..)) near 0).
         let c5 = zx * s1 - zy * c1;
@@ -323,8 +323,7 @@ pub fn inverse(
                 if i3 == 1 && q3a == 0.0 {
                     break;
                 }
-                let s3 = libm::sinf(q3);
-                let c3 = libm::cosf(q3);
+                let (s3, c3) = crate::math::sincos(q3);
                 let q2 = libm::atan2f(py, px) - libm::atan2f(a3 * s3, a2 + a3 * c3);
                 let q4 = q234 - q2 - q3;
                 let raw = [q1, q2, q3, q4, q5, q6];

@@ -1,0 +1,68 @@
+//! `f32` sine and cosine computed in `f32` only.
+//!
+//! `libm::sinf`/`cosf` evaluate their polynomials in `f64`, which a
+//! Cortex-M4F does in software: measured under QEMU, the six `sincosf` of
+//! one forward kinematics took about 64 % of a whole exp1 plan. These use
+//! single-precision arithmetic throughout (one FPU instruction each on the
+//! M4F) and are the same bit for bit on every IEEE-754 target, since Rust
+//! never fuses or reorders float operations.
+//!
+//! Method (Cephes `sinf`/`cosf`): reduce by the nearest multiple of π/2 with
+//! π/2 split in three parts (exact products for |x| < 2¹⁵), then minimax
+//! polynomials of degree 7 (sine) and 8 (cosine) on [−π/4, π/4]. Error: at
+//! most 2·10⁻⁷ absolute for |x| ≤ 100 (tested against `f64`); NaN and
+//! infinities give NaN.
+
+/// π/2 in three parts, each with few enough bits that `k · part` is exact.
+const PIO2_1: f32 = 1.570_312_5; // 0x3fc90000: 9 significant bits
+const PIO2_2: f32 = 4.837_512_969_970_703e-4; // 0x39fd8000
+const PIO2_3: f32 = 7.549_789_954_891_815e-8; // rest
+
+/// Sine and cosine of `x` (radians), in `f32`.
+#[inline]
+pub fn sincos(x: f32) -> (f32, f32) {
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
+    }
+    let k = libm::roundf(x * core::f32::consts::FRAC_2_PI);
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
+    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    // Quadrant: k mod 4 (k is an integer-valued float; |k| < 2²⁴ here).
+    match (k as i32) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agrees_with_f64_over_the_joint_range_and_beyond() {
+        let mut worst: f64 = 0.0;
+        let n = 2_000_000;
+        for i in 0..=n {
+            let x = -100.0 + 200.0 * (i as f32 / n as f32);
+            let (s, c) = sincos(x);
+            let (s64, c64) = f64::from(x).sin_cos();
+            worst = worst
+                .max((f64::from(s) - s64).abs())
+                .max((f64::from(c) - c64).abs());
+        }
+        assert!(worst < 2e-7, "worst error {worst}");
+    }
+
+    #[test]
+    fn exact_points_and_non_finite_input() {
+        assert_eq!(sincos(0.0), (0.0, 1.0));
+        let (s, c) = sincos(core::f32::consts::FRAC_PI_2);
+        assert!((s - 1.0).abs() < 1e-7 && c.abs() < 1e-7);
+        assert!(sincos(f32::NAN).0.is_nan());
+        assert!(sincos(f32::INFINITY).1.is_nan());
+    }
+}
