@@ -24,13 +24,17 @@ pub fn sincos(x: f32) -> (f32, f32) {
     if !x.is_finite() {
         return (f32::NAN, f32::NAN);
     }
-    let k = libm::roundf(x * core::f32::consts::FRAC_2_PI);
+    // Nearest integer by a saturating cast (one instruction, unlike a libm
+    // call); exact for the |x| < 2²⁴ where the reduction is accurate anyway.
+    let y = x * core::f32::consts::FRAC_2_PI;
+    let q = (y + 0.5f32.copysign(y)) as i32;
+    let k = q as f32;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
     let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
-    // Quadrant: k mod 4 (k is an integer-valued float; |k| < 2²⁴ here).
-    match (k as i32) & 3 {
+    // Quadrant: q mod 4.
+    match q & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
