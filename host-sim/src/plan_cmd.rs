@@ -197,11 +197,9 @@ impl Problem {
         if self.args.space != SpaceArg::Joint {
             // Point spaces are in metres: the UR3 reaches 0.5 m.
             s.step = 0.05;
-            s.goal_radius = 0.05;
         }
         if let Some(step) = self.args.step {
             s.step = step;
-            s.goal_radius = step;
         }
         if let Some(n) = self.args.max_iterations {
             s.max_iterations = n;

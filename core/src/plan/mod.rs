@@ -49,8 +49,11 @@ pub struct Settings {
     /// RRT only: probability of sampling a goal configuration instead of a
     /// uniform sample.
     pub goal_bias: f32,
-    /// RRT only: a new node within this distance of a goal tries to connect
-    /// to it by a straight motion.
+    /// RRT only: a new node within this distance of its nearest goal tries
+    /// to connect to it by a straight motion. Default ∞: every new node
+    /// tries, which is cheap because the certified check measures midpoints
+    /// first and rejects a blocked motion after a few evaluations (measured
+    /// on exp1-3: 150/150 solved with ∞, 71-91 % within 4096 nodes at 0.5 rad).
     pub goal_radius: f32,
     /// Samples drawn before giving up ([`Status::IterationLimit`]).
     pub max_iterations: u32,
@@ -61,13 +64,14 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// Joint-space defaults: 0.5 rad steps, 20 % goal bias, 20 000 samples,
+    /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
+    /// tries the goal, 20 000 samples,
     /// greedy pass plus 25 random shortcuts.
     fn default() -> Self {
         Self {
             step: 0.5,
-            goal_bias: 0.2,
-            goal_radius: 0.5,
+            goal_bias: 0.05,
+            goal_radius: f32::INFINITY,
             max_iterations: 20_000,
             greedy_shortcut: true,
             shortcut_attempts: 25,
