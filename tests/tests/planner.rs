@@ -45,15 +45,24 @@ fn pose_error(spec: &SceneSpec, q: &Joints) -> (f32, f32) {
 
 #[test]
 fn rrt_connect_plans_are_collision_free_in_every_scene() {
+    plans_are_collision_free(Algorithm::RrtConnect, 25);
+}
+
+#[test]
+fn rrt_plans_are_collision_free_in_every_scene() {
+    plans_are_collision_free(Algorithm::Rrt, 10);
+}
+
+fn plans_are_collision_free(algorithm: Algorithm, seeds: u64) {
     let mut planner: Box<P> = Box::default();
     for spec in ALL {
         let (scene, goals) = urplan_tests::scene_and_goals(spec);
         let space = JointSpace::new(&scene);
-        for seed in 0..25 {
+        for seed in 0..seeds {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
             let out = planner.solve(
                 &space,
-                Algorithm::RrtConnect,
+                algorithm,
                 &spec.start_q,
                 &goals,
                 &Settings::default(),
