@@ -144,7 +144,7 @@ fn main() -> ! {
          \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length\":{:?},\
          \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\"traj_clearance_evals\":{},\
          \"stream_insns\":{},\"stream_insns_per_setpoint\":{},\
-         \"clearance_eval_insns\":{},\"trig_per_eval_insns\":{},\"sincosf_per_eval_insns\":{},\
+         \"clearance_eval_insns\":{},\"trig_per_eval_insns\":{},\"sincosf_per_eval_insns\":{},\"core_sincos_per_eval_insns\":{},\
          \"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
          \"sinf_cosf_pair_insns\":{},\"bench_loop_insns\":{},\
          \"planner_bytes\":{},\"trajectory_bytes\":{},\"scene_bytes\":{},\
@@ -169,6 +169,7 @@ fn main() -> ! {
         r.clearance_eval_insns,
         r.trig_per_eval_insns,
         r.sincosf_per_eval_insns,
+        r.core_sincos_per_eval_insns,
         2 * u64::from(CALIBRATION_LOOPS),
         calibration,
         measure::INSNS_PER_TICK,

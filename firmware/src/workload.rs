@@ -109,10 +109,12 @@ pub struct Report<'a> {
     pub clearance_eval_insns: u64,
     /// Mean instructions of six `sinf` + six `cosf` at those configurations.
     pub trig_per_eval_insns: u64,
-    /// Mean instructions of six `libm::sincosf` at those configurations: the
-    /// trigonometry of one clearance evaluation (the collision model's forward
-    /// kinematics calls `sincosf` once per joint).
+    /// Mean instructions of six `libm::sincosf` at those configurations.
     pub sincosf_per_eval_insns: u64,
+    /// Mean instructions of six `urplan_core::math::sincos` (f32 only) at those
+    /// configurations: the trigonometry of one clearance evaluation (the collision
+    /// model's forward kinematics calls it once per joint).
+    pub core_sincos_per_eval_insns: u64,
 }
 
 /// A transport that copies every byte written to UART0 as well.
@@ -170,6 +172,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         clearance_eval_insns: 0,
         trig_per_eval_insns: 0,
         sincosf_per_eval_insns: 0,
+        core_sincos_per_eval_insns: 0,
     };
     let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
         Ok(s) => s,
@@ -212,11 +215,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     }
     let path: &'static [Joints] = planner.path();
     report.path = path;
-    (
-        report.clearance_eval_insns,
-        report.trig_per_eval_insns,
-        report.sincosf_per_eval_insns,
-    ) = eval_costs(counter, &scene, path);
+    eval_costs(counter, &scene, path, &mut report);
 
     let tsettings = traj::Settings::default();
     let (traj_insns, trajectory) =
@@ -236,35 +235,40 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     report
 }
 
-/// Mean instructions of a clearance evaluation, of its twelve `sinf`/`cosf` calls, and
-/// of six `sincosf` calls instead, over the configurations `qs`.
-fn eval_costs(counter: &InsnCounter, scene: &Scene<SCENE_BOXES>, qs: &[Joints]) -> (u64, u64, u64) {
+/// Measures, as means over the configurations `qs`: one clearance evaluation, and the
+/// trigonometry of one forward kinematics done three ways (twelve `libm::sinf`/`cosf`,
+/// six `libm::sincosf`, six f32-only `urplan_core::math::sincos`).
+fn eval_costs(
+    counter: &InsnCounter,
+    scene: &Scene<SCENE_BOXES>,
+    qs: &[Joints],
+    report: &mut Report<'_>,
+) {
     use core::hint::black_box;
-    let (mut clearance, mut trig, mut sincos) = (0u64, 0u64, 0u64);
-    for q in qs {
-        clearance += counter.count(|| black_box(scene.clearance(black_box(q)))).0;
-        trig += counter
+    let trig = |f: &dyn Fn(f32) -> (f32, f32), q: &Joints| {
+        counter
             .count(|| {
                 let mut acc = 0.0f32;
                 for &x in q {
-                    acc += libm::sinf(black_box(x)) + libm::cosf(black_box(x));
-                }
-                black_box(acc)
-            })
-            .0;
-        sincos += counter
-            .count(|| {
-                let mut acc = 0.0f32;
-                for &x in q {
-                    let (s, c) = libm::sincosf(black_box(x));
+                    let (s, c) = f(black_box(x));
                     acc += s + c;
                 }
                 black_box(acc)
             })
-            .0;
+            .0
+    };
+    let (mut clearance, mut separate, mut sincosf, mut core_sincos) = (0u64, 0u64, 0u64, 0u64);
+    for q in qs {
+        clearance += counter.count(|| black_box(scene.clearance(black_box(q)))).0;
+        separate += trig(&|x| (libm::sinf(x), libm::cosf(x)), q);
+        sincosf += trig(&libm::sincosf, q);
+        core_sincos += trig(&urplan_core::math::sincos, q);
     }
     let n = qs.len().max(1) as u64;
-    (clearance / n, trig / n, sincos / n)
+    report.clearance_eval_insns = clearance / n;
+    report.trig_per_eval_insns = separate / n;
+    report.sincosf_per_eval_insns = sincosf / n;
+    report.core_sincos_per_eval_insns = core_sincos / n;
 }
 
 /// Streams the trajectory with the driver's sender to a box on an in-memory link,

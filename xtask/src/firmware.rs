@@ -455,8 +455,9 @@ fn report(
     }
     let plan = get("plan_insns");
     let evals = get("clearance_evals");
-    // The collision model's forward kinematics calls `libm::sincosf` once per joint.
-    let trig = evals * get("sincosf_per_eval_insns");
+    // The collision model's forward kinematics calls `urplan_core::math::sincos` once
+    // per joint.
+    let trig = evals * get("core_sincos_per_eval_insns");
     eprintln!(
         "xtask: firmware: flash {:.1} KiB (goal <= 256), RAM {:.1} KiB statics + {:.1} KiB stack = {:.1} KiB (<= 128), \
          planner {} B",
@@ -468,15 +469,17 @@ fn report(
     );
     eprintln!(
         "xtask: firmware: exp1 plan {plan} instructions = {:.1} ms at 168 MHz, 1 instruction/cycle (goal < 100 ms); \
-         {evals} clearance evaluations of ~{} instructions, ~{} of them in six libm::sincosf (~{:.0} % of the plan)",
+         {evals} clearance evaluations of ~{} instructions, ~{} of them in six math::sincos (~{:.0} % of the plan; \
+         libm::sincosf would take ~{})",
         plan as f64 / 168_000.0,
         get("clearance_eval_insns"),
-        get("sincosf_per_eval_insns"),
+        get("core_sincos_per_eval_insns"),
         if plan > 0 {
             100.0 * trig as f64 / plan as f64
         } else {
             0.0
         },
+        get("sincosf_per_eval_insns"),
     );
     Ok(())
 }
