@@ -145,20 +145,36 @@ pub fn stack_high_water() -> StackUse {
     }
 }
 
-/// Start of the region `cargo xtask firmware --profile` attributes to functions.
-/// (Its body is an opaque `nop`, one more in the end marker, so that neither call is
-/// optimised away nor the two merged into one symbol.)
+/// Start of the plan's region in `cargo xtask firmware --profile` (which counts the
+/// instructions executed in each function between a start marker and
+/// [`urplan_profile_end`]). The markers' bodies are opaque and different (one, two,
+/// three `nop`s), so that no call is optimised away and no two are merged into one symbol.
 #[unsafe(no_mangle)]
 #[inline(never)]
-pub extern "C" fn urplan_profile_begin() {
+pub extern "C" fn urplan_profile_plan() {
     // SAFETY: a `nop`.
     unsafe { core::arch::asm!("nop", options(nomem, nostack, preserves_flags)) }
 }
 
-/// End of the region `cargo xtask firmware --profile` attributes to functions.
+/// Start of the trajectory's region in `cargo xtask firmware --profile`.
+#[unsafe(no_mangle)]
+#[inline(never)]
+pub extern "C" fn urplan_profile_trajectory() {
+    // SAFETY: two `nop`s.
+    unsafe { core::arch::asm!("nop", "nop", options(nomem, nostack, preserves_flags)) }
+}
+
+/// End of a region of `cargo xtask firmware --profile`.
 #[unsafe(no_mangle)]
 #[inline(never)]
 pub extern "C" fn urplan_profile_end() {
-    // SAFETY: two `nop`s.
-    unsafe { core::arch::asm!("nop", "nop", options(nomem, nostack, preserves_flags)) }
+    // SAFETY: three `nop`s.
+    unsafe {
+        core::arch::asm!(
+            "nop",
+            "nop",
+            "nop",
+            options(nomem, nostack, preserves_flags)
+        )
+    }
 }

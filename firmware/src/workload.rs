@@ -20,7 +20,9 @@ use urplan_driver::{
     Transport,
 };
 
-use crate::measure::{InsnCounter, urplan_profile_begin, urplan_profile_end};
+use crate::measure::{
+    InsnCounter, urplan_profile_end, urplan_profile_plan, urplan_profile_trajectory,
+};
 use crate::uart::Uart0;
 
 /// The fixed seed of the plan (`urplan plan --scene exp1 --seed 1` on the host).
@@ -195,7 +197,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);
     let settings = Settings::default();
-    urplan_profile_begin();
+    urplan_profile_plan();
     let (plan_insns, outcome) = counter.count(|| {
         planner.solve(
             &space,
@@ -218,8 +220,10 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     eval_costs(counter, &scene, path, &mut report);
 
     let tsettings = traj::Settings::default();
+    urplan_profile_trajectory();
     let (traj_insns, trajectory) =
         counter.count(|| Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &scene));
+    urplan_profile_end();
     report.traj_insns = traj_insns;
     let trajectory = match trajectory {
         Ok(t) => t,

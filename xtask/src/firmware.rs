@@ -295,13 +295,19 @@ pub fn run_qemu(elf: &Path) -> Result<RunOutput, String> {
     Ok(RunOutput { stdout, uart })
 }
 
-/// Where the plan's instructions go: runs the ELF once more with QEMU executing one
+/// The profiled regions: the firmware calls the start marker, then `urplan_profile_end`.
+const PROFILE_REGIONS: [(&str, &str); 2] = [
+    ("urplan_profile_plan", "plan (Planner::solve)"),
+    ("urplan_profile_trajectory", "trajectory (Trajectory::new)"),
+];
+
+/// Where the instructions go: runs the ELF once more with QEMU executing one
 /// instruction per translation block and logging each executed block (`-singlestep
 /// -d exec,nochain`), so that every logged line is one executed instruction with the
-/// symbol of the function it is in. Counts only between the firmware's calls of
-/// `urplan_profile_begin` and `urplan_profile_end`, and prints the busiest functions
-/// and the share of software double-precision arithmetic (`libm`'s `sinf`/`cosf`
-/// evaluate in `f64`, which the M4F's single-precision FPU cannot).
+/// symbol of the function it is in. Counts, per region of [`PROFILE_REGIONS`], the
+/// instructions of each function between the region's start marker and
+/// `urplan_profile_end`, and prints the busiest functions and the share of software
+/// double-precision arithmetic (the M4F's FPU is single precision only).
 fn profile(elf: &Path) -> Result<(), String> {
     use std::io::BufRead;
     let uart_file = firmware_dir().join("target").join("uart0-profile.bin");
@@ -315,8 +321,8 @@ fn profile(elf: &Path) -> Result<(), String> {
         .map_err(|e| format!("cannot start qemu-system-arm: {e}"))?;
     let stderr = child.stderr.take().expect("piped");
     let counter = std::thread::spawn(move || {
-        let mut counts: BTreeMap<String, u64> = BTreeMap::new();
-        let mut inside = false;
+        let mut counts: Vec<BTreeMap<String, u64>> = vec![BTreeMap::new(); PROFILE_REGIONS.len()];
+        let mut inside: Option<usize> = None;
         for line in std::io::BufReader::new(stderr).lines() {
             let line = line?;
             let Some(rest) = line.strip_prefix("Trace ") else {
@@ -329,11 +335,12 @@ fn profile(elf: &Path) -> Result<(), String> {
                 continue;
             };
             let symbol = rest.rsplit_once("] ").map_or("?", |(_, s)| s);
-            match symbol {
-                "urplan_profile_begin" => inside = true,
-                "urplan_profile_end" => inside = false,
-                s if inside => *counts.entry(s.to_string()).or_default() += 1,
-                _ => {}
+            if symbol == "urplan_profile_end" {
+                inside = None;
+            } else if let Some(r) = PROFILE_REGIONS.iter().position(|(m, _)| *m == symbol) {
+                inside = Some(r);
+            } else if let Some(r) = inside {
+                *counts[r].entry(symbol.to_string()).or_default() += 1;
             }
         }
         std::io::Result::Ok(counts)
@@ -346,9 +353,19 @@ fn profile(elf: &Path) -> Result<(), String> {
     if !status.success() {
         return Err(format!("the firmware failed under QEMU ({status})"));
     }
+    for ((marker, name), counts) in PROFILE_REGIONS.iter().zip(counts) {
+        print_profile(name, counts).map_err(|e| format!("{e} ({marker})"))?;
+    }
+    Ok(())
+}
+
+/// Prints one region's profile: total, software-f64 share, busiest functions.
+fn print_profile(name: &str, counts: BTreeMap<String, u64>) -> Result<(), String> {
     let total: u64 = counts.values().sum();
     if total == 0 {
-        return Err("the profile saw no instruction between urplan_profile_begin and _end".into());
+        return Err(format!(
+            "the profile saw no instruction in the {name} region"
+        ));
     }
     let pct = |n: u64| 100.0 * n as f64 / total as f64;
     let mut by_count: Vec<(String, u64)> = counts
@@ -356,41 +373,22 @@ fn profile(elf: &Path) -> Result<(), String> {
         .map(|(s, n)| (format!("{:#}", rustc_demangle::demangle(&s)), n))
         .collect();
     by_count.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-    println!("instructions in the profiled region: {total}");
-    let soft_f64 = |s: &str| {
-        s.starts_with("__aeabi_d")
-            || s.starts_with("__aeabi_f2d")
-            || s.contains("compiler_builtins::float")
-    };
-    let trig = |s: &str| {
-        [
-            "libm::math::sinf",
-            "libm::math::cosf",
-            "libm::math::sincosf",
-            "libm::math::rem_pio2f",
-            "libm::math::k_",
-        ]
+    let soft_f64: u64 = by_count
         .iter()
-        .any(|p| s.starts_with(p))
-    };
-    let sum = |f: &dyn Fn(&str) -> bool| {
-        by_count
-            .iter()
-            .filter(|(s, _)| f(s))
-            .map(|(_, n)| n)
-            .sum::<u64>()
-    };
-    let (f64_n, trig_n) = (sum(&soft_f64), sum(&trig));
+        .filter(|(s, _)| {
+            s.starts_with("__aeabi_d")
+                || s.starts_with("__aeabi_f2d")
+                || s.contains("compiler_builtins::float")
+        })
+        .map(|(_, n)| n)
+        .sum();
+    println!("profile of the {name}: {total} instructions");
     println!(
-        "  libm sinf/cosf, own code where not inlined into callers: {trig_n} ({:.1} %)",
-        pct(trig_n)
-    );
-    println!(
-        "  software f64 arithmetic (__aeabi_d*, all callers): {f64_n} ({:.1} %)",
-        pct(f64_n)
+        "  software f64 arithmetic (__aeabi_d*, compiler_builtins::float): {soft_f64} ({:.1} %)",
+        pct(soft_f64)
     );
     println!("  busiest functions:");
-    for (s, n) in by_count.iter().take(25) {
+    for (s, n) in by_count.iter().take(20) {
         println!("  {n:>12} {:>5.1} %  {s}", pct(*n));
     }
     Ok(())
