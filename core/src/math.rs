@@ -13,10 +13,11 @@
 //! most 2·10⁻⁷ absolute for |x| ≤ 100 (tested against `f64`); NaN and
 //! infinities give NaN.
 
-/// π/2 in three parts, each with few enough bits that `k · part` is exact.
-const PIO2_1: f32 = 1.570_312_5; // 0x3fc90000: 9 significant bits
-const PIO2_2: f32 = 4.837_512_969_970_703e-4; // 0x39fd8000
-const PIO2_3: f32 = 7.549_789_954_891_815e-8; // rest
+/// π/2 in three parts (Cephes' π/4 split, doubled); the first two have so
+/// few significant bits that `k · part` is exact for the |k| this sees.
+const PIO2_1: f32 = 1.570_312_5; // 0x3fc9_0000, exactly
+const PIO2_2: f32 = 4.837_513e-4; // 0x39fd_a000 = 4.837512969970703125e-4, exactly
+const PIO2_3: f32 = 7.549_79e-8; // the rest, rounded
 
 /// Sine and cosine of `x` (radians), in `f32`.
 #[inline]

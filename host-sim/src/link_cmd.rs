@@ -20,14 +20,11 @@ use urplan_driver::{
 };
 
 use crate::control_box::{ControlBox, fault_text, ur3_config};
-use crate::output::{CliResult, err, print_json};
+use crate::output::{CliError, CliResult, err, print_json};
 
-/// Arguments of `urplan link-test`.
-#[derive(Args, Debug)]
-pub struct LinkTestArgs {
-    /// Setpoints to stream.
-    #[arg(long, default_value_t = 10_000)]
-    pub setpoints: u32,
+/// The line to the control box, shared by `link-test` and `run`.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct LineArgs {
     /// Control rate, Hz: 125 (CB3) or 500 (e-Series).
     #[arg(long, default_value_t = 125)]
     pub rate: u16,
@@ -40,6 +37,50 @@ pub struct LinkTestArgs {
     /// Chance that a byte has a bit flipped, each direction, 0..1.
     #[arg(long, default_value_t = 0.0)]
     pub fault_corrupt: f64,
+}
+
+impl LineArgs {
+    /// Checks the rate and the fault probabilities, naming the bad option.
+    pub fn validate(&self) -> Result<(), CliError> {
+        if self.rate != 125 && self.rate != 500 {
+            return Err(err(format!(
+                "--rate: {} Hz is not a UR control rate (125 or 500)",
+                self.rate
+            )));
+        }
+        for (name, p) in [
+            ("--fault-drop", self.fault_drop),
+            ("--fault-corrupt", self.fault_corrupt),
+        ] {
+            if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
+                return Err(err(format!("{name}: {p} is not a probability in [0, 1]")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The stream set-up for this line, a seed and the robot's position.
+    pub fn setup(&self, seed: u64, initial_q: [f32; 6]) -> StreamSetup {
+        StreamSetup {
+            rate: self.rate,
+            baud: self.baud,
+            fault_drop: self.fault_drop,
+            fault_corrupt: self.fault_corrupt,
+            seed,
+            initial_q,
+        }
+    }
+}
+
+/// Arguments of `urplan link-test`.
+#[derive(Args, Debug)]
+pub struct LinkTestArgs {
+    /// Setpoints to stream.
+    #[arg(long, default_value_t = 10_000)]
+    pub setpoints: u32,
+    /// The line.
+    #[command(flatten)]
+    pub line: LineArgs,
     /// Seed of the fault injectors.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -183,15 +224,8 @@ pub struct StreamSetup {
 
 /// Runs one link test.
 pub fn run_link_test(a: &LinkTestArgs) -> Result<LinkReport, String> {
-    let motion = synthetic_motion(a.setpoints, a.rate);
-    let setup = StreamSetup {
-        rate: a.rate,
-        baud: a.baud,
-        fault_drop: a.fault_drop,
-        fault_corrupt: a.fault_corrupt,
-        seed: a.seed,
-        initial_q: [0.0; 6],
-    };
+    let motion = synthetic_motion(a.setpoints, a.line.rate);
+    let setup = a.line.setup(a.seed, [0.0; 6]);
     stream_over_pty(&motion, &setup).map(|(report, _)| report)
 }
 
@@ -312,30 +346,17 @@ fn r3(x: f64) -> f64 {
 
 /// Runs `urplan link-test`.
 pub fn link_test(a: LinkTestArgs) -> CliResult {
-    if a.rate != 125 && a.rate != 500 {
-        return Err(err(format!(
-            "--rate: {} Hz is not a UR control rate (125 or 500)",
-            a.rate
-        )));
-    }
+    a.line.validate()?;
     if a.setpoints == 0 || a.setpoints > 1_000_000 {
         return Err(err(format!(
             "--setpoints: {} outside 1..=1000000",
             a.setpoints
         )));
     }
-    for (name, p) in [
-        ("--fault-drop", a.fault_drop),
-        ("--fault-corrupt", a.fault_corrupt),
-    ] {
-        if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
-            return Err(err(format!("{name}: {p} is not a probability in [0, 1]")));
-        }
-    }
     let r = run_link_test(&a).map_err(err)?;
     // Bits a second the stream needs over what the line carries.
-    let load = if a.baud > 0 {
-        r.bytes_per_setpoint * 10.0 * f64::from(a.rate) / f64::from(a.baud)
+    let load = if a.line.baud > 0 {
+        r.bytes_per_setpoint * 10.0 * f64::from(a.line.rate) / f64::from(a.line.baud)
     } else {
         0.0
     };
@@ -354,8 +375,8 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             "executed": r.executed,
             "underruns": r.underruns,
             "resent": r.resent,
-            "rate_hz": a.rate,
-            "baud": a.baud,
+            "rate_hz": a.line.rate,
+            "baud": a.line.baud,
             "line_load": r3(load),
             "pace": r3(r.pace),
             "sim_s": r3(r.sim_s),
@@ -365,7 +386,7 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
     } else {
         println!(
             "link test      {} setpoints at {} Hz, {} baud, drop {} corrupt {}, seed {}",
-            a.setpoints, a.rate, a.baud, a.fault_drop, a.fault_corrupt, a.seed
+            a.setpoints, a.line.rate, a.line.baud, a.line.fault_drop, a.line.fault_corrupt, a.seed
         );
         println!("outcome        {}", r.outcome);
         println!(

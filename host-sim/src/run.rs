@@ -13,7 +13,7 @@ use urplan_core::traj::Trajectory;
 use urplan_driver::JointSetpoint;
 use urplan_driver::msg::urad_to_rad;
 
-use crate::link_cmd::{StreamSetup, stream_over_pty};
+use crate::link_cmd::{LineArgs, stream_over_pty};
 use crate::output::{CliResult, err, num, nums, print_json};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self, TRAJ_CAPACITY};
@@ -27,21 +27,12 @@ pub struct RunArgs {
     /// Random seed of the planner (Xoshiro256++).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Control rate, Hz: 125 (CB3) or 500 (e-Series).
-    #[arg(long, default_value_t = 125)]
-    pub rate: u16,
     /// Fraction of the joint speed limits to use, 0 < S ≤ 1.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f32,
-    /// Simulated serial line rate, baud (8N1); 0 for unlimited.
-    #[arg(long, default_value_t = 115_200)]
-    pub baud: u32,
-    /// Chance that a byte is dropped on the line, each direction.
-    #[arg(long, default_value_t = 0.0)]
-    pub fault_drop: f64,
-    /// Chance that a byte has a bit flipped on the line, each direction.
-    #[arg(long, default_value_t = 0.0)]
-    pub fault_corrupt: f64,
+    /// The line to the control box.
+    #[command(flatten)]
+    pub line: LineArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -80,14 +71,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             "run: --space must be joint (the robot moves its joints)",
         ));
     }
-    for (name, p) in [
-        ("--fault-drop", a.fault_drop),
-        ("--fault-corrupt", a.fault_corrupt),
-    ] {
-        if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
-            return Err(err(format!("{name}: {p} is not a probability in [0, 1]")));
-        }
-    }
+    a.line.validate()?;
     let problem = Problem::new(&a.problem)?;
     let mut planners = Planners::new();
     let plan = problem.run(a.seed, &mut planners);
@@ -114,7 +98,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     // Time parameterisation.
     let traj_args = traj_cmd::TrajArgs {
         trajectory: true,
-        rate: u32::from(a.rate),
+        rate: u32::from(a.line.rate),
         speed: a.speed,
         ..traj_cmd::TrajArgs::default()
     };
@@ -131,13 +115,13 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             "duration_s": num(traj.duration()),
             "duration_stop_and_go_s": num(traj.stop_and_go_duration()),
             "setpoints": setpoints.len(),
-            "rate_hz": a.rate,
+            "rate_hz": a.line.rate,
             "generation_time_s": traj_s,
         }),
     );
 
     // Stream to the simulated control box over a real pty.
-    let period_us = 1_000_000 / u32::from(a.rate);
+    let period_us = 1_000_000 / u32::from(a.line.rate);
     let motion: Vec<JointSetpoint> = setpoints
         .iter()
         .map(|s| JointSetpoint {
@@ -145,14 +129,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             duration_us: period_us,
         })
         .collect();
-    let setup = StreamSetup {
-        rate: a.rate,
-        baud: a.baud,
-        fault_drop: a.fault_drop,
-        fault_corrupt: a.fault_corrupt,
-        seed: a.seed,
-        initial_q: problem.loaded.start_q,
-    };
+    let setup = a.line.setup(a.seed, problem.loaded.start_q);
     let (link, executed) =
         stream_over_pty(&motion, &setup).map_err(|e| err(format!("run: link: {e}")))?;
 
@@ -202,7 +179,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             "out_of_order_executed": link.out_of_order_executed,
             "mismatched": link.mismatched,
             "bytes_per_setpoint": link.bytes_per_setpoint,
-            "baud": a.baud,
+            "baud": a.line.baud,
             "sim_s": link.sim_s,
             "wall_s": link.wall_s,
         }),
