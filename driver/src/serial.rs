@@ -68,3 +68,64 @@ impl<P: Read + Write> Transport for SerialTransport<P> {
         }
     }
 }
+
+/// One end of a pseudo-terminal pair made by [`pty_pair`], for simulations
+/// in simulated time: it counts what it writes and reads only what the other
+/// end has written (blocking up to the port timeout until the kernel hands
+/// it over), so a simulation never races the kernel's buffering.
+pub struct PtyEnd {
+    port: serialport::TTYPort,
+    written: std::rc::Rc<std::cell::Cell<u64>>,
+    peer_written: std::rc::Rc<std::cell::Cell<u64>>,
+    read: u64,
+}
+
+impl Transport for PtyEnd {
+    type Error = std::io::Error;
+
+    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+        let n = self.port.write(buf)?;
+        self.written.set(self.written.get() + n as u64);
+        Ok(n)
+    }
+
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
+        let outstanding = self.peer_written.get() - self.read;
+        if outstanding == 0 {
+            return Ok(0);
+        }
+        let k = buf
+            .len()
+            .min(usize::try_from(outstanding).unwrap_or(usize::MAX));
+        let n = self.port.read(&mut buf[..k])?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+/// A connected pseudo-terminal pair (`serialport::TTYPort::pair()`), each
+/// end with a 2 s read timeout, as [`PtyEnd`]s: (host end, box end).
+pub fn pty_pair() -> Result<(PtyEnd, PtyEnd), serialport::Error> {
+    use serialport::SerialPort;
+    let (mut a, mut b) = serialport::TTYPort::pair()?;
+    a.set_timeout(std::time::Duration::from_secs(2))?;
+    b.set_timeout(std::time::Duration::from_secs(2))?;
+    let (aw, bw) = (
+        std::rc::Rc::new(std::cell::Cell::new(0)),
+        std::rc::Rc::new(std::cell::Cell::new(0)),
+    );
+    Ok((
+        PtyEnd {
+            port: a,
+            written: aw.clone(),
+            peer_written: bw.clone(),
+            read: 0,
+        },
+        PtyEnd {
+            port: b,
+            written: bw,
+            peer_written: aw,
+            read: 0,
+        },
+    ))
+}

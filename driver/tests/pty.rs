@@ -7,9 +7,6 @@
 
 mod common;
 
-use std::cell::Cell;
-use std::io::{Read, Write};
-use std::rc::Rc;
 use std::time::Duration;
 
 use common::*;
@@ -17,55 +14,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use serialport::{SerialPort, TTYPort};
 use urplan_driver::msg::*;
+use urplan_driver::serial::PtyEnd;
 use urplan_driver::{FaultConfig, FaultInjector, Paced, Sender, SenderState, Transport};
 
-/// One end of the pty: counts what it writes, and reads only what the other end wrote.
-struct PtyEnd {
-    port: TTYPort,
-    written: Rc<Cell<u64>>,
-    peer_written: Rc<Cell<u64>>,
-    read: u64,
-}
-
-impl Transport for PtyEnd {
-    type Error = std::io::Error;
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
-        let n = self.port.write(buf)?;
-        self.written.set(self.written.get() + n as u64);
-        Ok(n)
-    }
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
-        let outstanding = self.peer_written.get() - self.read;
-        if outstanding == 0 {
-            return Ok(0);
-        }
-        let k = buf.len().min(outstanding as usize);
-        // Blocks (up to the port timeout) until the kernel hands the bytes over.
-        let n = self.port.read(&mut buf[..k])?;
-        self.read += n as u64;
-        Ok(n)
-    }
-}
-
 fn pty_pair() -> (PtyEnd, PtyEnd) {
-    let (mut host, mut bx) = TTYPort::pair().expect("a pseudo-terminal pair");
-    host.set_timeout(Duration::from_secs(2)).unwrap();
-    bx.set_timeout(Duration::from_secs(2)).unwrap();
-    let (hw, bw) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
-    (
-        PtyEnd {
-            port: host,
-            written: hw.clone(),
-            peer_written: bw.clone(),
-            read: 0,
-        },
-        PtyEnd {
-            port: bx,
-            written: bw,
-            peer_written: hw,
-            read: 0,
-        },
-    )
+    urplan_driver::serial::pty_pair().expect("a pseudo-terminal pair")
 }
 
 #[test]

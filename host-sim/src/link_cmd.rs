@@ -2,21 +2,17 @@
 //! simulated control box over a real pseudo-terminal pair, paced to a baud
 //! rate and through the seeded fault injector, in simulated time.
 
-use std::cell::Cell;
-use std::io::{Read, Write};
-use std::rc::Rc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use clap::Args;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use serde_json::json;
-use serialport::{SerialPort, TTYPort};
 use urplan_core::kinematics::UR3;
 use urplan_driver::msg::rad_to_urad;
+use urplan_driver::serial::PtyEnd;
 use urplan_driver::{
     Executed, FaultConfig, FaultInjector, JointSetpoint, Paced, Sender, SenderConfig, SenderState,
-    Transport,
 };
 
 use crate::control_box::{ControlBox, fault_text, ur3_config};
@@ -89,56 +85,9 @@ pub struct LinkTestArgs {
     pub json: bool,
 }
 
-/// One end of a pty pair: counts what it writes and reads exactly what the
-/// other end wrote, so simulated time does not race the kernel.
-pub struct PtyEnd {
-    port: TTYPort,
-    written: Rc<Cell<u64>>,
-    peer_written: Rc<Cell<u64>>,
-    read: u64,
-}
-
-impl Transport for PtyEnd {
-    type Error = std::io::Error;
-    fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
-        let n = self.port.write(buf)?;
-        self.written.set(self.written.get() + n as u64);
-        Ok(n)
-    }
-    fn read(&mut self, buf: &mut [u8]) -> Result<usize, Self::Error> {
-        let outstanding = self.peer_written.get() - self.read;
-        if outstanding == 0 {
-            return Ok(0);
-        }
-        let k = buf.len().min(outstanding as usize);
-        let n = self.port.read(&mut buf[..k])?;
-        self.read += n as u64;
-        Ok(n)
-    }
-}
-
 /// A connected pty pair (host end, box end).
 pub fn pty_pair() -> Result<(PtyEnd, PtyEnd), String> {
-    let (mut host, mut bx) = TTYPort::pair().map_err(|e| format!("pseudo-terminal pair: {e}"))?;
-    for p in [&mut host, &mut bx] {
-        p.set_timeout(Duration::from_secs(2))
-            .map_err(|e| format!("pty timeout: {e}"))?;
-    }
-    let (hw, bw) = (Rc::new(Cell::new(0)), Rc::new(Cell::new(0)));
-    Ok((
-        PtyEnd {
-            port: host,
-            written: hw.clone(),
-            peer_written: bw.clone(),
-            read: 0,
-        },
-        PtyEnd {
-            port: bx,
-            written: bw,
-            peer_written: hw,
-            read: 0,
-        },
-    ))
+    urplan_driver::serial::pty_pair().map_err(|e| format!("pseudo-terminal pair: {e}"))
 }
 
 /// A smooth motion within the UR3's limits: joint j follows a sine at 40 %
