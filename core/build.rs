@@ -31,9 +31,21 @@ fn read(path: &Path) -> Value {
 fn robot(data: &Path, out: &mut String) {
     let v = read(&data.join("ur3-capsules.json"));
     let caps = v["capsules"].as_array().expect("capsules");
-    let names: Vec<&str> = caps.iter().map(|c| c["name"].as_str().expect("name")).collect();
-    writeln!(out, "/// The UR3 capsules of `data/ur3-capsules.json`, in file order.").unwrap();
-    writeln!(out, "pub const UR3_CAPSULES: [CapsuleSpec; {}] = [", caps.len()).unwrap();
+    let names: Vec<&str> = caps
+        .iter()
+        .map(|c| c["name"].as_str().expect("name"))
+        .collect();
+    writeln!(
+        out,
+        "/// The UR3 capsules of `data/ur3-capsules.json`, in file order."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "pub const UR3_CAPSULES: [CapsuleSpec; {}] = [",
+        caps.len()
+    )
+    .unwrap();
     for c in caps {
         writeln!(
             out,
@@ -48,18 +60,34 @@ fn robot(data: &Path, out: &mut String) {
     }
     writeln!(out, "];").unwrap();
     let pairs = v["ignore_pairs"].as_array().expect("ignore_pairs");
-    writeln!(out, "/// Capsule pairs (indices into [`UR3_CAPSULES`]) never checked for self-collision.").unwrap();
-    writeln!(out, "pub const UR3_IGNORED_PAIRS: [(u8, u8); {}] = [", pairs.len()).unwrap();
+    writeln!(
+        out,
+        "/// Capsule pairs (indices into [`UR3_CAPSULES`]) never checked for self-collision."
+    )
+    .unwrap();
+    writeln!(
+        out,
+        "pub const UR3_IGNORED_PAIRS: [(u8, u8); {}] = [",
+        pairs.len()
+    )
+    .unwrap();
     for p in pairs {
         let idx = |k: usize| {
             let n = p[k].as_str().expect("pair name");
-            names.iter().position(|m| *m == n).unwrap_or_else(|| panic!("unknown capsule {n}"))
+            names
+                .iter()
+                .position(|m| *m == n)
+                .unwrap_or_else(|| panic!("unknown capsule {n}"))
         };
         writeln!(out, "    ({}, {}),", idx(0), idx(1)).unwrap();
     }
     writeln!(out, "];").unwrap();
     let dh = &v["dh"];
-    writeln!(out, "/// The DH parameters the capsules were fitted with (d, a, alpha).").unwrap();
+    writeln!(
+        out,
+        "/// The DH parameters the capsules were fitted with (d, a, alpha)."
+    )
+    .unwrap();
     writeln!(
         out,
         "pub const CAPSULE_FIT_DH: ([f32; 6], [f32; 6], [f32; 6]) = ({}, {}, {});",
@@ -100,7 +128,11 @@ fn scenes(data: &Path, out: &mut String) {
             .iter()
             .map(|q| vec_lit(q, 6, "goal_q_candidates"))
             .collect();
-        writeln!(out, "/// The thesis's {name}, from `data/scenes/{name}.json`.").unwrap();
+        writeln!(
+            out,
+            "/// The thesis's {name}, from `data/scenes/{name}.json`."
+        )
+        .unwrap();
         writeln!(
             out,
             "pub const {konst}: SceneSpec = SceneSpec {{ name: {:?}, robot_base: {}, margin: {}, \
@@ -118,7 +150,16 @@ fn scenes(data: &Path, out: &mut String) {
         all.push(konst);
     }
     writeln!(out, "/// Every built-in scene, in order.").unwrap();
-    writeln!(out, "pub const ALL: [&SceneSpec; {}] = [{}];", all.len(), all.iter().map(|k| format!("&{k}")).collect::<Vec<_>>().join(", ")).unwrap();
+    writeln!(
+        out,
+        "pub const ALL: [&SceneSpec; {}] = [{}];",
+        all.len(),
+        all.iter()
+            .map(|k| format!("&{k}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+    .unwrap();
 }
 
 fn main() {

@@ -8,13 +8,22 @@ mod firmware;
 const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace")
+        .to_path_buf()
 }
 
 fn run(what: &str, cmd: &mut Command) -> Result<(), String> {
     eprintln!("xtask: {what}: {cmd:?}");
-    let status = cmd.status().map_err(|e| format!("{what}: cannot start {cmd:?}: {e}"))?;
-    if status.success() { Ok(()) } else { Err(format!("{what} failed ({status})")) }
+    let status = cmd
+        .status()
+        .map_err(|e| format!("{what}: cannot start {cmd:?}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
 }
 
 fn cargo() -> Command {
@@ -28,24 +37,51 @@ fn ensure_target() -> Result<(), String> {
         .args(["target", "list", "--installed"])
         .output()
         .map_err(|e| format!("rustup is needed to add {EMBEDDED_TARGET}: {e}"))?;
-    if String::from_utf8_lossy(&out.stdout).lines().any(|l| l.trim() == EMBEDDED_TARGET) {
+    if String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .any(|l| l.trim() == EMBEDDED_TARGET)
+    {
         return Ok(());
     }
-    run("install the embedded target", Command::new("rustup").args(["target", "add", EMBEDDED_TARGET]))
+    run(
+        "install the embedded target",
+        Command::new("rustup").args(["target", "add", EMBEDDED_TARGET]),
+    )
 }
 
 fn test() -> Result<(), String> {
-    run("tests of every workspace crate", cargo().args(["test", "--workspace", "--all-targets"]))?;
+    run(
+        "tests of every workspace crate",
+        cargo().args(["test", "--workspace", "--all-targets"]),
+    )?;
     run("doc tests", cargo().args(["test", "--workspace", "--doc"]))?;
     ensure_target()?;
     for krate in ["urplan-core", "urplan-driver"] {
         run(
             &format!("{krate} for {EMBEDDED_TARGET}, no std"),
-            cargo().args(["build", "--release", "-p", krate, "--no-default-features", "--target", EMBEDDED_TARGET]),
+            cargo().args([
+                "build",
+                "--release",
+                "-p",
+                krate,
+                "--no-default-features",
+                "--target",
+                EMBEDDED_TARGET,
+            ]),
         )?;
     }
     firmware::firmware(&[])?;
-    run("clippy", cargo().args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
+    run(
+        "clippy",
+        cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ]),
+    )?;
     run("rustfmt", cargo().args(["fmt", "--all", "--check"]))?;
     Ok(())
 }

@@ -162,7 +162,12 @@ pub fn run<A: Transport, B: Transport, I: Iterator<Item = JointSetpoint>>(
 
 /// Checks the executed log against what was streamed: strictly in order, each exactly as sent.
 pub fn check_exact(log: &[Executed], sent: &[JointSetpoint]) -> usize {
-    assert!(log.len() <= sent.len(), "{} executed, {} sent", log.len(), sent.len());
+    assert!(
+        log.len() <= sent.len(),
+        "{} executed, {} sent",
+        log.len(),
+        sent.len()
+    );
     let mut prev: Option<u16> = None;
     for e in log {
         if let Some(p) = prev {
