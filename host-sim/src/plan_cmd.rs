@@ -255,6 +255,7 @@ impl Problem {
                             Outcome {
                                 status: Status::InvalidGoal {
                                     clearance: f32::NEG_INFINITY,
+                                    contact: Default::default(),
                                 },
                                 stats: Default::default(),
                             },

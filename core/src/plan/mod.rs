@@ -26,6 +26,7 @@ mod planner;
 mod shortcut;
 mod tree;
 
+pub use crate::space::Contact;
 pub use planner::Planner;
 pub use shortcut::path_length;
 pub use tree::{NodeId, Tree};
@@ -96,16 +97,21 @@ pub enum Capacity {
 pub enum Status {
     /// A path was found; [`Planner::path`] holds it.
     Solved,
-    /// The start is in collision or outside the bounds; its clearance, metres.
+    /// The start is in collision or outside the bounds: its clearance and
+    /// which capsule collides with what (in joint space).
     InvalidStart {
-        /// Clearance of the start (negative, or `-∞` outside the bounds).
+        /// Clearance of the start, metres (negative, or `-∞` outside the bounds).
         clearance: f32,
+        /// Which part of the robot is closest to which obstacle.
+        contact: Contact,
     },
     /// No goal configuration is valid (none given, or all in collision or
-    /// out of bounds); the best clearance among them.
+    /// out of bounds): the best clearance among them and its contact.
     InvalidGoal {
-        /// Best clearance among the goals (`-∞` if none was given).
+        /// Best clearance among the goals, metres (`-∞` if none was given).
         clearance: f32,
+        /// Which part of the robot is closest to which obstacle at that goal.
+        contact: Contact,
     },
     /// `max_iterations` samples were drawn without a solution.
     IterationLimit,

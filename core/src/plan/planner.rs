@@ -143,22 +143,31 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         }
         let c = space.check_state(start, counters);
         if !(c >= 0.0) {
-            return Status::InvalidStart { clearance: c };
+            return Status::InvalidStart {
+                clearance: c,
+                contact: space.contact(start),
+            };
         }
         let _ = self.trees[START].add_root(*start, c); // N ≥ 1
         let mut best = f32::NEG_INFINITY;
+        let mut best_goal = None;
         for g in goals {
             let c = space.check_state(g, counters);
             if c >= 0.0 {
                 if self.trees[GOAL].add_root(*g, c).is_err() {
                     return Status::CapacityExhausted(Capacity::Goals);
                 }
-            } else if c > best || best.is_nan() {
+            } else if c > best || best_goal.is_none() {
                 best = c;
+                best_goal = Some(g);
             }
         }
         if self.trees[GOAL].is_empty() {
-            return Status::InvalidGoal { clearance: best };
+            let contact = best_goal.map(|g| space.contact(g)).unwrap_or_default();
+            return Status::InvalidGoal {
+                clearance: best,
+                contact,
+            };
         }
         match algorithm {
             Algorithm::Rrt => self.rrt(space, settings, rng, counters, stats),

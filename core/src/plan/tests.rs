@@ -148,7 +148,9 @@ fn failures_are_statuses() {
     assert!(scene.clearance(&inside).distance < 0.0);
     let out = big.solve(&space, Algorithm::RrtConnect, &inside, &goals, &s, &mut rng);
     assert!(
-        matches!(out.status, Status::InvalidStart { clearance } if clearance < 0.0),
+        matches!(out.status, Status::InvalidStart { clearance, contact } if clearance < 0.0
+            && contact.part.and_then(|c| scene.capsule_name(c)) == Some("elbow")
+            && contact.obstacle.map(|o| scene.obstacle_name(o)) == Some("slab_B")),
         "{out:?}"
     );
     let out = big.solve(

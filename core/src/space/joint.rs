@@ -127,6 +127,14 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         self.scene.clearance(q).distance
     }
 
+    fn contact(&self, q: &Joints) -> super::Contact {
+        let c = self.scene.clearance(q);
+        super::Contact {
+            part: Some(c.capsule),
+            obstacle: Some(c.obstacle),
+        }
+    }
+
     fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {
         let mut l = 0.0;
         for i in 0..DOF {

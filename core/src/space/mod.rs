@@ -35,6 +35,17 @@ pub struct Counters {
     pub clearance_evals: u32,
 }
 
+/// Where a configuration's clearance is smallest, for reports: which part
+/// of the robot (a capsule index of [`crate::collision`]) against which
+/// obstacle. `None` where a space does not tell.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Contact {
+    /// The robot part (capsule index), if known.
+    pub part: Option<usize>,
+    /// The obstacle, if known.
+    pub obstacle: Option<crate::collision::Obstacle>,
+}
+
 /// A D-dimensional configuration space with obstacles.
 pub trait Space<const D: usize> {
     /// Sampling bounds `[lower, upper]` per coordinate.
@@ -49,6 +60,12 @@ pub trait Space<const D: usize> {
     /// along the straight motion from `a` to `b` (for the joint space:
     /// `Σᵢ Rᵢ·|bᵢ − aᵢ|` with the sweep radii `Rᵢ`).
     fn motion_bound(&self, a: &[f32; D], b: &[f32; D]) -> f32;
+
+    /// Which part of the robot is closest to which obstacle at `q` (for
+    /// reporting an invalid start or goal; not on the planning path).
+    fn contact(&self, _q: &[f32; D]) -> Contact {
+        Contact::default()
+    }
 
     /// A configuration drawn uniformly within [`bounds`](Self::bounds).
     fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> [f32; D] {
