@@ -524,6 +524,13 @@ fn write_figures(path: &Path, figures: &BTreeMap<&'static str, u64>) -> Result<(
     std::fs::write(path, s).map_err(|e| format!("write {}: {e}", path.display()))
 }
 
+/// Bytes a figure may exceed its record by before it counts as growth. The
+/// firmware's symbol hashes include the checkout's path (Cargo's metadata of
+/// a path package), which moves code layout by a few bytes between clones
+/// (measured: 8 bytes of `.text` between two checkout depths); real growth
+/// is larger than this.
+const SIZE_SLACK: u64 = 64;
+
 /// What grew past (or is missing from) `expected`, and what shrank.
 fn compare_figures(
     expected: &BTreeMap<String, u64>,
@@ -532,7 +539,10 @@ fn compare_figures(
     let (mut grew, mut shrank) = (Vec::new(), Vec::new());
     for (k, &now) in figures {
         match expected.get(*k) {
-            Some(&was) if now > was => grew.push(format!("{k} grew from {was} to {now} bytes")),
+            Some(&was) if now > was + SIZE_SLACK => {
+                grew.push(format!("{k} grew from {was} to {now} bytes"))
+            }
+            Some(&was) if now > was => {}
             Some(&was) if now < was => shrank.push(format!("{k} shrank from {was} to {now} bytes")),
             Some(_) => {}
             None => grew.push(format!("{k} ({now} bytes) is not recorded")),
@@ -802,13 +812,16 @@ mod tests {
         let (grew, shrank) = compare_figures(&expected, &now);
         assert!(grew.is_empty());
         assert_eq!(shrank, ["ram shrank from 50 to 49 bytes"]);
-        now.insert("flash", 101);
+        now.insert("flash", 100 + SIZE_SLACK);
+        let (grew, _) = compare_figures(&expected, &now);
+        assert!(grew.is_empty(), "within the slack: {grew:?}");
+        now.insert("flash", 101 + SIZE_SLACK);
         now.insert("stack_high_water", 7);
         let (grew, _) = compare_figures(&expected, &now);
         assert_eq!(
             grew,
             [
-                "flash grew from 100 to 101 bytes",
+                &format!("flash grew from 100 to {} bytes", 101 + SIZE_SLACK)[..],
                 "stack_high_water (7 bytes) is not recorded"
             ]
         );
