@@ -268,13 +268,10 @@ impl Problem {
                     }
                 };
                 report.planning_time_s = t0.elapsed().as_secs_f64();
-                if matches!(report.outcome.status, Status::InvalidStart { .. }) {
-                    let c = self.loaded.scene.clearance(&start);
+                if let Status::InvalidStart { clearance, contact } = report.outcome.status {
                     report.start_error = Some(format!(
-                        "start configuration: clearance {:.4} m, capsule {} against {}",
-                        c.distance,
-                        self.loaded.scene.capsule_name(c.capsule).unwrap_or("?"),
-                        self.loaded.scene.obstacle_name(c.obstacle)
+                        "start configuration: {}",
+                        self.describe_contact(clearance, contact.part, contact.obstacle)
                     ));
                 }
                 report
@@ -319,13 +316,26 @@ impl Problem {
     fn describe_goal(&self, e: urplan_core::space::GoalError) -> String {
         match e {
             urplan_core::space::GoalError::InCollision(c) => format!(
-                "every goal configuration collides; the best has clearance {:.4} m, capsule {} against {}",
-                c.distance,
-                self.loaded.scene.capsule_name(c.capsule).unwrap_or("?"),
-                self.loaded.scene.obstacle_name(c.obstacle)
+                "every goal configuration collides; the best has {}",
+                self.describe_contact(c.distance, Some(c.capsule), Some(c.obstacle))
             ),
             other => other.to_string(),
         }
+    }
+
+    /// "clearance -0.0068 m, capsule elbow against slab_B", by name.
+    fn describe_contact(
+        &self,
+        clearance: f32,
+        part: Option<usize>,
+        obstacle: Option<urplan_core::collision::Obstacle>,
+    ) -> String {
+        let scene = &self.loaded.scene;
+        format!(
+            "clearance {clearance:.4} m, capsule {} against {}",
+            part.and_then(|c| scene.capsule_name(c)).unwrap_or("?"),
+            obstacle.map_or("?", |o| scene.obstacle_name(o))
+        )
     }
 
     /// Sampling bounds of the point spaces around the robot base, metres:
