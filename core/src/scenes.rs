@@ -76,6 +76,14 @@ mod tests {
     }
 
     #[test]
+    fn goal_rotations_are_rotations() {
+        for spec in ALL {
+            crate::kinematics::check_rotation(&spec.goal_rotation)
+                .unwrap_or_else(|e| panic!("{}: goal_rotation: {e}", spec.name));
+        }
+    }
+
+    #[test]
     fn lookup_by_name() {
         assert_eq!(by_name("exp2").map(|s| s.name), Some("exp2"));
         assert!(by_name("exp4").is_none());

@@ -1,17 +1,13 @@
-//! Scene files: the JSON format of `core/data/scenes/*.json`, parsed into a
-//! core [`Scene`] plus the start and goal of the planning problem.
+//! Scene files: the JSON format of `core/data/scenes/*.json` (defined,
+//! parsed and checked by `urplan_scene::SceneFile`, the same parser core's
+//! build script compiles the built-in scenes with), turned into a core
+//! [`Scene`] plus the start and goal of the planning problem.
 //!
-//! ```json
-//! { "name": "exp1",                       (optional; default: the file stem)
-//!   "robot_base": [x, y, z],              robot base (DH frame 0) in the world, m
-//!   "margin": m,                          safety margin, m (>= 0)
-//!   "boxes": [{"name": "...", "min": [x, y, z], "max": [x, y, z]}, ...],
-//!   "start_q": [q1, .., q6],              rad, within the UR3 limits
-//!   "goal_position": [x, y, z],           flange, world frame, m
-//!   "goal_rotation": [[r11, r12, r13], [..], [..]],   flange, world frame
-//!   "goal_q_candidates": [[q1, .., q6], ...],          (optional)
-//!   "notes": {...} }                      (optional, kept as is)
-//! ```
+//! Files are read with a cap of [`urplan_scene::MAX_FILE_BYTES`] (1 MiB).
+//! On top of the format's own checks, this module checks what needs the
+//! robot: `start_q` within the UR3 limits, `goal_rotation` a rotation (by
+//! `urplan_core::kinematics::check_rotation`), the box capacity
+//! [`MAX_BOXES`] and name length.
 //!
 //! The built-in names `exp1`, `exp2`, `exp3` resolve to the scenes compiled
 //! into `urplan_core::scenes` (the same files, without their `notes`).
@@ -20,8 +16,9 @@ use std::path::Path;
 
 use serde_json::Value;
 use urplan_core::collision::Scene;
-use urplan_core::kinematics::{Joints, UR3};
+use urplan_core::kinematics::{Joints, UR3, check_rotation};
 use urplan_core::scenes::{self, SceneSpec};
+use urplan_scene::SceneFile;
 
 use crate::output::{CliError, err};
 
@@ -39,7 +36,8 @@ pub struct LoadedScene {
     pub start_q: Joints,
     /// Goal flange position in the world frame, metres.
     pub goal_position: [f32; 3],
-    /// Goal flange rotation in the world frame, row-major (orthonormal to 1e-3).
+    /// Goal flange rotation in the world frame, row-major (a rotation within
+    /// `urplan_core::kinematics::ROTATION_TOLERANCE`).
     pub goal_rotation: [[f32; 3]; 3],
     /// Goal configurations listed by the scene's author (may be empty).
     pub goal_q_candidates: Vec<Joints>,
@@ -60,7 +58,7 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, CliError> {
             names.join(", ")
         )));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("{name_or_path}: {e}")))?;
+    let text = urplan_scene::read_text(path).map_err(|e| err(format!("{name_or_path}: {e}")))?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
@@ -85,117 +83,33 @@ pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
 /// Parses the text of a scene file; `default_name` names it when it has no
 /// `name`. Errors name the field (`boxes[2].min[1]: ...`), not the file.
 pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, String> {
-    let v: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
-    let obj = v
-        .as_object()
-        .ok_or("expected a JSON object at the top level")?;
-    let field = |k: &str| obj.get(k).ok_or_else(|| format!("missing field '{k}'"));
+    let file = SceneFile::parse(text).map_err(|e| e.to_string())?;
+    from_file(file, default_name)
+}
 
-    let name = match obj.get("name") {
-        None => default_name.to_string(),
-        Some(n) => n.as_str().ok_or("name: expected a string")?.to_string(),
-    };
-    let robot_base = vec_n::<3>(field("robot_base")?, "robot_base")?;
-    let margin = number(field("margin")?, "margin")?;
-    let mut scene: Scene<MAX_BOXES> = Scene::new(robot_base, margin).map_err(|e| e.to_string())?;
-
-    let boxes = field("boxes")?
-        .as_array()
-        .ok_or("boxes: expected an array")?;
-    for (i, b) in boxes.iter().enumerate() {
-        let what = format!("boxes[{i}]");
-        let bo = b
-            .as_object()
-            .ok_or_else(|| format!("{what}: expected an object"))?;
-        let get = |k: &str| {
-            bo.get(k)
-                .ok_or_else(|| format!("{what}: missing field '{k}'"))
-        };
-        let bname = get("name")?
-            .as_str()
-            .ok_or_else(|| format!("{what}.name: expected a string"))?;
-        let min = vec_n::<3>(get("min")?, &format!("{what}.min"))?;
-        let max = vec_n::<3>(get("max")?, &format!("{what}.max"))?;
+/// A parsed scene file as a [`LoadedScene`], with the checks that need the
+/// robot (see the module docs).
+pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, String> {
+    let mut scene: Scene<MAX_BOXES> =
+        Scene::new(file.robot_base, file.margin).map_err(|e| e.to_string())?;
+    for b in &file.boxes {
         scene
-            .add_box(bname, min, max)
-            .map_err(|e| format!("{e} ('{bname}')"))?;
+            .add_box(&b.name, b.min, b.max)
+            .map_err(|e| format!("{e} ('{}')", b.name))?;
     }
-
-    let start_q = vec_n::<6>(field("start_q")?, "start_q")?;
     UR3.limits
-        .check(&start_q)
+        .check(&file.start_q)
         .map_err(|e| format!("start_q: {e}"))?;
-    let goal_position = vec_n::<3>(field("goal_position")?, "goal_position")?;
-    let goal_rotation = rotation(field("goal_rotation")?, "goal_rotation")?;
-
-    let mut goal_q_candidates = Vec::new();
-    if let Some(c) = obj.get("goal_q_candidates") {
-        let list = c.as_array().ok_or("goal_q_candidates: expected an array")?;
-        for (i, q) in list.iter().enumerate() {
-            goal_q_candidates.push(vec_n::<6>(q, &format!("goal_q_candidates[{i}]"))?);
-        }
-    }
+    check_rotation(&file.goal_rotation).map_err(|e| format!("goal_rotation: {e}"))?;
     Ok(LoadedScene {
-        name,
+        name: file.name.unwrap_or_else(|| default_name.to_string()),
         scene,
-        start_q,
-        goal_position,
-        goal_rotation,
-        goal_q_candidates,
-        notes: obj.get("notes").cloned(),
+        start_q: file.start_q,
+        goal_position: file.goal_position,
+        goal_rotation: file.goal_rotation,
+        goal_q_candidates: file.goal_q_candidates,
+        notes: file.notes,
     })
-}
-
-/// A finite `f32` from a JSON number.
-fn number(v: &Value, what: &str) -> Result<f32, String> {
-    let x = v
-        .as_f64()
-        .ok_or_else(|| format!("{what}: expected a number, got {v}"))?;
-    let y = x as f32;
-    if !y.is_finite() {
-        return Err(format!("{what}: {x} is not a finite 32-bit number"));
-    }
-    Ok(y)
-}
-
-/// An array of exactly `N` finite numbers.
-fn vec_n<const N: usize>(v: &Value, what: &str) -> Result<[f32; N], String> {
-    let a = v
-        .as_array()
-        .ok_or_else(|| format!("{what}: expected an array of {N} numbers"))?;
-    if a.len() != N {
-        return Err(format!("{what}: expected {N} numbers, got {}", a.len()));
-    }
-    let mut out = [0.0f32; N];
-    for (i, x) in a.iter().enumerate() {
-        out[i] = number(x, &format!("{what}[{i}]"))?;
-    }
-    Ok(out)
-}
-
-/// A row-major 3×3 rotation matrix, orthonormal with determinant +1 to 1e-3.
-fn rotation(v: &Value, what: &str) -> Result<[[f32; 3]; 3], String> {
-    let rows = v
-        .as_array()
-        .ok_or_else(|| format!("{what}: expected 3 rows of 3 numbers"))?;
-    if rows.len() != 3 {
-        return Err(format!("{what}: expected 3 rows, got {}", rows.len()));
-    }
-    let mut r = [[0.0f32; 3]; 3];
-    for (i, row) in rows.iter().enumerate() {
-        r[i] = vec_n::<3>(row, &format!("{what}[{i}]"))?;
-    }
-    let m = nalgebra::Matrix3::from_fn(|i, j| r[i][j]);
-    let off = (m.transpose() * m - nalgebra::Matrix3::identity())
-        .abs()
-        .max();
-    if off > 1e-3 || m.determinant() < 0.0 {
-        return Err(format!(
-            "{what}: not a rotation matrix (|RᵀR − I| = {off:.2e}, det = {:.4})",
-            m.determinant()
-        ));
-    }
-    Ok(r)
 }
 
 #[cfg(test)]
@@ -240,58 +154,46 @@ mod tests {
         assert!(s.goal_q_candidates.is_empty());
     }
 
+    /// The format's own errors are `urplan_scene`'s (tested there); these are
+    /// the ones that need the robot, and that both kinds reach the user.
     #[test]
     fn bad_input_names_the_field() {
         let cases: &[(&str, &str)] = &[
             ("{", "not valid JSON"),
-            ("[1]", "expected a JSON object"),
             (
                 &MINIMAL.replace("\"margin\":0.01,", ""),
-                "missing field 'margin'",
-            ),
-            (
-                &MINIMAL.replace("\"margin\":0.01", "\"margin\":\"x\""),
-                "margin: expected a number",
-            ),
-            (
-                &MINIMAL.replace("\"margin\":0.01", "\"margin\":-1"),
-                "margin: -1 m is not a finite number >= 0",
-            ),
-            (
-                &MINIMAL.replace("[0.3,-0.1,0]", "[0.3,-0.1]"),
-                "boxes[0].min: expected 3 numbers, got 2",
+                "missing field `margin`",
             ),
             (
                 &MINIMAL.replace("[0.3,-0.1,0]", "[0.5,-0.1,0]"),
-                "boxes[0]: min.x > max.x ('b')",
+                "boxes[0]: min.x 0.5 > max.x 0.4 ('b')",
             ),
             (
                 &MINIMAL.replace("[0.3,-0.1,0]", "[0.3,1e39,0]"),
                 "boxes[0].min[1]: 1000000000000000000000000000000000000000 is not a finite",
             ),
             (
-                &MINIMAL.replace("\"name\":\"b\",", ""),
-                "boxes[0]: missing field 'name'",
+                &MINIMAL.replace(
+                    "\"name\":\"b\"",
+                    &format!("\"name\":\"{}\"", "n".repeat(40)),
+                ),
+                "boxes[0].name: 40 bytes, at most 32 allowed",
             ),
             (
                 &MINIMAL.replace("[0,-1.57,0,-1.57,0,0]", "[0,-1.57,4,-1.57,0,0]"),
                 "start_q: joint 3 at 4 rad is outside",
             ),
             (
-                &MINIMAL.replace("[0,-1.57,0,-1.57,0,0]", "[0,-1.57,0,-1.57,0]"),
-                "start_q: expected 6 numbers, got 5",
-            ),
-            (
                 &MINIMAL.replace("[[1,0,0],[0,1,0],[0,0,1]]", "[[1,0,0],[0,1,0],[0,0,2]]"),
-                "goal_rotation: not a rotation matrix",
+                "goal_rotation: not a rotation",
             ),
             (
                 &MINIMAL.replace("[[1,0,0],[0,1,0],[0,0,1]]", "[[1,0,0],[0,1,0],[0,0,-1]]"),
-                "goal_rotation: not a rotation matrix",
+                "goal_rotation: not a rotation",
             ),
             (
                 &MINIMAL.replace("[0.3,0,0.5]", "[0.3,null,0.5]"),
-                "goal_position[1]: expected a number, got null",
+                "goal_position[1]: invalid type: null",
             ),
         ];
         for (text, want) in cases {
@@ -343,7 +245,7 @@ mod tests {
                 None,
             ));
             for sol in notes["ik_solutions"].as_array().unwrap() {
-                let q = vec_n::<6>(&sol["q"], "q").unwrap();
+                let q: Joints = serde_json::from_value(sol["q"].clone()).unwrap();
                 checks.push((
                     q,
                     sol["clearance"].as_f64().unwrap(),

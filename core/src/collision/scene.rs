@@ -12,7 +12,7 @@ use crate::geometry::{
     Aabb, Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
     segment_segment_distance,
 };
-use crate::kinematics::{DOF, JointLimits, Joints, Pose, UR3};
+use crate::kinematics::{DOF, JointLimits, Joints, Pose, UR3, check_rotation};
 use crate::scenes::SceneSpec;
 
 /// Longest box name a [`Scene`] stores, bytes.
@@ -71,7 +71,9 @@ pub struct Clearance {
 pub enum SceneError {
     /// `robot_base` (its position or rotation) has a NaN or infinite entry.
     BaseNotFinite,
-    /// The base pose's rotation is not orthonormal with determinant +1 (within 1e-4).
+    /// The base pose's rotation is not orthonormal with determinant +1
+    /// (within [`ROTATION_TOLERANCE`](crate::kinematics::ROTATION_TOLERANCE), by
+    /// [`check_rotation`](crate::kinematics::check_rotation)).
     BaseNotRigid,
     /// `margin` is NaN, infinite or negative.
     BadMargin {
@@ -284,13 +286,9 @@ impl<const B: usize> Scene<B> {
         if !(f.x.is_finite() && f.y.is_finite() && f.z.is_finite() && f.origin.is_finite()) {
             return Err(SceneError::BaseNotFinite);
         }
-        let ortho = (f.x.dot(f.y)).abs() < 1e-4
-            && (f.y.dot(f.z)).abs() < 1e-4
-            && (f.x.dot(f.z)).abs() < 1e-4
-            && (f.x.norm() - 1.0).abs() < 1e-4
-            && (f.y.norm() - 1.0).abs() < 1e-4
-            && (f.x.cross(f.y) - f.z).norm() < 1e-4;
-        if !ortho {
+        let r = pose.rotation.matrix();
+        let rows = [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]);
+        if check_rotation(&rows).is_err() {
             return Err(SceneError::BaseNotRigid);
         }
         self.base = f;

@@ -19,6 +19,7 @@
 
 use super::fk::{Pose, link_transform};
 use super::model::{DOF, DhParams, JointLimits, Joints};
+use super::rotation::{ROTATION_TOLERANCE, check_rotation};
 use core::f32::consts::{FRAC_PI_2, PI, TAU};
 use core::fmt;
 use heapless::Vec;
@@ -29,9 +30,6 @@ pub const WRIST_SINGULAR_EPS: f32 = 1e-4;
 /// Below this distance (metres) from the base axis the wrist point makes
 /// `q1` undefined: the shoulder singularity.
 pub const SHOULDER_SINGULAR_EPS: f32 = 1e-6;
-
-/// Largest `|RᵀR − I|` element (and `|det R − 1|`) accepted for a rotation.
-pub const ROTATION_TOLERANCE: f32 = 1e-3;
 
 /// Slack, metres, within which a pose just outside the boundary of the
 /// workspace (by f32 rounding) is still solved, by clamping to the boundary.
@@ -167,7 +165,8 @@ impl fmt::Display for IkError {
 
 impl core::error::Error for IkError {}
 
-/// Checks that a pose is finite and its rotation is proper and orthonormal.
+/// Checks that a pose is finite and its rotation is proper and orthonormal
+/// (within [`ROTATION_TOLERANCE`], by [`check_rotation`]).
 pub fn check_pose(pose: &Pose) -> Result<(), IkError> {
     let p = pose.translation.vector;
     for i in 0..3 {
@@ -185,19 +184,10 @@ pub fn check_pose(pose: &Pose) -> Result<(), IkError> {
             }
         }
     }
-    let rtr = r.transpose() * r;
-    let mut dev: f32 = 0.0;
-    for i in 0..3 {
-        for j in 0..3 {
-            let target = if i == j { 1.0 } else { 0.0 };
-            dev = dev.max((rtr[(i, j)] - target).abs());
-        }
-    }
-    dev = dev.max((r.determinant() - 1.0).abs());
-    if dev > ROTATION_TOLERANCE {
-        return Err(IkError::NotRotation { deviation: dev });
-    }
-    Ok(())
+    let rows = [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]);
+    check_rotation(&rows).map_err(|e| IkError::NotRotation {
+        deviation: e.deviation,
+    })
 }
 
 /// Wraps an angle into `[−π, π)`.
