@@ -155,7 +155,7 @@ pub(crate) fn chain(dh: &DhParams, base: &Frame, q: &Joints, rotated: usize) -> 
         let p = f[i];
         let x = p.x * c + p.y * s;
         let y1 = p.y * c - p.x * s;
-        let (sa, ca) = (dh.sin_alpha[i], dh.cos_alpha[i]);
+        let (sa, ca) = (dh.sin_alpha()[i], dh.cos_alpha()[i]);
         // The UR twists are right angles: skip the products by 0 (which
         // the compiler may not drop itself, for NaN's sake).
         let (y, z) = if sa == 0.0 {
@@ -191,7 +191,7 @@ const fn frame6_axial() -> bool {
         }
         k += 1;
     }
-    crate::kinematics::UR3.dh.a[5] == 0.0 && crate::kinematics::UR3.dh.sin_alpha[5] == 0.0
+    crate::kinematics::UR3.dh.a[5] == 0.0 && crate::kinematics::UR3.dh.sin_alpha()[5] == 0.0
 }
 
 /// The endpoints of a capsule spec as vectors.
@@ -210,12 +210,16 @@ mod tests {
         let (d, a, alpha) = CAPSULE_FIT_DH;
         assert_eq!(d, UR3.dh.d);
         assert_eq!(a, UR3.dh.a);
-        assert_eq!(alpha, UR3.dh.alpha);
+        assert_eq!(&alpha, UR3.dh.alpha());
     }
 
     #[test]
     fn checked_pairs_are_the_complement_of_the_ignored_ones() {
-        assert_eq!(UR3_CHECKED_PAIR_COUNT, 23);
+        // Derived from the file itself, through the format's own parser.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ur3-capsules.json");
+        let file = urplan_scene::RobotFile::read(std::path::Path::new(path)).unwrap();
+        assert_eq!(UR3_CAPSULE_COUNT, file.capsules.len());
+        assert_eq!(UR3_CHECKED_PAIR_COUNT, file.checked_pair_count());
         for &(i, j) in &UR3_CHECKED_PAIRS {
             assert!(i < j && (j as usize) < UR3_CAPSULE_COUNT);
             assert!(!UR3_IGNORED_PAIRS.contains(&(i, j)) && !UR3_IGNORED_PAIRS.contains(&(j, i)));

@@ -59,7 +59,7 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
         r[frame - 1] = r[frame - 1].max(rho + radius);
         for j in (0..frame - 1).rev() {
             let (a, d) = (libm::fabsf(dh.a[j]), dh.d[j]);
-            let (sa, ca) = (dh.sin_alpha[j], dh.cos_alpha[j]);
+            let (sa, ca) = (dh.sin_alpha()[j], dh.cos_alpha()[j]);
             let hmax2 = (lo * lo).max(hi * hi);
             let next_rho = if sa == 0.0 {
                 a + rho
@@ -102,7 +102,7 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
 /// `B_i·e = Trans(z, d_i)·Trans(x, a_i)·Rot(x, α_i)·e`: a point of frame
 /// `i + 1` in frame `i` before the joint rotation.
 fn link_fixed(dh: &DhParams, i: usize, e: Vec3) -> Vec3 {
-    let (sa, ca) = (dh.sin_alpha[i], dh.cos_alpha[i]);
+    let (sa, ca) = (dh.sin_alpha()[i], dh.cos_alpha()[i]);
     Vec3::new(
         e.x + dh.a[i],
         ca * e.y - sa * e.z,
@@ -296,7 +296,21 @@ mod tests {
         };
         let r = sweep_radii(&UR3.dh, &UR3_CAPSULES, Some(&tool));
         assert!((r[5] - 0.05).abs() < 1e-7);
+        // Without a tool: the largest radius among the data's frame-6 capsules
+        // (read from the file, not from the constants under test).
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ur3-capsules.json");
+        let file = urplan_scene::RobotFile::read(std::path::Path::new(path)).unwrap();
+        let on_axis = file
+            .capsules
+            .iter()
+            .filter(|c| c.frame == 6)
+            .map(|c| {
+                assert!(c.p[0] == 0.0 && c.p[1] == 0.0 && c.q[0] == 0.0 && c.q[1] == 0.0);
+                c.radius
+            })
+            .fold(0.0f32, f32::max);
+        assert!(on_axis > 0.0);
         let r = sweep_radii(&UR3.dh, &UR3_CAPSULES, None);
-        assert!((r[5] - 0.038).abs() < 1e-7);
+        assert!((r[5] - on_axis).abs() < 1e-7, "{} vs {on_axis}", r[5]);
     }
 }

@@ -3,7 +3,7 @@
 //! Segments are given by their endpoints; `a == b` is a valid (degenerate)
 //! segment, i.e. a point. All lengths are metres in a common frame.
 
-use super::shapes::Aabb;
+use super::shapes::{Aabb, Capsule};
 use super::vec3::{Vec3, fmax, fmin};
 
 /// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
@@ -252,6 +252,50 @@ pub fn segment_aabb_signed_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
     }
 }
 
+impl Aabb {
+    /// Signed distance of a point: Euclidean distance outside, minus the
+    /// distance to the nearest face inside, metres.
+    #[inline]
+    pub fn signed_distance_to_point(&self, p: Vec3) -> f32 {
+        if self.contains(p) {
+            -depth(self, p)
+        } else {
+            libm::sqrtf(point_aabb_distance_squared(p, self))
+        }
+    }
+}
+
+/// Depth of a point inside a box: its distance to the nearest face
+/// (negative when the point is outside on some axis).
+#[inline]
+fn depth(b: &Aabb, p: Vec3) -> f32 {
+    let dx = fmin(p.x - b.min.x, b.max.x - p.x);
+    let dy = fmin(p.y - b.min.y, b.max.y - p.y);
+    let dz = fmin(p.z - b.min.z, b.max.z - p.z);
+    fmin(fmin(dx, dy), dz)
+}
+
+impl Capsule {
+    /// Signed distance to a box, metres: the distance from the axis segment
+    /// to the box minus the radius; where the segment enters the box, minus
+    /// the deepest depth the segment reaches inside, minus the radius.
+    pub fn signed_distance_to_aabb(&self, b: &Aabb) -> f32 {
+        segment_aabb_signed_distance(self.a, self.b, b) - self.radius
+    }
+
+    /// Signed distance to another capsule, metres: the distance between the
+    /// two axis segments minus both radii (`-(r1 + r2)` when the axes cross).
+    pub fn signed_distance_to_capsule(&self, o: &Capsule) -> f32 {
+        segment_segment_distance(self.a, self.b, o.a, o.b) - self.radius - o.radius
+    }
+
+    /// Signed distance to the floor plane z = 0 (the half-space z ≤ 0 is
+    /// solid), metres: the lower endpoint's height minus the radius.
+    pub fn signed_distance_to_floor(&self) -> f32 {
+        fmin(self.a.z, self.b.z) - self.radius
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -421,5 +465,25 @@ mod tests {
             v([0.0, 3.0, 4.0]),
         );
         assert!((d - 5.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn shape_queries() {
+        let unit = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0));
+        assert!(unit.is_valid());
+        assert!(!Aabb::new(Vec3::new(1.0, 0.0, 0.0), Vec3::ZERO).is_valid());
+        assert!(!Aabb::new(Vec3::new(f32::NAN, 0.0, 0.0), Vec3::ZERO).is_valid());
+        // Above the box, lying flat.
+        let c = Capsule::new(Vec3::new(0.2, 0.5, 1.5), Vec3::new(0.8, 0.5, 1.5), 0.1);
+        assert!((c.signed_distance_to_aabb(&unit) - 0.4).abs() < 1e-6);
+        assert!((c.signed_distance_to_floor() - 1.4).abs() < 1e-6);
+        // Through the middle: the segment reaches 0.5 deep.
+        let c = Capsule::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::new(2.0, 0.5, 0.5), 0.1);
+        assert!((c.signed_distance_to_aabb(&unit) + 0.6).abs() < 1e-6);
+        let d = Capsule::new(Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, 2.0), 0.25);
+        let e = Capsule::new(Vec3::new(1.0, 0.0, 2.5), Vec3::new(2.0, 0.0, 2.5), 0.25);
+        assert!((d.signed_distance_to_capsule(&e) - 0.5).abs() < 1e-6);
+        assert!((unit.signed_distance_to_point(Vec3::new(0.5, 0.5, 0.9)) + 0.1).abs() < 1e-6);
+        assert!((unit.signed_distance_to_point(Vec3::new(0.5, 0.5, 2.0)) - 1.0).abs() < 1e-6);
     }
 }

@@ -11,7 +11,7 @@ pub type Pose = nalgebra::IsometryMatrix3<f32>;
 #[inline]
 pub fn link_transform(dh: &DhParams, i: usize, theta: f32) -> Pose {
     let (s, c) = crate::math::sincos(theta);
-    let (sa, ca) = (dh.sin_alpha[i], dh.cos_alpha[i]);
+    let (sa, ca) = (dh.sin_alpha()[i], dh.cos_alpha()[i]);
     let r = Matrix3::new(c, -s * ca, s * sa, s, c * ca, -c * sa, 0.0, sa, ca);
     Pose::from_parts(
         Translation3::new(dh.a[i] * c, dh.a[i] * s, dh.d[i]),

@@ -12,19 +12,49 @@ pub type Joints = [f32; DOF];
 /// Standard Denavit–Hartenberg parameters of a 6-joint arm.
 ///
 /// Link transform: `A_i = Rot(z, θ_i) · Trans(z, d_i) · Trans(x, a_i) · Rot(x, α_i)`.
+///
+/// The twists are private so that `α_i`, `sin α_i` and `cos α_i` stay
+/// consistent by construction ([`DhParams::ur`], [`DhParams::new`]): FK and
+/// the sweep bound use the sines and cosines and trust them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DhParams {
     /// Link offsets `d_i`, metres.
     pub d: [f32; DOF],
     /// Link lengths `a_i`, metres.
     pub a: [f32; DOF],
-    /// Link twists `α_i`, radians.
-    pub alpha: [f32; DOF],
-    /// `sin α_i`, exact for the UR family's right angles.
-    pub sin_alpha: [f32; DOF],
-    /// `cos α_i`, exact for the UR family's right angles.
-    pub cos_alpha: [f32; DOF],
+    alpha: [f32; DOF],
+    sin_alpha: [f32; DOF],
+    cos_alpha: [f32; DOF],
 }
+
+/// DH parameters that could not be built: which field, which joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DhError {
+    /// `field[joint]` (`"d"`, `"a"` or `"alpha"`, 0-based joint) is NaN or infinite.
+    NotFinite {
+        /// `"d"`, `"a"` or `"alpha"`.
+        field: &'static str,
+        /// 0-based joint index.
+        joint: usize,
+    },
+}
+
+impl fmt::Display for DhError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DhError::NotFinite { field, joint } => {
+                write!(f, "dh.{field}[{joint}] is not a finite number")
+            }
+        }
+    }
+}
+
+impl core::error::Error for DhError {}
+
+/// Twists within this many radians of a multiple of π/2 get exact sines and
+/// cosines (0, ±1): the f32 nearest π/2 has `cos` ≈ −4.4e-8, not 0.
+const RIGHT_ANGLE_EPS: f32 = 1e-6;
 
 impl DhParams {
     /// DH parameters of a UR arm from its `d` and `a`; the twists are the UR
@@ -37,6 +67,55 @@ impl DhParams {
             sin_alpha: [1.0, 0.0, 0.0, 1.0, -1.0, 0.0],
             cos_alpha: [0.0, 1.0, 1.0, 0.0, 0.0, 1.0],
         }
+    }
+
+    /// DH parameters from `d`, `a` (metres) and the twists `alpha`
+    /// (radians). Sines and cosines are computed here, once; twists within
+    /// 1e-6 rad of a multiple of π/2 get exact values (so `new` with the UR
+    /// twists equals [`DhParams::ur`]).
+    pub fn new(d: [f32; DOF], a: [f32; DOF], alpha: [f32; DOF]) -> Result<Self, DhError> {
+        for (field, v) in [("d", &d), ("a", &a), ("alpha", &alpha)] {
+            if let Some(joint) = v.iter().position(|x| !x.is_finite()) {
+                return Err(DhError::NotFinite { field, joint });
+            }
+        }
+        let mut sin_alpha = [0.0; DOF];
+        let mut cos_alpha = [0.0; DOF];
+        for i in 0..DOF {
+            let k = libm::roundf(alpha[i] / (PI / 2.0));
+            (sin_alpha[i], cos_alpha[i]) = if (alpha[i] - k * (PI / 2.0)).abs() <= RIGHT_ANGLE_EPS {
+                match (k as i64).rem_euclid(4) {
+                    0 => (0.0, 1.0),
+                    1 => (1.0, 0.0),
+                    2 => (0.0, -1.0),
+                    _ => (-1.0, 0.0),
+                }
+            } else {
+                (libm::sinf(alpha[i]), libm::cosf(alpha[i]))
+            };
+        }
+        Ok(Self {
+            d,
+            a,
+            alpha,
+            sin_alpha,
+            cos_alpha,
+        })
+    }
+
+    /// Link twists `α_i`, radians.
+    pub const fn alpha(&self) -> &[f32; DOF] {
+        &self.alpha
+    }
+
+    /// `sin α_i`, exact for right angles.
+    pub const fn sin_alpha(&self) -> &[f32; DOF] {
+        &self.sin_alpha
+    }
+
+    /// `cos α_i`, exact for right angles.
+    pub const fn cos_alpha(&self) -> &[f32; DOF] {
+        &self.cos_alpha
     }
 }
 
@@ -241,3 +320,67 @@ pub const UR10E: RobotModel = RobotModel {
 
 /// Every model compiled in.
 pub const ALL_MODELS: [&RobotModel; 6] = [&UR3, &UR3E, &UR5, &UR5E, &UR10, &UR10E];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn new_with_the_ur_twists_is_ur() {
+        for m in ALL_MODELS {
+            let built = DhParams::new(m.dh.d, m.dh.a, *m.dh.alpha()).unwrap();
+            assert_eq!(built, m.dh, "{}", m.name);
+        }
+        let (_, _, fit_alpha) = crate::collision::CAPSULE_FIT_DH;
+        assert_eq!(
+            DhParams::new(UR3.dh.d, UR3.dh.a, fit_alpha).unwrap(),
+            UR3.dh
+        );
+        let turned = DhParams::new(
+            [0.0; DOF],
+            [0.0; DOF],
+            [PI, -PI, 3.0 * PI / 2.0, 0.0, 0.0, 0.0],
+        )
+        .unwrap();
+        assert_eq!(turned.sin_alpha()[..3], [0.0, 0.0, -1.0]);
+        assert_eq!(turned.cos_alpha()[..3], [-1.0, -1.0, 0.0]);
+    }
+
+    #[test]
+    fn new_rejects_non_finite_input() {
+        let mut alpha = [0.0; DOF];
+        alpha[4] = f32::NAN;
+        let e = DhParams::new([0.0; DOF], [0.0; DOF], alpha).unwrap_err();
+        assert_eq!(
+            e,
+            DhError::NotFinite {
+                field: "alpha",
+                joint: 4
+            }
+        );
+        assert_eq!(std::format!("{e}"), "dh.alpha[4] is not a finite number");
+        let mut d = [0.0; DOF];
+        d[0] = f32::INFINITY;
+        assert_eq!(
+            DhParams::new(d, [0.0; DOF], [0.0; DOF]).unwrap_err(),
+            DhError::NotFinite {
+                field: "d",
+                joint: 0
+            }
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn sines_and_cosines_match_the_twists(alpha in proptest::array::uniform6(-7.0f32..7.0)) {
+            let dh = DhParams::new([0.1; DOF], [0.2; DOF], alpha).unwrap();
+            for i in 0..DOF {
+                let (s, c) = (dh.sin_alpha()[i], dh.cos_alpha()[i]);
+                prop_assert!((s - libm::sinf(alpha[i])).abs() < 2e-6, "sin α{i}");
+                prop_assert!((c - libm::cosf(alpha[i])).abs() < 2e-6, "cos α{i}");
+                prop_assert_eq!(dh.alpha()[i], alpha[i]);
+            }
+        }
+    }
+}
