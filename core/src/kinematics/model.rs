@@ -375,11 +375,11 @@ mod tests {
         #[test]
         fn sines_and_cosines_match_the_twists(alpha in proptest::array::uniform6(-7.0f32..7.0)) {
             let dh = DhParams::new([0.1; DOF], [0.2; DOF], alpha).unwrap();
-            for i in 0..DOF {
+            for (i, &al) in alpha.iter().enumerate() {
                 let (s, c) = (dh.sin_alpha()[i], dh.cos_alpha()[i]);
-                prop_assert!((s - libm::sinf(alpha[i])).abs() < 2e-6, "sin α{i}");
-                prop_assert!((c - libm::cosf(alpha[i])).abs() < 2e-6, "cos α{i}");
-                prop_assert_eq!(dh.alpha()[i], alpha[i]);
+                prop_assert!((s - libm::sinf(al)).abs() < 2e-6, "sin α{i}");
+                prop_assert!((c - libm::cosf(al)).abs() < 2e-6, "cos α{i}");
+                prop_assert_eq!(dh.alpha()[i], al);
             }
         }
     }
