@@ -7,6 +7,8 @@
 //! goes out of UART0, where the host decodes it. Link time is simulated: 1 ms per
 //! round of both ends, so the stream does not depend on how fast the CPU is.
 
+use core::sync::atomic::{AtomicBool, Ordering};
+
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::Scene;
@@ -46,8 +48,23 @@ pub type LinkT = Duplex<LINK_BYTES>;
 /// Link rounds (1 ms each) allowed beyond the trajectory's duration.
 const LINK_SLACK_ROUNDS: u64 = 5_000;
 
-/// The planner's state, in `.bss` (it is too large for the stack).
+/// The planner's state, in `.bss` (it is too large for the stack). Reached
+/// only through [`take_planner`], which hands it out once (the pattern of
+/// `Uart0::take`).
 static mut PLANNER: PlannerT = PlannerT::new();
+
+/// Set once [`take_planner`] has handed out `PLANNER`.
+static PLANNER_TAKEN: AtomicBool = AtomicBool::new(false);
+
+/// The planner's state, or `None` if it was taken already.
+pub fn take_planner() -> Option<&'static mut PlannerT> {
+    if PLANNER_TAKEN.swap(true, Ordering::AcqRel) {
+        return None;
+    }
+    // SAFETY: the flag lets this line run at most once, so this is the only
+    // reference to PLANNER the program ever makes.
+    Some(unsafe { &mut *(&raw mut PLANNER) })
+}
 
 /// What stopped the run.
 #[derive(Debug)]
@@ -64,6 +81,8 @@ pub enum Failure {
     LinkConfig,
     /// The sender stopped in this state before the box executed the whole stream.
     Stream(SenderState),
+    /// The planner's state was taken already (`run` called twice).
+    PlannerTaken,
 }
 
 impl core::fmt::Display for Failure {
@@ -75,6 +94,7 @@ impl core::fmt::Display for Failure {
             Failure::Trajectory(e) => write!(f, "trajectory: {e}"),
             Failure::LinkConfig => write!(f, "link configuration refused"),
             Failure::Stream(s) => write!(f, "the stream did not complete: sender {s:?}"),
+            Failure::PlannerTaken => write!(f, "the planner's state was taken already"),
         }
     }
 }
@@ -151,9 +171,6 @@ pub fn joint_setpoint(p: &traj::Setpoint, period_us: u32) -> JointSetpoint {
 
 /// Plans, parameterises and streams; see the module docs.
 pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
-    let planner_ptr = &raw mut PLANNER;
-    // SAFETY: `run` is called once, from `main`; this is the only reference to PLANNER.
-    let planner: &'static mut PlannerT = unsafe { &mut *planner_ptr };
     let mut report = Report {
         outcome: Outcome {
             status: Status::IterationLimit,
@@ -175,6 +192,10 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         trig_per_eval_insns: 0,
         sincosf_per_eval_insns: 0,
         core_sincos_per_eval_insns: 0,
+    };
+    let Some(planner) = take_planner() else {
+        report.error = Some(Failure::PlannerTaken);
+        return report;
     };
     let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
         Ok(s) => s,
