@@ -1,5 +1,6 @@
 //! `Scene<B>`: boxes, the floor, the robot's base pose, a safety margin and
-//! an optional tool; clearance queries of a joint configuration.
+//! an optional tool. This file builds and describes a scene; the pruned
+//! clearance query of a joint configuration is in `clearance.rs`.
 
 use core::fmt;
 
@@ -8,12 +9,16 @@ use super::robot::{
     UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain, spec_points,
 };
 use super::sweep::sweep_radii;
+
+mod clearance;
+
 use crate::geometry::{
     Aabb, Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
     segment_segment_distance,
 };
 use crate::kinematics::{DOF, JointLimits, Joints, Pose, UR3, check_rotation};
 use crate::scenes::SceneSpec;
+pub use clearance::Clearance;
 
 /// Longest box name a [`Scene`] stores, bytes.
 pub const NAME_LEN: usize = 32;
@@ -32,10 +37,6 @@ pub const INVALID_JOINT_NAME: &str = "joint_limits";
 
 const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
 
-/// Rounding allowance, metres, added to the lower bounds that skip exact
-/// distance computations, so that a skipped pair can never have been the minimum.
-const BOUND_SLACK: f32 = 1e-5;
-
 /// What a capsule's clearance was measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -49,20 +50,6 @@ pub enum Obstacle {
     /// Joint `j` (0-based) is NaN, infinite or outside the scene's joint
     /// limits; no geometry was computed and the distance is `-∞`.
     InvalidJoint(usize),
-}
-
-/// The clearance of a configuration and where it is smallest.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Clearance {
-    /// Smallest signed distance over all checked capsule–obstacle pairs,
-    /// minus the scene's margin, metres; negative means a collision or a
-    /// margin violation; `-∞` for an invalid configuration.
-    pub distance: f32,
-    /// The capsule that gave it: an index into [`UR3_CAPSULES`], or
-    /// [`TOOL_INDEX`] (0 for [`Obstacle::InvalidJoint`]).
-    pub capsule: usize,
-    /// What it was measured against.
-    pub obstacle: Obstacle,
 }
 
 /// A scene that could not be built: the field and the problem.
@@ -173,12 +160,6 @@ pub struct Scene<const B: usize> {
     /// Half the segment length of each capsule (for the bounding-sphere bounds).
     half: [f32; MAX_CAPSULES],
     sweep: [f32; DOF],
-}
-
-/// Arm capsules in the world at one configuration, with their segment midpoints.
-struct Posed {
-    caps: [Capsule; MAX_CAPSULES],
-    center: [Vec3; MAX_CAPSULES],
 }
 
 impl<const B: usize> Scene<B> {
@@ -370,385 +351,12 @@ impl<const B: usize> Scene<B> {
     pub fn sweep_radii(&self) -> [f32; DOF] {
         self.sweep
     }
-
-    /// The arm's capsules in the world at configuration `q` (UR3 order, then
-    /// the tool), or the first invalid joint (see [`Obstacle::InvalidJoint`]).
-    pub fn capsules(&self, q: &Joints) -> Result<heapless::Vec<Capsule, MAX_CAPSULES>, usize> {
-        self.check_joints(q)?;
-        let posed = self.pose(q);
-        Ok(posed.caps[..self.capsule_count()].iter().copied().collect())
-    }
-
-    /// The clearance of configuration `q`: the smallest signed distance,
-    /// minus the margin, metres, from any arm capsule (frames 1–6 and the
-    /// tool) to any box and to the floor plane, and between the capsules of
-    /// every checked self-collision pair; with the capsule and the obstacle
-    /// that gave it.
-    ///
-    /// Signed distances: capsule–box as [`Capsule::signed_distance_to_aabb`]
-    /// (negative inside), capsule–floor as [`Capsule::signed_distance_to_floor`],
-    /// capsule–capsule as [`Capsule::signed_distance_to_capsule`]. On an
-    /// exact tie, which of the tied pairs is reported depends on the bounds
-    /// (deterministically).
-    ///
-    /// A configuration with a NaN, infinite or out-of-limits joint gives
-    /// `distance = -∞` with [`Obstacle::InvalidJoint`], so it is never valid.
-    ///
-    /// Cost: one FK chain (six `math::sincos`), then bounding-sphere lower bounds
-    /// skip every exact distance that cannot be the minimum.
-    pub fn clearance(&self, q: &Joints) -> Clearance {
-        self.evaluate(q, None)
-    }
-
-    /// `true` when `clearance(q).distance >= threshold` (exactly the same
-    /// comparison), but stops at the first pair below the threshold and skips
-    /// every pair whose lower bound is above it: the cheap test for state validity.
-    pub fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
-        self.evaluate(q, Some(threshold)).distance >= threshold
-    }
-
-    /// `clearance(q).distance >= 0`: collision-free with the margin, and within the limits.
-    pub fn is_valid(&self, q: &Joints) -> bool {
-        self.clearance_at_least(q, 0.0)
-    }
-
-    fn check_joints(&self, q: &Joints) -> Result<(), usize> {
-        for (j, (&v, &[lo, hi])) in q.iter().zip(self.limits.position.iter()).enumerate() {
-            // Written so that NaN fails too.
-            if !(v >= lo && v <= hi) {
-                return Err(j);
-            }
-        }
-        Ok(())
-    }
-
-    #[inline]
-    fn pose(&self, q: &Joints) -> Posed {
-        let f = chain(
-            &UR3.dh,
-            &self.base,
-            q,
-            if UR3_FRAME6_AXIAL { DOF - 1 } else { DOF },
-        );
-        // Only the nonzero coordinates of the (constant) capsule endpoints
-        // cost arithmetic: most endpoints lie on a frame axis.
-        #[inline(always)]
-        fn sparse(fr: &Frame, p: [f32; 3]) -> Vec3 {
-            let mut v = fr.origin;
-            if p[0] != 0.0 {
-                v += fr.x * p[0];
-            }
-            if p[1] != 0.0 {
-                v += fr.y * p[1];
-            }
-            if p[2] != 0.0 {
-                v += fr.z * p[2];
-            }
-            v
-        }
-        let zero = Capsule::new(Vec3::ZERO, Vec3::ZERO, 0.0);
-        let mut caps = [zero; MAX_CAPSULES];
-        for (c, s) in caps.iter_mut().zip(UR3_CAPSULES.iter()) {
-            let fr = &f[s.frame as usize];
-            *c = Capsule::new(sparse(fr, s.p), sparse(fr, s.q), s.radius);
-        }
-        if let Some(t) = &self.tool {
-            caps[TOOL_INDEX] =
-                Capsule::new(f[DOF].origin, f[DOF].origin + f[DOF].z * t.length, t.radius);
-        }
-        let mut center = [Vec3::ZERO; MAX_CAPSULES];
-        for i in 0..MAX_CAPSULES {
-            center[i] = (caps[i].a + caps[i].b) * 0.5;
-        }
-        Posed { caps, center }
-    }
-
-    /// The minimum (`threshold = None`), or with `Some(t)` any result whose
-    /// `distance < t` as soon as one is found, else the exact minimum.
-    ///
-    /// Three passes. (1) Every pair gets a lower bound from bounding spheres
-    /// (segment midpoint, half length + radius): the signed distance to a box
-    /// and between segments is 1-Lipschitz along a segment, so
-    /// `d ≥ d(centre) − bound`; the same centre distances give an upper
-    /// bound `d ≤ d(centre) − radius`. (2) The pair with the smallest lower
-    /// bound is computed exactly. (3) Every other pair is computed exactly
-    /// unless its lower bound is at least the best exact value so far or the
-    /// smallest upper bound (plus [`BOUND_SLACK`] for rounding), so a skipped
-    /// pair can never be smaller than the result.
-    #[inline]
-    fn evaluate(&self, q: &Joints, threshold: Option<f32>) -> Clearance {
-        if let Err(j) = self.check_joints(q) {
-            return Clearance {
-                distance: f32::NEG_INFINITY,
-                capsule: 0,
-                obstacle: Obstacle::InvalidJoint(j),
-            };
-        }
-        let m = self.margin;
-        // Pairs whose lower bound (raw distance) is at least `cut` cannot matter.
-        let cut = match threshold {
-            Some(t) => t + m,
-            None => f32::INFINITY,
-        };
-        let stop = threshold.unwrap_or(f32::NEG_INFINITY);
-        let p = self.pose(q);
-        // Capsules 0..UR3_STATIC_CAPSULES sit on frame 0: self-collision only.
-        let moving = UR3_STATIC_CAPSULES..self.capsule_count();
-
-        // The floor: exact and cheap.
-        let mut floor = f32::INFINITY;
-        let mut floor_cap = 0;
-        for i in moving.clone() {
-            let d = p.caps[i].signed_distance_to_floor();
-            if d < floor {
-                floor = d;
-                floor_cap = i;
-            }
-        }
-        if floor - m < stop {
-            return Clearance {
-                distance: floor - m,
-                capsule: floor_cap,
-                obstacle: Obstacle::Floor,
-            };
-        }
-
-        // Pass 1: bounds. A pair whose lower bound is not below the smallest
-        // upper bound so far can never be the minimum and is dropped (lower
-        // bound +∞) without a square root; `seed` is the pair with the
-        // smallest lower bound.
-        let mut upper = floor;
-        let mut seed_lb = floor;
-        let mut seed = (floor_cap, Obstacle::Floor);
-        let mut self_lb = [f32::INFINITY; MAX_PAIRS];
-        for (n, &(i, j)) in self.pairs.iter().enumerate() {
-            let (i, j) = (i as usize, j as usize);
-            let sq = (p.center[i] - p.center[j]).norm_squared();
-            let (ri, hi) = (
-                p.caps[i].radius + p.caps[j].radius,
-                self.half[i] + self.half[j],
-            );
-            let t = fmin(upper, cut) + ri + hi + BOUND_SLACK;
-            if t <= 0.0 || sq >= t * t {
-                continue;
-            }
-            let dc = libm::sqrtf(sq) - ri;
-            upper = fmin(upper, dc);
-            self_lb[n] = dc - hi;
-            if dc - hi < seed_lb {
-                seed_lb = dc - hi;
-                seed = (i, Obstacle::Capsule(j));
-            }
-        }
-        let mut box_lb = [[f32::INFINITY; B]; MAX_CAPSULES];
-        for i in moving.clone() {
-            let (ctr, r, h) = (p.center[i], p.caps[i].radius, self.half[i]);
-            for (k, bx) in self.boxes.iter().enumerate() {
-                let sq = point_aabb_distance_squared(ctr, bx);
-                let t = fmin(upper, cut) + r + h + BOUND_SLACK;
-                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
-                    continue;
-                }
-                let dc = bx.signed_distance_to_point(ctr) - r;
-                upper = fmin(upper, dc);
-                box_lb[i][k] = dc - h;
-                if dc - h < seed_lb {
-                    seed_lb = dc - h;
-                    seed = (i, Obstacle::Box(k));
-                }
-            }
-        }
-
-        // Pass 2: the most promising pair, exactly.
-        let exact = |i: usize, o: Obstacle| -> f32 {
-            let c = &p.caps[i];
-            match o {
-                Obstacle::Box(k) => {
-                    segment_aabb_signed_distance(c.a, c.b, &self.boxes[k]) - c.radius
-                }
-                Obstacle::Capsule(j) => {
-                    let o = &p.caps[j];
-                    segment_segment_distance(c.a, c.b, o.a, o.b) - c.radius - o.radius
-                }
-                _ => floor,
-            }
-        };
-        let mut best = exact(seed.0, seed.1);
-        let mut out = Clearance {
-            distance: best - m,
-            capsule: seed.0,
-            obstacle: seed.1,
-        };
-        if best - m < stop {
-            return out;
-        }
-        macro_rules! offer {
-            ($d:expr, $c:expr, $o:expr) => {{
-                let d = $d;
-                if d < best {
-                    best = d;
-                    out.capsule = $c;
-                    out.obstacle = $o;
-                    if d - m < stop {
-                        out.distance = d - m;
-                        return out;
-                    }
-                }
-            }};
-        }
-
-        // Pass 3: the rest, where the bounds allow a smaller value.
-        match seed.1 {
-            Obstacle::Box(k) => box_lb[seed.0][k] = f32::INFINITY,
-            Obstacle::Capsule(j) => {
-                if let Some(n) = self
-                    .pairs
-                    .iter()
-                    .position(|&pr| pr == (seed.0 as u8, j as u8))
-                {
-                    self_lb[n] = f32::INFINITY;
-                }
-            }
-            _ => {}
-        }
-        for (n, &(i, j)) in self.pairs.iter().enumerate() {
-            if self_lb[n] < fmin(fmin(best, upper), cut) + BOUND_SLACK {
-                let (i, j) = (i as usize, j as usize);
-                offer!(exact(i, Obstacle::Capsule(j)), i, Obstacle::Capsule(j));
-            }
-        }
-        for i in moving.clone() {
-            for (k, &lb) in box_lb[i].iter().enumerate().take(self.boxes.len()) {
-                if lb < fmin(fmin(best, upper), cut) + BOUND_SLACK {
-                    offer!(exact(i, Obstacle::Box(k)), i, Obstacle::Box(k));
-                }
-            }
-        }
-        if seed.1 != Obstacle::Floor {
-            offer!(floor, floor_cap, Obstacle::Floor);
-        }
-        out.distance = best - m;
-        out
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::segment_segment_distance;
     use crate::scenes::{ALL, EXP1};
-    use proptest::prelude::*;
-
-    /// Every checked pair, exactly, no pruning: the reference for `clearance`.
-    fn brute<const B: usize>(s: &Scene<B>, q: &Joints) -> f32 {
-        let caps = s.capsules(q).unwrap();
-        let mut best = f32::INFINITY;
-        for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
-            for k in 0..s.box_count() {
-                best = best.min(c.signed_distance_to_aabb(s.box_at(k).unwrap()));
-            }
-            best = best.min(c.signed_distance_to_floor());
-            let _ = i;
-        }
-        for &(i, j) in s.self_pairs() {
-            let (a, b) = (caps[i as usize], caps[j as usize]);
-            best = best.min(segment_segment_distance(a.a, a.b, b.a, b.b) - a.radius - b.radius);
-        }
-        best - s.margin()
-    }
-
-    /// The distance of the reported pair, recomputed.
-    fn reported<const B: usize>(s: &Scene<B>, q: &Joints, c: &Clearance) -> f32 {
-        let caps = s.capsules(q).unwrap();
-        let a = caps[c.capsule];
-        let d = match c.obstacle {
-            Obstacle::Box(k) => a.signed_distance_to_aabb(s.box_at(k).unwrap()),
-            Obstacle::Floor => a.signed_distance_to_floor(),
-            Obstacle::Capsule(j) => a.signed_distance_to_capsule(&caps[j]),
-            Obstacle::InvalidJoint(_) => f32::NEG_INFINITY,
-        };
-        d - s.margin()
-    }
-
-    fn cluttered() -> Scene<16> {
-        let mut s: Scene<16> = Scene::from_spec(&EXP1).unwrap();
-        s.add_box("shelf", [0.1, 0.1, 0.55], [0.5, 0.4, 0.6])
-            .unwrap();
-        s.add_box("post", [-0.3, -0.05, 0.0], [-0.25, 0.05, 0.9])
-            .unwrap();
-        s.add_box("overhead", [-0.4, -0.4, 0.95], [0.4, 0.4, 1.0])
-            .unwrap();
-        s.set_tool(Some(Tool {
-            length: 0.12,
-            radius: 0.025,
-        }))
-        .unwrap();
-        s
-    }
-
-    fn joints() -> impl Strategy<Value = Joints> {
-        let t = core::f32::consts::TAU;
-        let pi = core::f32::consts::PI;
-        [-t..t, -t..t, -pi..pi, -t..t, -t..t, -t..t]
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
-
-        #[test]
-        fn clearance_is_the_exact_minimum(q in joints()) {
-            for s in [Scene::<16>::from_spec(&EXP1).unwrap(), cluttered()] {
-                let c = s.clearance(&q);
-                let b = brute(&s, &q);
-                prop_assert!((c.distance - b).abs() < 1e-6, "pruned {} vs brute {}", c.distance, b);
-                prop_assert!((reported(&s, &q, &c) - c.distance).abs() < 1e-6, "reported pair does not give the distance");
-            }
-        }
-
-        #[test]
-        fn clearance_at_least_agrees(q in joints(), t in -0.1f32..0.2) {
-            let s = cluttered();
-            let c = s.clearance(&q);
-            prop_assert_eq!(s.clearance_at_least(&q, t), c.distance >= t);
-            prop_assert_eq!(s.clearance_at_least(&q, c.distance), true);
-            prop_assert_eq!(s.is_valid(&q), c.distance >= 0.0);
-        }
-    }
-
-    #[test]
-    fn invalid_joints_are_never_valid() {
-        let s: Scene<8> = Scene::from_spec(&EXP1).unwrap();
-        for (j, v) in [(0, f32::NAN), (2, 3.5), (4, f32::INFINITY), (5, -7.0)] {
-            let mut q = EXP1.start_q;
-            q[j] = v;
-            let c = s.clearance(&q);
-            assert_eq!(c.obstacle, Obstacle::InvalidJoint(j));
-            assert_eq!(c.distance, f32::NEG_INFINITY);
-            assert!(!s.is_valid(&q) && !s.clearance_at_least(&q, -1e30));
-            assert_eq!(s.capsules(&q), Err(j));
-        }
-    }
-
-    #[test]
-    fn base_capsules_are_not_checked_against_boxes_or_floor() {
-        // A box around the static base only, and the robot base below the floor plane.
-        let mut s: Scene<2> = Scene::new([0.0, 0.0, 0.02], 0.0).unwrap();
-        s.add_box("around_base", [-0.1, -0.1, 0.0], [0.1, 0.12, 0.06])
-            .unwrap();
-        let q = [
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            0.0,
-        ];
-        let c = s.clearance(&q);
-        assert!(c.capsule >= UR3_STATIC_CAPSULES);
-        // The shoulder (frame 1) does reach into that box.
-        assert_eq!(c.obstacle, Obstacle::Box(0));
-        assert_eq!(s.capsule_name(c.capsule), Some("shoulder"));
-    }
 
     #[test]
     fn base_pose_moves_the_arm() {

@@ -3,18 +3,31 @@
 //! and enforces the watchdog and the joint limits.
 //!
 //! Time is passed in by the caller (µs, any origin, never decreasing).
+//!
+//! The parts: this file holds the configuration, the state and the I/O
+//! (decoding, the output queue, status reports); `sequencing.rs` the
+//! session and the order of setpoints (Hello, acks, gaps, limits on entry),
+//! with the setpoints that arrive early kept in a [`ReorderWindow`]
+//! (`reorder.rs`); `execution.rs` the control ticks, holds, stops and the
+//! watchdog.
 
 use core::fmt;
 
 use heapless::Deque;
 
 use crate::frame::{DecodeError, Decoded, FrameDecoder, MAX_FRAME, encode};
-use crate::limits::{LimitsError, Violation};
+use crate::limits::LimitsError;
 use crate::msg::{
     BoxState, DOF, FaultCode, Frame, Header, MicroRad, Msg, NakReason, SetpointMsg, StatusMsg,
-    VERSION, WireLimits, rad_to_urad, seq_diff, urad_to_rad,
+    VERSION, WireLimits, rad_to_urad, urad_to_rad,
 };
 use crate::transport::Transport;
+
+mod execution;
+mod reorder;
+mod sequencing;
+
+use reorder::ReorderWindow;
 
 /// How long a loss (a rejected frame or a gap) keeps the box reporting fast, µs.
 const LOSS_MEMORY_US: u64 = 1_000_000;
@@ -246,8 +259,8 @@ pub struct Receiver<const N: usize = 32> {
     after_stop: AfterStop,
     session: Option<Session>,
     buffer: Deque<(u16, SetpointMsg), N>,
-    /// Setpoints received ahead of order: slot i holds sequence `ack + 2 + i`.
-    reorder: [Option<SetpointMsg>; N],
+    /// Setpoints received ahead of order (`ack + 2` onwards).
+    reorder: ReorderWindow<SetpointMsg, N>,
     /// Position the next accepted setpoint moves from, µrad.
     chain_q: MicroRad,
     /// Executed position, µrad.
@@ -318,7 +331,7 @@ impl<const N: usize> Receiver<N> {
             after_stop: AfterStop::Stopped,
             session: None,
             buffer: Deque::new(),
-            reorder: [None; N],
+            reorder: ReorderWindow::new(),
             chain_q: q,
             q,
             qf: q.map(f64::from),
@@ -389,7 +402,7 @@ impl<const N: usize> Receiver<N> {
         if matches!(self.state, BoxState::Faulted | BoxState::Stopped) {
             self.fault = FaultCode::None;
             self.buffer.clear();
-            self.reorder = [None; N];
+            self.reorder.clear();
             self.v = [0.0; DOF];
             self.chain_q = self.q;
             self.state = if self.session.is_some() {
@@ -483,391 +496,6 @@ impl<const N: usize> Receiver<N> {
     fn reset_stream_clock(&mut self) {
         self.stream_clock_us = 0;
         self.last_due_us = 0;
-    }
-
-    fn handle(&mut self, now: u64, f: &Frame) {
-        let h = f.header;
-        if !f.msg.is_host_to_box() {
-            self.counters.unexpected += 1;
-            return;
-        }
-        if let Msg::Hello { rate_hz, limits } = f.msg {
-            self.hello(now, h, rate_hz, &limits);
-            return;
-        }
-        let Some(mut s) = self.session.filter(|s| s.epoch == h.epoch) else {
-            self.counters.stale_epoch += 1;
-            // Tell the host, at most once per status period.
-            if self
-                .no_session_nak_us
-                .is_none_or(|t| now >= t.saturating_add(u64::from(self.status_period_us)))
-            {
-                self.no_session_nak_us = Some(now);
-                self.queue(
-                    h.epoch,
-                    Msg::Nak {
-                        seq: h.seq,
-                        reason: NakReason::NoSession,
-                    },
-                );
-            }
-            return;
-        };
-        s.last_rx_us = now;
-        s.host_heard_ack = true;
-        self.session = Some(s);
-        match f.msg {
-            Msg::Setpoint(sp) => self.setpoint(now, h.seq, &sp),
-            // A heartbeat carries the last sequence sent: a tail lost behind it shows here.
-            Msg::Heartbeat if seq_diff(h.seq, s.ack) > 0 => self.gap_nak(now),
-            Msg::Stop { decel } => {
-                if decel == 0 {
-                    self.nak(h.seq, NakReason::BadStop);
-                } else if matches!(
-                    self.state,
-                    BoxState::Ready | BoxState::Running | BoxState::Holding
-                ) {
-                    self.begin_stop(f64::from(decel), AfterStop::Stopped);
-                }
-                self.status_due = true;
-            }
-            Msg::Rearm => self.rearm(),
-            _ => {}
-        }
-    }
-
-    fn hello(&mut self, now: u64, h: Header, rate_hz: u16, limits: &WireLimits) {
-        let refuse = if rate_hz != self.rate_hz {
-            Some(NakReason::RateMismatch)
-        } else {
-            limits
-                .first_exceeding(&self.limits)
-                .map(|j| NakReason::LimitsExceedBox { joint: j as u8 })
-        };
-        if let Some(reason) = refuse {
-            self.counters.hello_refused += 1;
-            self.queue(h.epoch, Msg::Nak { seq: h.seq, reason });
-            return;
-        }
-        if self.session.is_some_and(|s| s.epoch == h.epoch) {
-            // A repeated Hello (our HelloAck was lost): answer again, keep the session.
-            self.counters.duplicates += 1;
-        } else {
-            self.session = Some(Session {
-                epoch: h.epoch,
-                ack: h.seq,
-                last_rx_us: now,
-                last_setpoint_us: now,
-                gap_nak: None,
-                final_seen: false,
-                host_heard_ack: false,
-            });
-            self.last_executed = h.seq;
-            // Sequence numbers start again: nothing kept aside belongs to the new session.
-            self.reorder = [None; N];
-            match self.state {
-                BoxState::Running | BoxState::Holding => {
-                    self.begin_stop(self.stop_decel, AfterStop::Ready)
-                }
-                BoxState::Stopping => {
-                    if self.after_stop == AfterStop::Stopped {
-                        self.after_stop = AfterStop::Ready;
-                    }
-                }
-                BoxState::Idle | BoxState::Ready | BoxState::Stopped => {
-                    self.state = BoxState::Ready;
-                    self.buffer.clear();
-                    self.chain_q = self.q;
-                    self.reset_stream_clock();
-                }
-                BoxState::Faulted => {}
-            }
-        }
-        let ack = self.hello_ack();
-        self.queue(h.epoch, ack);
-        self.status_due = true;
-    }
-
-    fn hello_ack(&self) -> Msg {
-        Msg::HelloAck {
-            rate_hz: self.rate_hz,
-            slots: self.slots,
-            watchdog_us: self.watchdog_us,
-            q: self.q,
-        }
-    }
-
-    fn gap_nak(&mut self, now: u64) {
-        let Some(mut s) = self.session else { return };
-        let expected = s.ack.wrapping_add(1);
-        let due = match s.gap_nak {
-            Some((e, t)) => {
-                e != expected || now >= t.saturating_add(u64::from(self.status_period_us))
-            }
-            None => true,
-        };
-        if due {
-            s.gap_nak = Some((expected, now));
-            self.session = Some(s);
-            self.nak(expected, NakReason::Gap);
-        }
-    }
-
-    fn setpoint(&mut self, now: u64, seq: u16, sp: &SetpointMsg) {
-        let Some(s) = self.session else { return };
-        let d = seq_diff(seq, s.ack);
-        if d <= 0 {
-            self.counters.duplicates += 1;
-            return;
-        }
-        match self.state {
-            BoxState::Ready | BoxState::Running | BoxState::Holding => {}
-            BoxState::Faulted => {
-                self.counters.refused += 1;
-                self.nak(seq, NakReason::Faulted);
-                return;
-            }
-            _ => {
-                self.counters.refused += 1;
-                self.nak(seq, NakReason::Stopped);
-                return;
-            }
-        }
-        // Room for everything up to `seq`: the host's flow-control rule, seen from here.
-        let room = usize::from(self.slots).saturating_sub(self.buffer.len());
-        if d as usize > room {
-            self.counters.buffer_full += 1;
-            self.nak(seq, NakReason::BufferFull);
-            return;
-        }
-        if d > 1 {
-            // Ahead of the expected one: kept aside until the ones before it arrive.
-            self.last_loss_us = Some(now);
-            let slot = &mut self.reorder[d as usize - 2];
-            if slot.is_some() {
-                self.counters.duplicates += 1;
-            } else {
-                *slot = Some(*sp);
-                self.counters.gaps += 1;
-            }
-            self.gap_nak(now);
-            return;
-        }
-        if !self.accept_in_order(now, seq, sp) {
-            return;
-        }
-        // Every step of `ack` shifts the setpoints kept aside by one slot;
-        // those that now follow in order go in.
-        loop {
-            let next = self.reorder[0];
-            self.reorder.rotate_left(1);
-            self.reorder[N - 1] = None;
-            let Some(next) = next else { return };
-            let seq = self.session.map_or(0, |s| s.ack).wrapping_add(1);
-            if !self.accept_in_order(now, seq, &next) {
-                return;
-            }
-        }
-    }
-
-    /// Takes the setpoint `ack + 1` into the buffer after the limit checks;
-    /// `false` if it started a protective stop.
-    fn accept_in_order(&mut self, now: u64, seq: u16, sp: &SetpointMsg) -> bool {
-        let Some(mut s) = self.session else {
-            return false;
-        };
-        // Received in order: acknowledged whether it passes the limits or not.
-        s.ack = seq;
-        s.gap_nak = None;
-        self.session = Some(s);
-        if let Err(v) = self.limits.check(&self.chain_q, sp) {
-            self.counters.limit_rejections += 1;
-            let (reason, code) = match v {
-                Violation::Position { joint } => (
-                    NakReason::PositionLimit { joint: joint as u8 },
-                    FaultCode::PositionLimit { joint: joint as u8 },
-                ),
-                Violation::Velocity { joint } => (
-                    NakReason::VelocityLimit { joint: joint as u8 },
-                    FaultCode::VelocityLimit { joint: joint as u8 },
-                ),
-            };
-            self.nak(seq, reason);
-            self.protective_stop(code);
-            return false;
-        }
-        // The window check in `setpoint` leaves room: `seq − ack ≤ slots − buffered`
-        // holds for every setpoint kept aside as the buffer and `ack` grow together.
-        if self.buffer.push_back((seq, *sp)).is_err() {
-            self.counters.buffer_full += 1;
-            return false;
-        }
-        self.counters.accepted += 1;
-        self.chain_q = sp.q;
-        s.final_seen = sp.last;
-        s.last_setpoint_us = now;
-        self.session = Some(s);
-        if self.state == BoxState::Ready {
-            self.state = BoxState::Running;
-            self.status_due = true;
-        }
-        true
-    }
-
-    fn protective_stop(&mut self, code: FaultCode) {
-        self.fault = code;
-        if let Some(s) = self.session {
-            self.queue(s.epoch, Msg::Fault { code });
-        }
-        self.begin_stop(self.stop_decel, AfterStop::Faulted);
-    }
-
-    fn begin_stop(&mut self, decel_urad_s2: f64, after: AfterStop) {
-        self.buffer.clear();
-        self.reorder = [None; N];
-        if let Some(mut s) = self.session {
-            s.final_seen = false;
-            self.session = Some(s);
-        }
-        self.stop_decel_now = decel_urad_s2;
-        self.after_stop = after;
-        self.qf = self.q.map(f64::from);
-        self.state = BoxState::Stopping;
-        self.status_due = true;
-    }
-
-    /// One control period at `now_us`: executes due setpoints, holds on
-    /// underrun, runs the watchdog and stops.
-    pub fn control_tick(&mut self, now_us: u64, on_exec: &mut impl FnMut(&Executed)) {
-        match self.state {
-            BoxState::Running | BoxState::Holding => self.run_tick(now_us, on_exec),
-            BoxState::Stopping => self.stop_tick(),
-            BoxState::Ready => {
-                // Silence while at rest closes the session (nothing moves, no fault).
-                if let Some(s) = self.session
-                    && now_us.saturating_sub(s.last_rx_us) > 4 * u64::from(self.watchdog_us)
-                {
-                    self.session = None;
-                    self.state = BoxState::Idle;
-                }
-            }
-            BoxState::Idle | BoxState::Stopped | BoxState::Faulted => {}
-        }
-        if now_us >= self.next_status_us {
-            self.status_due = true;
-        }
-    }
-
-    fn run_tick(&mut self, now: u64, on_exec: &mut impl FnMut(&Executed)) {
-        let Some(s) = self.session else {
-            self.begin_stop(self.stop_decel, AfterStop::Ready);
-            return;
-        };
-        // Watchdog: holding mid-motion (the buffer ran dry) with no new setpoint for the timeout.
-        let since = s.last_setpoint_us.max(self.hold_since_us);
-        if self.state == BoxState::Holding
-            && self.buffer.is_empty()
-            && !s.final_seen
-            && now.saturating_sub(since) > u64::from(self.watchdog_us)
-        {
-            self.counters.watchdog_stops += 1;
-            self.protective_stop(FaultCode::Watchdog);
-            return;
-        }
-        self.stream_clock_us = self
-            .stream_clock_us
-            .saturating_add(u64::from(self.period_us));
-        let mut moved = false;
-        while let Some(&(seq, sp)) = self.buffer.front() {
-            let due = self.last_due_us.saturating_add(u64::from(sp.duration_us));
-            if due > self.stream_clock_us {
-                break;
-            }
-            self.buffer.pop_front();
-            self.last_due_us = due;
-            let dt = f64::from(sp.duration_us.max(1)) * 1e-6;
-            for j in 0..DOF {
-                self.v[j] = (f64::from(sp.q[j]) - f64::from(self.q[j])) / dt;
-            }
-            self.q = sp.q;
-            self.last_executed = seq;
-            self.counters.executed += 1;
-            moved = true;
-            on_exec(&Executed {
-                seq,
-                setpoint: sp,
-                at_us: now,
-            });
-            if sp.last {
-                self.v = [0.0; DOF];
-                self.state = BoxState::Ready;
-                self.reset_stream_clock();
-                if let Some(mut s) = self.session {
-                    s.final_seen = false;
-                    self.session = Some(s);
-                }
-                self.status_due = true;
-                return;
-            }
-        }
-        if self.buffer.is_empty() && self.stream_clock_us >= self.last_due_us {
-            if self.state == BoxState::Running {
-                self.status_due = true;
-                self.hold_since_us = now;
-            }
-            self.state = BoxState::Holding;
-            self.stream_clock_us = self.last_due_us;
-            if !moved {
-                self.counters.underruns += 1;
-                self.v = [0.0; DOF];
-            }
-        } else {
-            self.state = BoxState::Running;
-        }
-    }
-
-    fn stop_tick(&mut self) {
-        let dt = f64::from(self.period_us) * 1e-6;
-        let dv = self.stop_decel_now * dt;
-        let mut moving = false;
-        for j in 0..DOF {
-            let v0 = self.v[j];
-            let speed = v0.abs();
-            let v1 = if speed > dv {
-                v0 - dv * v0.signum()
-            } else {
-                0.0
-            };
-            let mut x = self.qf[j] + 0.5 * (v0 + v1) * dt;
-            let [lo, hi] = self.limits.position[j];
-            let mut v1 = v1;
-            if x < f64::from(lo) || x > f64::from(hi) {
-                x = x.clamp(f64::from(lo), f64::from(hi));
-                v1 = 0.0;
-            }
-            self.qf[j] = x;
-            self.v[j] = v1;
-            moving |= v1 != 0.0;
-            let r = if x >= 0.0 { x + 0.5 } else { x - 0.5 };
-            self.q[j] = r as i32;
-        }
-        if !moving {
-            self.chain_q = self.q;
-            self.reset_stream_clock();
-            self.state = match self.after_stop {
-                AfterStop::Stopped => BoxState::Stopped,
-                AfterStop::Ready => {
-                    self.fault = FaultCode::None;
-                    if self.session.is_some() {
-                        BoxState::Ready
-                    } else {
-                        BoxState::Idle
-                    }
-                }
-                AfterStop::Faulted => BoxState::Faulted,
-            };
-            self.status_due = true;
-        }
     }
 
     fn status_msg(&self) -> StatusMsg {
