@@ -61,9 +61,10 @@ pub fn take_planner() -> Option<&'static mut PlannerT> {
     if PLANNER_TAKEN.swap(true, Ordering::AcqRel) {
         return None;
     }
+    let planner = &raw mut PLANNER;
     // SAFETY: the flag lets this line run at most once, so this is the only
     // reference to PLANNER the program ever makes.
-    Some(unsafe { &mut *(&raw mut PLANNER) })
+    Some(unsafe { &mut *planner })
 }
 
 /// What stopped the run.

@@ -33,6 +33,7 @@ impl core::error::Error for RotationError {}
 
 /// How far a row-major matrix is from a rotation: the largest `|RᵀR − I|`
 /// element or `|det R − 1|`; `+∞` when an element is NaN or infinite.
+#[inline]
 pub fn rotation_deviation(r: &[[f32; 3]; 3]) -> f32 {
     if r.iter().flatten().any(|x| !x.is_finite()) {
         return f32::INFINITY;
@@ -54,6 +55,7 @@ pub fn rotation_deviation(r: &[[f32; 3]; 3]) -> f32 {
 
 /// Checks that a row-major matrix is a rotation (orthonormal, determinant
 /// +1) within [`ROTATION_TOLERANCE`].
+#[inline]
 pub fn check_rotation(r: &[[f32; 3]; 3]) -> Result<(), RotationError> {
     let deviation = rotation_deviation(r);
     if deviation <= ROTATION_TOLERANCE {
