@@ -97,16 +97,20 @@ pub enum Capacity {
 pub enum Status {
     /// A path was found; [`Planner::path`] holds it.
     Solved,
-    /// The start is in collision or outside the bounds: its clearance and
-    /// which capsule collides with what (in joint space).
+    /// The start is in collision, outside the bounds, or closer than
+    /// [`MOTION_EPS`](crate::space::MOTION_EPS) to an obstacle (so no
+    /// certified motion can start there): its clearance and which capsule
+    /// is closest to what (in joint space).
     InvalidStart {
         /// Clearance of the start, metres (negative, or `-∞` outside the bounds).
         clearance: f32,
         /// Which part of the robot is closest to which obstacle.
         contact: Contact,
     },
-    /// No goal configuration is valid (none given, or all in collision or
-    /// out of bounds): the best clearance among them and its contact.
+    /// No goal configuration is valid (none given, or all in collision, out
+    /// of bounds, or closer than [`MOTION_EPS`](crate::space::MOTION_EPS)
+    /// to an obstacle, where no certified motion can end): the best
+    /// clearance among them and its contact.
     InvalidGoal {
         /// Best clearance among the goals, metres (`-∞` if none was given).
         clearance: f32,
@@ -117,6 +121,22 @@ pub enum Status {
     IterationLimit,
     /// A fixed capacity ran out before a solution was found.
     CapacityExhausted(Capacity),
+    /// A setting cannot work (checked before planning, and again when a
+    /// step rounds back to the node it started from).
+    InvalidSettings {
+        /// The [`Settings`] field, e.g. `"step"`.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// The final guard found an edge of the path to return that does not
+    /// certify (a planner defect, never expected): the path is withheld.
+    Uncertified {
+        /// 0-based index of the edge's first waypoint.
+        edge: usize,
+        /// `true` in the shortcut path, `false` in the path as found.
+        shortcut: bool,
+    },
 }
 
 impl Status {
@@ -128,6 +148,43 @@ impl Status {
             Status::InvalidGoal { .. } => "InvalidGoal",
             Status::IterationLimit => "IterationLimit",
             Status::CapacityExhausted(_) => "CapacityExhausted",
+            Status::InvalidSettings { .. } => "InvalidSettings",
+            Status::Uncertified { .. } => "Uncertified",
+        }
+    }
+}
+
+impl core::fmt::Display for Status {
+    /// One line for people: the name and, where there is one, the detail.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let eps = crate::space::MOTION_EPS;
+        match *self {
+            Status::InvalidStart { clearance, .. } if clearance >= 0.0 => write!(
+                f,
+                "the start's clearance {clearance:.6} m is below {eps} m (MOTION_EPS): no certified motion can start there"
+            ),
+            Status::InvalidStart { clearance, .. } => {
+                write!(f, "the start is in collision or out of bounds (clearance {clearance:.4} m)")
+            }
+            Status::InvalidGoal { clearance, .. } if clearance >= 0.0 => write!(
+                f,
+                "the best goal's clearance {clearance:.6} m is below {eps} m (MOTION_EPS): no certified motion can end there"
+            ),
+            Status::InvalidGoal { clearance, .. } if clearance > f32::NEG_INFINITY => write!(
+                f,
+                "every goal is in collision or out of bounds (best clearance {clearance:.4} m)"
+            ),
+            Status::InvalidGoal { .. } => f.write_str("no valid goal configuration"),
+            Status::CapacityExhausted(c) => write!(f, "capacity exhausted: {c:?}"),
+            Status::InvalidSettings { field, reason } => {
+                write!(f, "invalid setting {field}: {reason}")
+            }
+            Status::Uncertified { edge, shortcut } => write!(
+                f,
+                "edge {edge} of the {} path failed its final certification (a planner defect); no path returned",
+                if shortcut { "shortcut" } else { "raw" }
+            ),
+            _ => f.write_str(self.name()),
         }
     }
 }

@@ -3,9 +3,30 @@
 use super::shortcut::{path_length, shortcut};
 use super::tree::{NodeId, Tree};
 use super::{Algorithm, Capacity, Outcome, Settings, Stats, Status};
-use crate::space::{Counters, Space, unit};
+use crate::space::{Counters, MOTION_EPS, Space, unit};
 use heapless::Vec;
 use rand_core::Rng;
+
+/// Why an EXTEND step stops the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stop {
+    /// A fixed capacity ran out.
+    Capacity(Capacity),
+    /// The step rounded back to the node it started from: too small to move.
+    StepTooSmall,
+}
+
+impl Stop {
+    fn status(self) -> Status {
+        match self {
+            Stop::Capacity(c) => Status::CapacityExhausted(c),
+            Stop::StepTooSmall => Status::InvalidSettings {
+                field: "step",
+                reason: "too small to move a state by one f32 ulp",
+            },
+        }
+    }
+}
 
 /// What one EXTEND step did (Kuffner & LaValle 2000).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,6 +116,10 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
             &mut counters,
             &mut stats,
         );
+        let mut status = status;
+        if status == Status::Solved {
+            status = recertify(space, &self.raw, false, &mut counters);
+        }
         if status == Status::Solved {
             stats.path_length_raw = path_length(&self.raw);
             shortcut(
@@ -106,7 +131,9 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                 &mut counters,
             );
             stats.path_length = path_length(&self.path);
-        } else {
+            status = recertify(space, &self.path, true, &mut counters);
+        }
+        if status != Status::Solved {
             self.raw.clear();
             self.path.clear();
         }
@@ -137,12 +164,11 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         self.raw.clear();
         self.path.clear();
         self.clearance.clear();
-        if !(settings.step > 0.0) || !settings.step.is_finite() {
-            // A planner that cannot move explores nothing: say so rather than loop.
-            return Status::IterationLimit;
+        if let Err(status) = check_settings(space, settings) {
+            return status;
         }
         let c = space.check_state(start, counters);
-        if !(c >= 0.0) {
+        if !(c >= MOTION_EPS) {
             return Status::InvalidStart {
                 clearance: c,
                 contact: space.contact(start),
@@ -153,7 +179,7 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         let mut best_goal = None;
         for g in goals {
             let c = space.check_state(g, counters);
-            if c >= 0.0 {
+            if c >= MOTION_EPS {
                 if self.trees[GOAL].add_root(*g, c).is_err() {
                     return Status::CapacityExhausted(Capacity::Goals);
                 }
@@ -175,27 +201,42 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         }
     }
 
-    /// EXTEND `tree` one step towards `target`.
+    /// EXTEND `tree` one step towards `target`. `Reached` only when the
+    /// node it returns is `target` itself. The new edge is certified in the
+    /// direction the path will run: from the tree to the new node in the
+    /// start tree, from the new node to the tree in the goal tree (`towards_root`).
     fn extend<S: Space<D>>(
         tree: &mut Tree<D, N>,
         space: &S,
         target: &[f32; D],
         step: f32,
+        towards_root: bool,
         counters: &mut Counters,
-    ) -> Result<Extend, Capacity> {
+    ) -> Result<Extend, Stop> {
         let Some(near) = tree.nearest(target) else {
             return Ok(Extend::Trapped);
         };
         let from = *tree.node(near);
-        let q = space.steer(&from, target, step);
-        if q == from {
+        if from == *target {
             return Ok(Extend::Reached(near));
         }
+        let q = space.steer(&from, target, step);
+        if q == from {
+            // `check_settings` refuses such steps up front; this is the last word.
+            return Err(Stop::StepTooSmall);
+        }
         let c = space.check_state(&q, counters);
-        if !(c >= 0.0) || !space.motion_valid(&from, tree.clearance(near), &q, c, counters) {
+        let cf = tree.clearance(near);
+        let valid = c >= 0.0
+            && if towards_root {
+                space.motion_valid(&q, c, &from, cf, counters)
+            } else {
+                space.motion_valid(&from, cf, &q, c, counters)
+            };
+        if !valid {
             return Ok(Extend::Trapped);
         }
-        let id = tree.add(q, c, near).map_err(|_| Capacity::Tree)?;
+        let id = tree.add(q, c, near).map_err(|_| Stop::Capacity(Capacity::Tree))?;
         Ok(if q == *target {
             Extend::Reached(id)
         } else {
@@ -218,8 +259,8 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
             let sample = space.sample(rng);
             let b = 1 - a;
             let (ta, tb) = split(&mut self.trees, a);
-            let new = match Self::extend(ta, space, &sample, settings.step, counters) {
-                Err(cap) => return Status::CapacityExhausted(cap),
+            let new = match Self::extend(ta, space, &sample, settings.step, a == GOAL, counters) {
+                Err(stop) => return stop.status(),
                 Ok(Extend::Trapped) => None,
                 Ok(Extend::Advanced(id) | Extend::Reached(id)) => Some(id),
             };
@@ -228,8 +269,8 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                 // CONNECT: extend the other tree towards the new node until it
                 // gets there or is trapped.
                 loop {
-                    match Self::extend(tb, space, &target, settings.step, counters) {
-                        Err(cap) => return Status::CapacityExhausted(cap),
+                    match Self::extend(tb, space, &target, settings.step, b == GOAL, counters) {
+                        Err(stop) => return stop.status(),
                         Ok(Extend::Advanced(_)) => continue,
                         Ok(Extend::Trapped) => break,
                         Ok(Extend::Reached(other)) => {
@@ -266,8 +307,8 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                 space.sample(rng)
             };
             let (ts, tg) = split(&mut self.trees, START);
-            let new = match Self::extend(ts, space, &sample, settings.step, counters) {
-                Err(cap) => return Status::CapacityExhausted(cap),
+            let new = match Self::extend(ts, space, &sample, settings.step, false, counters) {
+                Err(stop) => return stop.status(),
                 Ok(Extend::Trapped) => continue,
                 Ok(Extend::Advanced(id) | Extend::Reached(id)) => id,
             };
@@ -339,6 +380,65 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         self.path.clone_from(&self.raw);
         Status::Solved
     }
+}
+
+/// Refuses settings that cannot work: a step that is not finite and
+/// positive, or too small to move a state (the coordinate that changes most
+/// along a step of length `step` changes by at least `step/√D`, which must
+/// be at least one `f32` ulp of the largest coordinate of the bounds), a
+/// goal bias outside `[0, 1]`, a goal radius that is negative or NaN.
+fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Result<(), Status> {
+    let bad = |field, reason| {
+        Err(Status::InvalidSettings { field, reason })
+    };
+    if !(s.step > 0.0 && s.step.is_finite()) {
+        return bad("step", "must be a finite number > 0");
+    }
+    let m = space
+        .bounds()
+        .iter()
+        .flatten()
+        .fold(0.0f32, |m, x| m.max(x.abs()));
+    let ulp = m.next_up() - m;
+    if !(s.step >= libm::sqrtf(D as f32) * ulp) {
+        return bad("step", "too small to move a state by one f32 ulp");
+    }
+    if !(s.goal_bias >= 0.0 && s.goal_bias <= 1.0) {
+        return bad("goal_bias", "must be a probability in [0, 1]");
+    }
+    if !(s.goal_radius >= 0.0) {
+        return bad("goal_radius", "must be >= 0");
+    }
+    Ok(())
+}
+
+/// The final guard: re-measures every waypoint of `path` and re-certifies
+/// every edge, in path order, exactly as the planner certified it. The
+/// planner certifies every edge it returns in this order, so this never
+/// fails unless the planner has a defect; if it does, the run reports
+/// [`Status::Uncertified`], never `Solved`.
+fn recertify<const D: usize, S: Space<D>>(
+    space: &S,
+    path: &[[f32; D]],
+    shortcut: bool,
+    counters: &mut Counters,
+) -> Status {
+    let mut prev: Option<([f32; D], f32)> = None;
+    for (k, q) in path.iter().enumerate() {
+        let c = space.check_state(q, counters);
+        let ok = match prev {
+            None => c >= MOTION_EPS,
+            Some((p, cp)) => space.motion_valid(&p, cp, q, c, counters),
+        };
+        if !ok {
+            return Status::Uncertified {
+                edge: k.saturating_sub(1),
+                shortcut,
+            };
+        }
+        prev = Some((*q, c));
+    }
+    Status::Solved
 }
 
 /// Mutable access to tree `a` and the other tree at once.

@@ -14,8 +14,8 @@ pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
 }
 
 /// Shortens `path` in place (`clearance[k]` is the clearance of `path[k]`).
-/// The result never gets longer, keeps both ends, and every new straight
-/// motion in it is certified by [`Space::motion_valid`].
+/// The result never gets longer, keeps both ends, and every straight
+/// motion in it is certified by [`Space::motion_valid`] in path order.
 pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
     path: &mut Vec<[f32; D], P>,
@@ -93,11 +93,17 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     let b = lerp(&path[j], &path[j + 1], t2);
     let ca = space.check_state(&a, counters);
     let cb = space.check_state(&b, counters);
-    if !space.motion_valid(&a, ca, &b, cb, counters) {
+    // Every edge of the new path is certified as an edge, in path order:
+    // a sub-segment of a certified segment keeps its clearance, but `a` and
+    // `b` are rounded off the segment and the check of a sub-segment measures
+    // other points, so it is certified like any new edge.
+    if !space.motion_valid(&a, ca, &b, cb, counters)
+        || !space.motion_valid(&path[i], clearance[i], &a, ca, counters)
+        || !space.motion_valid(&b, cb, &path[j + 1], clearance[j + 1], counters)
+    {
         return;
     }
-    // New path: path[..=i], a, b, path[j+1..]; a and b lie on certified
-    // segments, so their sub-segments are certified too.
+    // New path: path[..=i], a, b, path[j+1..].
     let mut k = i + 1;
     let tail = j + 1;
     let removed = tail - k; // waypoints i+1 ..= j

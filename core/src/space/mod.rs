@@ -7,23 +7,25 @@
 //! straight motion. Everything else, sampling, steering and above all the
 //! certified motion check, is built on those two here, once, for every space.
 
+pub mod certify;
 mod joint;
 mod point;
 
+pub use certify::{Curve, Line, PLANNER_FLOOR, certify, certify_with_ends};
 pub use joint::{GoalError, JointSpace};
 pub use point::{MAX_POINT_BOXES, PointSpace};
 
 use rand_core::Rng;
 
-/// Below this clearance (metres) a configuration met while certifying a
-/// motion counts as a collision: 0.1 mm. The certified walk advances by
-/// `(clearance − MOTION_EPS/2) / bound`, so every point of a certified
-/// motion keeps a clearance of at least `MOTION_EPS/2` (it stays out of the
-/// margin, strictly), and each step advances by at least
-/// `MOTION_EPS/(2·bound)`: a motion that grazes an obstacle is rejected after
-/// a bounded number of steps instead of creeping towards it forever. The
-/// floor never makes a colliding motion pass; it only makes the check
-/// conservative by 0.1 mm.
+/// The certifier's one epsilon, metres (0.1 mm): a point measured with a
+/// clearance below `floor + MOTION_EPS/2` rejects a curve certified at
+/// `floor`, which is what bounds the work of the check (see
+/// [`certify`](mod@certify)). For the planner (`floor` =
+/// [`PLANNER_FLOOR`] `= MOTION_EPS/2`): a configuration met while
+/// certifying a motion with clearance below `MOTION_EPS` counts as a
+/// collision, every point of a certified motion keeps at least
+/// `MOTION_EPS/2`, and a start or goal with clearance below `MOTION_EPS`
+/// cannot be the end of any certified motion.
 pub const MOTION_EPS: f32 = 1e-4;
 
 /// Counts of the work a planner asked of its space.
@@ -58,7 +60,15 @@ pub trait Space<const D: usize> {
 
     /// An upper bound, metres, on how far any point of the robot moves
     /// along the straight motion from `a` to `b` (for the joint space:
-    /// `Σᵢ Rᵢ·|bᵢ − aᵢ|` with the sweep radii `Rᵢ`).
+    /// `Σᵢ Rᵢ·|bᵢ − aᵢ|` with the sweep radii `Rᵢ`; for a point space the
+    /// Euclidean distance).
+    ///
+    /// It must depend only on `|bᵢ − aᵢ|`, be non-decreasing in each of
+    /// them, and be a seminorm of `b − a` (homogeneous, triangle
+    /// inequality): then `motion_bound(0, r)` bounds how fast any point of
+    /// the robot moves along any curve whose coordinates move at most `rᵢ`
+    /// per unit parameter, which is how [`certify`](mod@certify) turns a
+    /// [`Curve::rate`] into metres.
     fn motion_bound(&self, a: &[f32; D], b: &[f32; D]) -> f32;
 
     /// Which part of the robot is closest to which obstacle at `q` (for
@@ -98,24 +108,11 @@ pub trait Space<const D: usize> {
     }
 
     /// Certifies the straight motion from `a` (clearance `ca`) to `b`
-    /// (clearance `cb`), both already measured.
-    ///
-    /// No point of the motion is sampled blindly. With `L` =
-    /// [`motion_bound`](Self::motion_bound)`(a, b)` bounding how far any
-    /// point of the robot moves over the whole segment, a configuration at
-    /// parameter `t` with clearance `c` certifies every `t'` with
-    /// `|t' − t| ≤ (c − MOTION_EPS/2) / L`: no point of the robot can have
-    /// reached an obstacle there. The check bisects: an interval whose two
-    /// ends' certified stretches overlap is done; otherwise its midpoint is
-    /// measured and both halves are examined (depth first). A measured
-    /// clearance below [`MOTION_EPS`] is a collision (found early: the
-    /// first points measured are the midpoints). Every point of a valid
-    /// motion keeps a clearance of at least `MOTION_EPS/2`.
-    ///
-    /// The pending intervals live on a fixed stack of 64; each level halves
-    /// the interval and stops once it is shorter than `MOTION_EPS/L`, so the
-    /// stack cannot fill for `L` below 10⁸ m. If it ever did, the motion
-    /// would be reported invalid (never wrongly valid).
+    /// (clearance `cb`), both already measured: [`certify_with_ends`] of the
+    /// [`Line`] from `a` to `b` at [`PLANNER_FLOOR`], with no budget. A
+    /// measured clearance below [`MOTION_EPS`] rejects; every point of a
+    /// valid motion keeps a clearance of at least `MOTION_EPS/2`. See
+    /// [`certify`](mod@certify) for the rule and its guards.
     fn motion_valid(
         &self,
         a: &[f32; D],
@@ -124,36 +121,8 @@ pub trait Space<const D: usize> {
         cb: f32,
         counters: &mut Counters,
     ) -> bool {
-        if !(ca >= MOTION_EPS && cb >= MOTION_EPS) {
-            return false;
-        }
-        let l = self.motion_bound(a, b);
-        if !l.is_finite() {
-            return false;
-        }
-        if l <= 0.0 {
-            return true;
-        }
-        let reach = |c: f32| (c - 0.5 * MOTION_EPS) / l;
-        // (t0, reach at t0, t1, reach at t1)
-        let mut stack: heapless::Vec<[f32; 4], 64> = heapless::Vec::new();
-        let _ = stack.push([0.0, reach(ca), 1.0, reach(cb)]);
-        while let Some([t0, r0, t1, r1]) = stack.pop() {
-            if r0 + r1 >= t1 - t0 {
-                continue;
-            }
-            let tm = 0.5 * (t0 + t1);
-            let c = self.clearance(&lerp(a, b, tm));
-            counters.clearance_evals += 1;
-            if !(c >= MOTION_EPS) {
-                return false;
-            }
-            let rm = reach(c);
-            if stack.push([tm, rm, t1, r1]).is_err() || stack.push([t0, r0, tm, rm]).is_err() {
-                return false;
-            }
-        }
-        true
+        let line = Line { a: *a, b: *b };
+        certify_with_ends(self, &line, [ca, cb], PLANNER_FLOOR, u32::MAX, counters)
     }
 }
 
