@@ -9,6 +9,7 @@ pub mod frame_cmd;
 pub mod kin_cmd;
 pub mod link_cmd;
 pub mod model_cmd;
+pub mod monitor;
 pub mod output;
 pub mod plan_cmd;
 pub mod run;

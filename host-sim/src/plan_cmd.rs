@@ -470,7 +470,7 @@ pub fn plan(a: PlanArgs) -> CliResult {
                 .iter()
                 .map(|q| [q[0], q[1], q[2], q[3], q[4], q[5]])
                 .collect();
-            match traj_cmd::report(&path, &problem.loaded.scene, &a.traj) {
+            match traj_cmd::report(&path, &JointSpace::new(&problem.loaded.scene), &a.traj) {
                 Ok(t) => m.extend(t),
                 Err(e) => traj_error = Some(e),
             }

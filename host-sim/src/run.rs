@@ -1,19 +1,20 @@
 //! `urplan run`: the whole job on a scene. Plan in joint space, time the
 //! path into setpoints, stream them with the driver's sender over a real
 //! pseudo-terminal to the simulated control box, and watch what the box
-//! executes with an independent collision monitor.
+//! executes with the independent collision monitor ([`crate::monitor`]).
 
 use clap::Args;
 use serde_json::{Value, json};
 use std::time::Instant;
 use urplan_core::kinematics::{Joints, UR3};
 use urplan_core::plan::Status;
-use urplan_core::space::{Counters, JointSpace, Space};
+use urplan_core::space::JointSpace;
 use urplan_core::traj::Trajectory;
 use urplan_driver::JointSetpoint;
 use urplan_driver::msg::urad_to_rad;
 
 use crate::link_cmd::{LineArgs, stream_over_pty};
+use crate::monitor;
 use crate::output::{CliResult, err, num, nums, print_json};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self, TRAJ_CAPACITY};
@@ -36,16 +37,6 @@ pub struct RunArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
-}
-
-/// What the independent monitor saw of the executed motion.
-struct Monitor {
-    /// Smallest clearance (minus margin) over every executed setpoint, metres.
-    min_clearance: f32,
-    /// Executed steps (consecutive setpoints) that the certified check rejects.
-    unsafe_steps: usize,
-    /// Executed setpoints that differ from the trajectory's by more than the µrad quantisation.
-    deviating: usize,
 }
 
 /// Runs `urplan run`: prints the report, fails unless the motion completed safely.
@@ -105,8 +96,9 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     let settings = traj_cmd::settings(&traj_args)?;
     let scene = &problem.loaded.scene;
     let t0 = Instant::now();
-    let traj = Trajectory::<TRAJ_CAPACITY>::new(&path, &UR3.limits, &settings, scene)
-        .map_err(|e| err(format!("run: trajectory: {e}")))?;
+    let traj =
+        Trajectory::<TRAJ_CAPACITY>::new(&path, &UR3.limits, &settings, &JointSpace::new(scene))
+            .map_err(|e| err(format!("run: trajectory: {e}")))?;
     let setpoints: Vec<_> = traj.setpoints().collect();
     let traj_s = t0.elapsed().as_secs_f64();
     out.insert(
@@ -133,34 +125,11 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     let (link, executed) =
         stream_over_pty(&motion, &setup).map_err(|e| err(format!("run: link: {e}")))?;
 
-    // Independent monitor: every executed configuration and every executed
-    // step, certified against the scene, and compared with the plan.
-    let space = JointSpace::new(scene);
-    let mut mon = Monitor {
-        min_clearance: f32::INFINITY,
-        unsafe_steps: 0,
-        deviating: 0,
-    };
-    let mut counters = Counters::default();
-    let mut prev: Option<(Joints, f32)> = None;
-    for (k, e) in executed.iter().enumerate() {
-        let q: Joints = core::array::from_fn(|j| urad_to_rad(e.setpoint.q[j]));
-        let c = space.clearance(&q);
-        mon.min_clearance = mon.min_clearance.min(c);
-        if let Some((p, cp)) = prev
-            && !space.motion_valid(&p, cp, &q, c, &mut counters)
-            && p != q
-        {
-            mon.unsafe_steps += 1;
-        }
-        prev = Some((q, c));
-        if motion
-            .get(k)
-            .is_none_or(|m| m.q.iter().zip(&q).any(|(x, y)| (x - y).abs() > 1e-6))
-        {
-            mon.deviating += 1;
-        }
-    }
+    // Independent monitor: every executed configuration and chord, certified
+    // against the scene, and compared with the plan (crate::monitor).
+    let sent: Vec<Joints> = motion.iter().map(|m| m.q).collect();
+    let executed_q: Vec<[i32; 6]> = executed.iter().map(|e| e.setpoint.q).collect();
+    let mon = monitor::check(&JointSpace::new(scene), &sent, &executed_q);
     let completed = link.outcome == "completed" && executed.len() == motion.len();
     let final_q: Option<Joints> = executed
         .last()
@@ -189,11 +158,12 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
         json!({
             "min_clearance_m": num(mon.min_clearance),
             "unsafe_steps": mon.unsafe_steps,
+            "chord_floor_m": num(mon.floor),
             "deviating_setpoints": mon.deviating,
             "final_q": final_q.map(|q| nums(&q)),
         }),
     );
-    let safe = mon.unsafe_steps == 0 && mon.min_clearance >= 0.0 && mon.deviating == 0;
+    let safe = mon.safe();
     let outcome = match (completed, safe) {
         (true, true) => "completed: goal reached, every executed step collision-free".to_string(),
         (false, true) => format!("stopped safely: {}", link.outcome),

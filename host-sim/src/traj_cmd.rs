@@ -8,9 +8,8 @@ use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 use urplan_core::kinematics::{Joints, UR3};
-use urplan_core::traj::{
-    ClearanceModel, PERIOD_CB3, PERIOD_E_SERIES, Setpoint, Settings, Trajectory,
-};
+use urplan_core::space::Space;
+use urplan_core::traj::{PERIOD_CB3, PERIOD_E_SERIES, Setpoint, Settings, Trajectory};
 
 use crate::output::{CliError, err, num};
 
@@ -132,9 +131,9 @@ fn csv_row(w: &mut impl Write, p: &Setpoint) -> std::io::Result<()> {
 /// second differences of the setpoint velocities), the blend statistics, and
 /// the time to build the trajectory and to generate its whole stream.
 /// Writes the CSV when `args.csv` is set.
-pub fn report<M: ClearanceModel + ?Sized>(
+pub fn report<S: Space<6> + ?Sized>(
     path: &[Joints],
-    model: &M,
+    model: &S,
     args: &TrajArgs,
 ) -> Result<Map<String, Value>, CliError> {
     let settings = settings(args)?;
@@ -258,12 +257,16 @@ mod tests {
     use super::*;
 
     struct Free;
-    impl ClearanceModel for Free {
+    impl Space<6> for Free {
+        fn bounds(&self) -> &[[f32; 2]; 6] {
+            &UR3.limits.position
+        }
         fn clearance(&self, _q: &Joints) -> f32 {
             1.0
         }
-        fn sweep_radii(&self) -> [f32; 6] {
-            [0.6, 0.5, 0.3, 0.15, 0.1, 0.05]
+        fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {
+            let r = [0.6, 0.5, 0.3, 0.15, 0.1, 0.05];
+            (0..6).map(|j| r[j] * (b[j] - a[j]).abs()).sum()
         }
     }
 

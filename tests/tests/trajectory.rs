@@ -169,7 +169,7 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
                         "{} seed {seed} {kind} h={period} s={speed} j={jerk}",
                         spec.name
                     );
-                    let tr = Trajectory::<128>::new(&path, &UR3.limits, &s, &scene)
+                    let tr = Trajectory::<128>::new(&path, &UR3.limits, &s, &space)
                         .unwrap_or_else(|e| panic!("{what}: {e}"));
                     let (v, a) = check(&tr, &path, &s, &scene, &what);
                     worst_v = worst_v.max(v);

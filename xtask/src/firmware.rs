@@ -704,7 +704,8 @@ fn check_uart(path: &[[f32; 6]], uart: &[u8], frames_sent: u64) -> Result<(), St
 
     let scene =
         urplan_core::collision::Scene::<16>::from_spec(&EXP1).map_err(|e| format!("exp1: {e}"))?;
-    let traj = Trajectory::<256>::new(path, &UR3.limits, &Settings::default(), &scene)
+    let space = urplan_core::space::JointSpace::new(&scene);
+    let traj = Trajectory::<256>::new(path, &UR3.limits, &Settings::default(), &space)
         .map_err(|e| format!("host trajectory: {e}"))?;
     let rate_hz = (1.0 / traj.period() + 0.5) as u16;
     let period_us = 1_000_000 / u32::from(rate_hz);

@@ -164,7 +164,10 @@ impl core::fmt::Display for Status {
                 "the start's clearance {clearance:.6} m is below {eps} m (MOTION_EPS): no certified motion can start there"
             ),
             Status::InvalidStart { clearance, .. } => {
-                write!(f, "the start is in collision or out of bounds (clearance {clearance:.4} m)")
+                write!(
+                    f,
+                    "the start is in collision or out of bounds (clearance {clearance:.4} m)"
+                )
             }
             Status::InvalidGoal { clearance, .. } if clearance >= 0.0 => write!(
                 f,

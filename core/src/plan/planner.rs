@@ -236,7 +236,9 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         if !valid {
             return Ok(Extend::Trapped);
         }
-        let id = tree.add(q, c, near).map_err(|_| Stop::Capacity(Capacity::Tree))?;
+        let id = tree
+            .add(q, c, near)
+            .map_err(|_| Stop::Capacity(Capacity::Tree))?;
         Ok(if q == *target {
             Extend::Reached(id)
         } else {
@@ -388,9 +390,7 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
 /// be at least one `f32` ulp of the largest coordinate of the bounds), a
 /// goal bias outside `[0, 1]`, a goal radius that is negative or NaN.
 fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Result<(), Status> {
-    let bad = |field, reason| {
-        Err(Status::InvalidSettings { field, reason })
-    };
+    let bad = |field, reason| Err(Status::InvalidSettings { field, reason });
     if !(s.step > 0.0 && s.step.is_finite()) {
         return bad("step", "must be a finite number > 0");
     }

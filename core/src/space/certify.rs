@@ -193,7 +193,13 @@ mod tests {
         };
         let mut c = Counters::default();
         assert!(certify(&s, &line, 0.29, u32::MAX, &mut c));
-        assert!(!certify(&s, &line, 0.3 - 0.25 * MOTION_EPS, u32::MAX, &mut c));
+        assert!(!certify(
+            &s,
+            &line,
+            0.3 - 0.25 * MOTION_EPS,
+            u32::MAX,
+            &mut c
+        ));
         assert!(certify(&s, &line, -1.0, u32::MAX, &mut c));
         assert!(!certify(&s, &line, f32::NAN, u32::MAX, &mut c));
     }

@@ -12,15 +12,17 @@
 //! use urplan_core::collision::Scene;
 //! use urplan_core::kinematics::{Joints, UR3};
 //! use urplan_core::scenes::EXP3;
+//! use urplan_core::space::JointSpace;
 //! use urplan_core::traj::{Settings, Trajectory, PERIOD_E_SERIES};
 //!
 //! let scene: Scene<8> = Scene::from_spec(&EXP3).unwrap();
+//! let space = JointSpace::new(&scene);
 //! let (a, b) = (EXP3.start_q, EXP3.goal_q_candidates[0]);
 //! let off = [0.05, 0.1, -0.1, 0.0, 0.0, 0.3];
 //! let mid: Joints = core::array::from_fn(|j| 0.5 * (a[j] + b[j]) + off[j]);
 //! let path = [a, mid, b];
 //! let settings = Settings { period: PERIOD_E_SERIES, ..Settings::default() };
-//! let traj: Trajectory<16> = Trajectory::new(&path, &UR3.limits, &settings, &scene).unwrap();
+//! let traj: Trajectory<16> = Trajectory::new(&path, &UR3.limits, &settings, &space).unwrap();
 //! assert!(traj.duration() < traj.stop_and_go_duration());
 //! let mut n = 0;
 //! for sp in traj.setpoints() {
@@ -79,25 +81,36 @@
 //!
 //! # Collision
 //!
-//! Each straight segment is certified against the [`ClearanceModel`] (unless
-//! [`Settings::check_segments`] is off, for paths already certified by the
-//! planner), and so is every blend curve: at a point with clearance `c`, no
-//! point of the arm moves more than `Σᵢ Rᵢ·|Δqᵢ| < c` metres for a joint step
-//! `Δq` (`Rᵢ` = [`ClearanceModel::sweep_radii`]), and a Bézier's joint
-//! velocity is bounded by twice its largest control-polygon leg, so the check
-//! steps along the curve by what the clearance allows and re-measures.
+//! Everything is certified by the planner's own certifier,
+//! [`certify`](crate::space::certify) (one rule, one epsilon
+//! [`MOTION_EPS`](crate::space::MOTION_EPS)), in the [`Space`](crate::space::Space)
+//! given to [`Trajectory::new`]. Each straight segment is certified at the
+//! planner's floor [`PLANNER_FLOOR`](crate::space::PLANNER_FLOOR) (unless [`Settings::check_segments`] is
+//! off): exactly the check [`Space::motion_valid`](crate::space::Space::motion_valid)
+//! makes of the same two waypoints, so a segment the planner certified (in
+//! path order; the planner certifies every edge it returns in path order)
+//! passes here too, within [`Settings::certify_budget`].
 //!
 //! The controller moves along the chord between two setpoints, not along the
 //! curve. On a straight piece the chord lies on the segment. Anywhere else it
-//! strays at most `aᵢ·h²/8` per joint from the curve (`|q̈ᵢ| ≤ aᵢ`), so each
-//! blend, and the straight stretch the arm covers within one period (plus
-//! half a jerk window) before and after it, is certified with a slack of
-//! `Σᵢ Rᵢ·aᵢ·(h²/8 + T²/24)` metres (7·10⁻⁵ m for the UR3 at 125 Hz without
-//! a jerk limit). Interior stops are aligned to the setpoint grid (a
-//! dwell of less than one period), so that no chord cuts a stopped corner.
-//! A blend that fails is shrunk (its `λ` halved, up to
-//! [`Settings::max_shrinks`] times) and, as a last resort, replaced by a full
-//! stop at its waypoint, which follows the certified segments exactly.
+//! strays at most `aᵢ·h²/8` per joint from the curve (`|q̈ᵢ| ≤ aᵢ`), and the
+//! jerk filter's average at most `aᵢ·T²/24` more, so each blend (a quadratic
+//! Bézier, its joint velocity bounded by twice its largest control-polygon
+//! leg) and the straight stretch the arm covers within one period plus half
+//! a jerk window before and after it, is certified at the floor
+//!
+//! ```text
+//! PLANNER_FLOOR + motion_bound(0, a·(h²/8 + T²/24))   (= Σᵢ Rᵢ·aᵢ·(h²/8 + T²/24) in joint space)
+//! ```
+//!
+//! (7·10⁻⁵ m above the planner's floor for the UR3 at 125 Hz without a jerk
+//! limit). Hence every chord between consecutive (exact, unrounded)
+//! setpoints keeps a clearance of at least `PLANNER_FLOOR`, the planner's
+//! own guarantee. Interior stops are aligned to the setpoint grid (a dwell
+//! of less than one period), so that no chord cuts a stopped corner. A blend
+//! that fails is shrunk (its `λ` halved, up to [`Settings::max_shrinks`]
+//! times) and, as a last resort, replaced by a full stop at its waypoint,
+//! which follows the certified segments exactly.
 //!
 //! # Quantisation
 //!
@@ -123,38 +136,19 @@
 // Joint-indexed arrays (limits, radii, Δq) read clearer indexed by joint.
 #![allow(clippy::needless_range_loop)]
 
-mod certify;
+mod curves;
+mod piece;
 mod profile;
 mod stream;
+mod table;
 #[cfg(test)]
 mod tests;
 
-pub use profile::{TrajStats, Trajectory};
 pub use stream::Setpoints;
+pub use table::{TrajStats, Trajectory};
 
 use crate::kinematics::Joints;
 use core::fmt;
-
-/// Something that knows how far the arm is from collision: a scene.
-pub trait ClearanceModel {
-    /// The clearance of the whole arm at `q`, metres, with the scene's margin
-    /// already subtracted: `> 0` means collision-free with that margin.
-    /// Must be `≤ 0` (or NaN) for configurations in collision.
-    fn clearance(&self, q: &Joints) -> f32;
-    /// `Rᵢ`, metres per radian: no point of the arm moves more than
-    /// `Σᵢ Rᵢ·|Δqᵢ|` metres relative to any obstacle or other link for a
-    /// joint step `Δq`.
-    fn sweep_radii(&self) -> [f32; 6];
-}
-
-impl<const B: usize> ClearanceModel for crate::collision::Scene<B> {
-    fn clearance(&self, q: &Joints) -> f32 {
-        crate::collision::Scene::clearance(self, q).distance
-    }
-    fn sweep_radii(&self) -> [f32; 6] {
-        crate::collision::Scene::sweep_radii(self)
-    }
-}
 
 /// One joint setpoint of the stream.
 #[derive(Clone, Copy, Debug, PartialEq)]

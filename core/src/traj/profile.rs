@@ -1,88 +1,18 @@
 //! Building a [`Trajectory`]: validation, corner speeds, blend certification.
 
-use super::certify::{Bezier, Line, certify};
-use super::{ClearanceModel, Settings, TrajError};
-use crate::kinematics::{JointLimits, Joints, LimitError};
+use super::piece::MAX_PARTS;
+use super::table::{Corner, EMPTY, TrajStats, Trajectory};
+use super::{Settings, TrajError};
+use crate::kinematics::{DOF, JointLimits, Joints, LimitError};
+use crate::space::{Counters, Line, PLANNER_FLOOR, Space, certify, certify_with_ends};
 
 /// The limits used inside are `(1 − LIMIT_MARGIN)·limit`, so that storing the
 /// table in `f32` (relative error 6·10⁻⁸) can never push a joint past a limit.
 const LIMIT_MARGIN: f64 = 1e-5;
 /// Head-room kept by the corner-speed passes for the same reason.
 const PASS_MARGIN: f64 = 1e-6;
-/// Clearance kept on top of the chord slack, metres: covers rounding the
-/// checked configurations to `f32`.
-const SLACK_M: f64 = 1e-6;
 /// Most setpoints a trajectory may have (`f32` time stays exact to the period).
 const MAX_STEPS: f64 = 16_777_216.0;
-
-/// One distinct waypoint and the segment that starts there.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Corner {
-    /// Index of the waypoint in the caller's path.
-    pub idx: u16,
-    /// Speed through this corner as a fraction of the neighbouring segments'
-    /// top speeds; 0 at the ends and at full stops.
-    pub lambda: f32,
-    /// The blend's half-duration at `λ = 1`, seconds (0 at the ends).
-    pub tau_hat: f32,
-    /// Top rate of the segment starting here, 1/s (0 for the last waypoint).
-    pub sigma: f32,
-    /// Acceleration limit of that segment's scalar, 1/s² (0 for the last).
-    pub alpha: f32,
-    /// At an interior stop: time at rest there, seconds (the jerk window plus
-    /// less than one period), so that the arm is at rest on the waypoint at a
-    /// setpoint's time.
-    pub dwell: f32,
-}
-
-const EMPTY: Corner = Corner {
-    idx: 0,
-    lambda: 0.0,
-    tau_hat: 0.0,
-    sigma: 0.0,
-    alpha: 0.0,
-    dwell: 0.0,
-};
-
-/// What building a trajectory found and spent.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct TrajStats {
-    /// Distinct waypoints (repeats removed).
-    pub waypoints: usize,
-    /// Interior waypoints passed with a blend.
-    pub blends: usize,
-    /// Interior waypoints where the motion comes to rest (tolerance 0, a
-    /// reversal too sharp for the tolerance at any useful speed, or a blend
-    /// that could not be made collision-free).
-    pub stops: usize,
-    /// Times a blend was halved because it was not certified collision-free.
-    pub shrinks: usize,
-    /// Clearance evaluations spent certifying segments and blends.
-    pub clearance_evals: u32,
-}
-
-/// A time-parameterised path: a table of at most `W` corners, borrowing the
-/// path it was built from. Setpoints come from [`setpoints`](Self::setpoints).
-///
-/// Size: [`Self::BYTES`] = 24·`W` bytes of corner table
-/// ([`Self::TABLE_BYTES`]) plus 152 bytes on a 64-bit host, fewer on a 32-bit
-/// MCU (the path slice, durations, statistics and limits): 1688 bytes for
-/// `W = 64` on x86-64.
-#[derive(Clone, Debug)]
-pub struct Trajectory<'p, const W: usize> {
-    pub(super) path: &'p [Joints],
-    pub(super) corners: [Corner; W],
-    pub(super) n: usize,
-    pub(super) period: f64,
-    /// Length of the jerk-limiting moving-average window, seconds (0 = none).
-    pub(super) filter: f64,
-    pub(super) steps: u32,
-    duration: f64,
-    stop_and_go: f64,
-    velocity: [f32; 6],
-    acceleration: [f32; 6],
-    stats: TrajStats,
-}
 
 fn sq(x: f64) -> f64 {
     x * x
@@ -110,14 +40,11 @@ fn limit_error(waypoint: usize, e: LimitError) -> TrajError {
 }
 
 impl<'p, const W: usize> Trajectory<'p, W> {
-    /// Size of a `Trajectory<W>`, bytes.
-    pub const BYTES: usize = core::mem::size_of::<Self>();
-    /// Size of its corner table, bytes (24 per corner).
-    pub const TABLE_BYTES: usize = core::mem::size_of::<[Corner; W]>();
-
     /// Parameterises `path` (waypoints in radians) under `limits` (velocity and
-    /// acceleration scaled by `settings.speed` and its square), checking the
-    /// motion against `model`. See the [module docs](super) for the method.
+    /// acceleration scaled by `settings.speed` and its square), certifying the
+    /// motion in `space` (normally a [`JointSpace`](crate::space::JointSpace))
+    /// with the one certifier, [`certify`]. See the [module docs](super) for
+    /// the method.
     ///
     /// Repeated waypoints are dropped; a single distinct waypoint gives a
     /// one-setpoint trajectory at rest.
@@ -125,11 +52,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     /// Cost: one clearance evaluation per waypoint plus the certified walks
     /// (each segment once, each blend once per corner speed tried), and
     /// about 21·`W` bytes of stack for the corner-speed work arrays.
-    pub fn new<M: ClearanceModel + ?Sized>(
+    pub fn new<S: Space<DOF> + ?Sized>(
         path: &'p [Joints],
         limits: &JointLimits,
         settings: &Settings,
-        model: &M,
+        space: &S,
     ) -> Result<Self, TrajError> {
         const {
             assert!(
@@ -281,45 +208,44 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             cap[i] = libm::sqrt(c2);
         }
 
-        let radii = model.sweep_radii().map(f64::from);
         let h = t.period;
+        let tf = t.filter;
         // Chords between setpoints stray at most a·h²/8 per joint from the
         // curve; on straight pieces they stay on the line, so only blends
-        // (and the line within one period of them) need that slack.
+        // (and the line within one period of them) need that allowance.
         // The jerk filter's average over T seconds lies within a·T²/24 of the
-        // curve at the window's middle (and on the line where the whole window is).
-        let tf = t.filter;
-        let chord_slack = SLACK_M
-            + (0..6)
-                .map(|j| radii[j] * amax[j] * (h * h / 8.0 + tf * tf / 24.0))
-                .sum::<f64>();
-        let mut evals = 0u32;
+        // curve at the window's middle (and on the line where the whole
+        // window is). In metres through the space's motion bound.
+        let stray: [f32; DOF] = core::array::from_fn(|j| {
+            (amax[j] * (h * h / 8.0 + tf * tf / 24.0)) as f32 * (1.0 + 1e-6)
+        });
+        let blend_floor = PLANNER_FLOOR + space.motion_bound(&[0.0; DOF], &stray);
+        let budget = settings.certify_budget;
+        let mut counters = Counters::default();
         if settings.check_segments {
+            let mut ends = [0.0f32; W];
             for k in 0..n {
                 let idx = t.corners[k].idx as usize;
-                let c = model.clearance(&path[idx]);
+                let c = space.clearance(&path[idx]);
+                counters.clearance_evals += 1;
                 if c.is_nan() || c <= 0.0 {
                     return Err(TrajError::WaypointInCollision {
                         waypoint: idx,
                         clearance: c,
                     });
                 }
+                ends[k] = c;
             }
             for k in 0..n.saturating_sub(1) {
+                let (a, b) = (t.corners[k].idx as usize, t.corners[k + 1].idx as usize);
+                // Exactly the planner's check of the same edge (within the budget).
                 let line = Line {
-                    a: t.q(k),
-                    b: t.q(k + 1),
+                    a: path[a],
+                    b: path[b],
                 };
-                if !certify(
-                    model,
-                    &line,
-                    &radii,
-                    SLACK_M,
-                    settings.certify_budget,
-                    &mut evals,
-                ) {
-                    let (from, to) = (t.corners[k].idx as usize, t.corners[k + 1].idx as usize);
-                    return Err(TrajError::SegmentNotCertified { from, to });
+                let e = [ends[k], ends[k + 1]];
+                if !certify_with_ends(space, &line, e, PLANNER_FLOOR, budget, &mut counters) {
+                    return Err(TrajError::SegmentNotCertified { from: a, to: b });
                 }
             }
         }
@@ -334,11 +260,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 if lambda == 0.0 || t.corners[i].tau_hat == 0.0 || lambda == certified[i] {
                     continue;
                 }
-                let budget = settings.certify_budget;
-                let ok = certify(model, &t.blend(i), &radii, chord_slack, budget, &mut evals)
+                let c = &mut counters;
+                let ok = certify(space, &t.blend(i), blend_floor, budget, c)
                     && t.blend_approaches(i, h + tf / 2.0)
                         .iter()
-                        .all(|line| certify(model, line, &radii, chord_slack, budget, &mut evals));
+                        .all(|seg| certify(space, seg, blend_floor, budget, c));
                 if ok {
                     certified[i] = lambda;
                 } else {
@@ -351,7 +277,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 break;
             }
         }
-        t.stats.clearance_evals = evals;
+        t.stats.clearance_evals = counters.clearance_evals;
         for i in 1..n.saturating_sub(1) {
             if t.corners[i].lambda == 0.0 {
                 t.stats.stops += 1;
@@ -365,8 +291,8 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         // setpoint time (so that no chord between setpoints cuts the corner).
         let mut duration = 0.0f64;
         for p in 0..t.piece_count() {
-            let k = p / super::stream::MAX_PARTS;
-            if p % super::stream::MAX_PARTS == 0 && k > 0 && t.corners[k].lambda == 0.0 {
+            let k = p / MAX_PARTS;
+            if p % MAX_PARTS == 0 && k > 0 && t.corners[k].lambda == 0.0 {
                 let settled = duration + tf;
                 let dwell = (tf + libm::ceil(settled / h) * h - settled).max(0.0);
                 // Rounded up, so that the setpoint falls inside the rest.
@@ -460,121 +386,5 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 l
             };
         }
-    }
-
-    /// Waypoint `k` (of the distinct ones), radians, as `f64`.
-    pub(super) fn q(&self, k: usize) -> [f64; 6] {
-        self.path[self.corners[k].idx as usize].map(f64::from)
-    }
-
-    /// `q_{k+1} − q_k`, radians (exact: a difference of two `f32` in `f64`).
-    pub(super) fn delta(&self, k: usize) -> [f64; 6] {
-        let (a, b) = (self.q(k), self.q(k + 1));
-        core::array::from_fn(|j| b[j] - a[j])
-    }
-
-    /// Velocity change across corner `i` at `λ = 1`, rad/s.
-    pub(super) fn dv_hat(&self, i: usize) -> [f64; 6] {
-        let (d0, d1) = (self.delta(i - 1), self.delta(i));
-        let (s0, s1) = (
-            f64::from(self.corners[i - 1].sigma),
-            f64::from(self.corners[i].sigma),
-        );
-        core::array::from_fn(|j| s1 * d1[j] - s0 * d0[j])
-    }
-
-    /// The blend at corner `i` as a Bézier, and its velocities in and out.
-    pub(super) fn blend(&self, i: usize) -> Bezier {
-        let (b, vin, vout, tau) = self.blend_parts(i);
-        Bezier {
-            a: core::array::from_fn(|j| b[j] - vin[j] * tau),
-            b,
-            c: core::array::from_fn(|j| b[j] + vout[j] * tau),
-        }
-    }
-
-    /// The straight stretches the arm covers within one period `h` before
-    /// blend `i` starts and after it ends (clipped to their segments).
-    pub(super) fn blend_approaches(&self, i: usize, h: f64) -> [Line; 2] {
-        let bz = self.blend(i);
-        let (d0, d1) = (self.delta(i - 1), self.delta(i));
-        let (s0, s1) = (
-            f64::from(self.corners[i - 1].sigma),
-            f64::from(self.corners[i].sigma),
-        );
-        let (p0, p1) = (self.q(i - 1), self.q(i));
-        // The segment's rate never exceeds σ, so one period covers at most σ·h of it.
-        let back = (s0 * h).min(1.0);
-        let fwd = (s1 * h).min(1.0);
-        let before: [f64; 6] = core::array::from_fn(|j| {
-            (bz.a[j] - back * d0[j]).clamp(p0[j].min(p1[j]), p0[j].max(p1[j]))
-        });
-        let p2 = self.q(i + 1);
-        let after: [f64; 6] = core::array::from_fn(|j| {
-            (bz.c[j] + fwd * d1[j]).clamp(p1[j].min(p2[j]), p1[j].max(p2[j]))
-        });
-        [Line { a: before, b: bz.a }, Line { a: bz.c, b: after }]
-    }
-
-    /// Corner `i`'s waypoint, velocity in, velocity out (rad/s) and half-duration `τ` (s).
-    pub(super) fn blend_parts(&self, i: usize) -> ([f64; 6], [f64; 6], [f64; 6], f64) {
-        let c = &self.corners[i];
-        let lambda = f64::from(c.lambda);
-        let (d0, d1) = (self.delta(i - 1), self.delta(i));
-        let (s0, s1) = (
-            lambda * f64::from(self.corners[i - 1].sigma),
-            lambda * f64::from(c.sigma),
-        );
-        let vin = d0.map(|x| s0 * x);
-        let vout = d1.map(|x| s1 * x);
-        (self.q(i), vin, vout, lambda * f64::from(c.tau_hat))
-    }
-
-    /// Length of the jerk limit's moving-average window, seconds (0 without one).
-    pub fn jerk_window(&self) -> f32 {
-        self.filter as f32
-    }
-
-    /// Duration of the motion, seconds (the last setpoint is at
-    /// `⌈duration/period⌉·period`).
-    pub fn duration(&self) -> f32 {
-        self.duration as f32
-    }
-
-    /// Duration of the same path with a full stop at every waypoint (one
-    /// synchronised rest-to-rest trapezoid per segment, each lengthened by
-    /// the jerk window if there is one), seconds.
-    pub fn stop_and_go_duration(&self) -> f32 {
-        self.stop_and_go as f32
-    }
-
-    /// Number of setpoints the stream yields, `⌈duration/period⌉ + 1`.
-    pub fn setpoint_count(&self) -> usize {
-        self.steps as usize + 1
-    }
-
-    /// The control period, seconds.
-    pub fn period(&self) -> f32 {
-        self.period as f32
-    }
-
-    /// The limits the motion obeys: velocity (rad/s) and acceleration (rad/s²)
-    /// per joint, already scaled by the speed fraction.
-    pub fn limits(&self) -> ([f32; 6], [f32; 6]) {
-        (self.velocity, self.acceleration)
-    }
-
-    /// What building found and spent.
-    pub fn stats(&self) -> TrajStats {
-        self.stats
-    }
-
-    /// The speed through each distinct waypoint as a fraction of the
-    /// neighbouring segments' top speeds (0 at the ends and at stops), with
-    /// the waypoint's index in the path.
-    pub fn corner_speeds(&self) -> impl Iterator<Item = (usize, f32)> + '_ {
-        self.corners[..self.n]
-            .iter()
-            .map(|c| (c.idx as usize, c.lambda))
     }
 }

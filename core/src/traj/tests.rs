@@ -1,8 +1,8 @@
 //! Unit tests of the trajectory on synthetic paths and synthetic scenes.
 
-use super::certify::Curve;
 use super::*;
 use crate::kinematics::{JointLimits, Joints, UR3};
+use crate::space::{Curve, Space};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -14,7 +14,10 @@ struct Balls {
     balls: Vec<(Joints, f32)>,
 }
 
-impl ClearanceModel for Balls {
+impl Space<6> for Balls {
+    fn bounds(&self) -> &[[f32; 2]; 6] {
+        &UR3.limits.position
+    }
     fn clearance(&self, q: &Joints) -> f32 {
         self.balls
             .iter()
@@ -26,8 +29,8 @@ impl ClearanceModel for Balls {
             })
             .fold(1.0, f32::min)
     }
-    fn sweep_radii(&self) -> [f32; 6] {
-        self.radii
+    fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {
+        (0..6).map(|j| self.radii[j] * (b[j] - a[j]).abs()).sum()
     }
 }
 
@@ -50,7 +53,7 @@ fn check<const W: usize>(
     path: &[Joints],
     limits: &JointLimits,
     settings: &Settings,
-    model: &dyn ClearanceModel,
+    model: &impl Space<6>,
 ) -> (f32, f32) {
     let h = settings.period;
     let s = settings.speed;
@@ -375,7 +378,7 @@ fn a_blend_into_an_obstacle_is_shrunk() {
     assert!(tau > 0.0);
     let blend_mid = unchecked.blend(1).at(0.5);
     assert!(
-        model.clearance(&certify::to_f32(&blend_mid)) <= 0.0,
+        model.clearance(&blend_mid) <= 0.0,
         "the full blend does hit the ball"
     );
     let tr = Trajectory::<4>::new(&path, &UR3.limits, &s, &model).unwrap();
@@ -541,7 +544,7 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
             if free_tr.corners[i].lambda == 0.0 {
                 continue;
             }
-            let centre = certify::to_f32(&free_tr.blend(i).at(0.5));
+            let centre = free_tr.blend(i).at(0.5);
             let l1 = |q: &Joints| {
                 (0..6)
                     .map(|j| radii[j] * (q[j] - centre[j]).abs())
@@ -552,9 +555,9 @@ fn random_obstacles_inside_corners_shrink_blends_safely() {
                 let (a, b) = (free_tr.q(k), free_tr.q(k + 1));
                 for m in 0..=2000 {
                     let u = m as f64 / 2000.0;
-                    d = d.min(l1(&certify::to_f32(&core::array::from_fn(|j| {
-                        a[j] + u * (b[j] - a[j])
-                    }))));
+                    d = d.min(l1(&core::array::from_fn(|j| {
+                        (a[j] + u * (b[j] - a[j])) as f32
+                    })));
                 }
             }
             // A corner that folds back on itself leaves no room inside.
@@ -579,6 +582,7 @@ fn exp3_hand_made_path_in_the_real_scene() {
     use crate::collision::Scene;
     use crate::scenes::EXP3;
     let scene: Scene<8> = Scene::from_spec(&EXP3).unwrap();
+    let scene = crate::space::JointSpace::new(&scene);
     let (a, b) = (EXP3.start_q, EXP3.goal_q_candidates[0]);
     let mid: Joints =
         core::array::from_fn(|j| 0.5 * (a[j] + b[j]) + [0.05, 0.1, -0.1, 0.0, 0.0, 0.3][j]);
