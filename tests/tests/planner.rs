@@ -184,3 +184,182 @@ fn a_one_millimetre_plate_is_never_crossed() {
         }
     }
 }
+
+/// Plans exactly as `urplan plan ARGS` does (same problem builder, same
+/// spaces, same settings), returning the report.
+fn plan_as_the_cli(args: &[&str]) -> urplan_host_sim::plan_cmd::PlanReport {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        problem: urplan_host_sim::plan_cmd::ProblemArgs,
+    }
+    let cli = Cli::try_parse_from(std::iter::once("plan").chain(args.iter().copied()))
+        .unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    let problem = urplan_host_sim::plan_cmd::Problem::new(&cli.problem).unwrap();
+    problem.run(1, &mut urplan_host_sim::plan_cmd::Planners::new())
+}
+
+/// Issue 9, wrong answer 1: a step too small to move a state used to make
+/// EXTEND report `Reached` at the node it started from, so CONNECT joined
+/// the trees across a motion nobody checked: `Solved` through slab_B (joint
+/// space, step 1e-30) and straight through slab_A (point3d, step 1e-8).
+#[test]
+fn a_step_too_small_to_move_is_invalid_settings_not_a_path_through_a_wall() {
+    for args in [
+        &["--step", "1e-30"][..],
+        &[
+            "--space",
+            "point3d",
+            "--goal-position",
+            "0.5",
+            "-0.6",
+            "0.5",
+            "--step",
+            "1e-8",
+        ][..],
+    ] {
+        let r = plan_as_the_cli(args);
+        assert_eq!(
+            r.outcome.status,
+            Status::InvalidSettings {
+                field: "step",
+                reason: "too small to move a state by one f32 ulp"
+            },
+            "{args:?}"
+        );
+        assert!(r.path.is_empty(), "{args:?}: no path");
+        assert!(r.outcome.status.to_string().contains("step"));
+    }
+    // The smallest step the check lets through still plans honestly: every
+    // path it returns is certified (the final guard), or it says why not.
+    let mut planner: Box<P> = Box::default();
+    let spec = &urplan_core::scenes::EXP1;
+    let (scene, goals) = urplan_tests::scene_and_goals(spec);
+    let space = JointSpace::new(&scene);
+    let settings = Settings {
+        step: 1.2e-6,
+        max_iterations: 300,
+        ..Settings::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &spec.start_q,
+        &goals,
+        &settings,
+        &mut rng,
+    );
+    assert!(
+        matches!(
+            out.status,
+            Status::IterationLimit | Status::CapacityExhausted(_)
+        ),
+        "{out:?}"
+    );
+}
+
+/// Issue 9: a point-space goal in exp1's point3d space a step of 1e-8 m cannot
+/// leave; with a usable step the same problem is solved around the slab.
+#[test]
+fn the_point3d_problem_of_the_issue_plans_around_the_slab() {
+    let r = plan_as_the_cli(&[
+        "--space",
+        "point3d",
+        "--goal-position",
+        "0.5",
+        "-0.6",
+        "0.5",
+    ]);
+    assert_eq!(r.outcome.status, Status::Solved);
+    assert!(r.path.len() >= 2);
+}
+
+/// Issue 9: a start or goal closer than MOTION_EPS to an obstacle cannot be
+/// the end of any certified motion: `InvalidStart` / `InvalidGoal` at once,
+/// not `IterationLimit` after every sample was spent.
+#[test]
+fn start_or_goal_within_motion_eps_is_invalid_at_once() {
+    use urplan_core::space::{MOTION_EPS, PointSpace};
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.5, 0.6], [0.0, 1.0]]).unwrap();
+    let near = [0.5 - 0.5 * MOTION_EPS, 0.5];
+    let c = s.clearance(&near);
+    assert!(c >= 0.0 && c < MOTION_EPS, "premise: clearance {c}");
+    let free = [0.1, 0.5];
+    let mut planner: Box<Planner<2, 512, 64>> = Box::default();
+    let settings = Settings {
+        step: 0.05,
+        max_iterations: 2000,
+        ..Settings::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let out = planner.solve(
+        &s,
+        Algorithm::RrtConnect,
+        &near,
+        &[free],
+        &settings,
+        &mut rng,
+    );
+    assert!(
+        matches!(out.status, Status::InvalidStart { clearance, .. } if clearance == c),
+        "{out:?}"
+    );
+    assert_eq!(out.stats.iterations, 0);
+    assert!(
+        out.status
+            .to_string()
+            .contains("no certified motion can start there")
+    );
+    let out = planner.solve(&s, Algorithm::Rrt, &free, &[near], &settings, &mut rng);
+    assert!(
+        matches!(out.status, Status::InvalidGoal { clearance, .. } if clearance == c),
+        "{out:?}"
+    );
+    assert_eq!(out.stats.iterations, 0);
+    assert!(
+        out.status
+            .to_string()
+            .contains("no certified motion can end there")
+    );
+}
+
+/// Every edge of every path the planner returns passes the planner's own
+/// check in path order (the final guard's promise), so the trajectory's
+/// segment check, which is that check, passes too.
+#[test]
+fn returned_edges_certify_in_path_order() {
+    let mut planner: Box<P> = Box::default();
+    for spec in ALL {
+        let (scene, goals) = urplan_tests::scene_and_goals(spec);
+        let space = JointSpace::new(&scene);
+        for seed in 0..20 {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let algorithm = [Algorithm::RrtConnect, Algorithm::Rrt][seed as usize % 2];
+            let out = planner.solve(
+                &space,
+                algorithm,
+                &spec.start_q,
+                &goals,
+                &Settings::default(),
+                &mut rng,
+            );
+            if out.status != Status::Solved {
+                continue;
+            }
+            for path in [planner.raw_path(), planner.path()] {
+                for w in path.windows(2) {
+                    let mut c = Counters::default();
+                    let (ca, cb) = (space.clearance(&w[0]), space.clearance(&w[1]));
+                    assert!(
+                        space.motion_valid(&w[0], ca, &w[1], cb, &mut c),
+                        "{} seed {seed}",
+                        spec.name
+                    );
+                }
+            }
+        }
+    }
+}

@@ -211,3 +211,144 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
         );
     }
 }
+
+/// The run's pipeline without the pty: plan exactly as `urplan run` does,
+/// time the path with the run's settings at `rate`, quantise the stream to
+/// µrad as the wire does, and give the monitor the result as executed.
+fn monitor_a_run(scene: &str, seed: u64, rate: u32) -> Option<urplan_host_sim::monitor::Report> {
+    use clap::Parser;
+    use urplan_host_sim::{monitor, plan_cmd, traj_cmd};
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        problem: plan_cmd::ProblemArgs,
+    }
+    let cli = Cli::try_parse_from(["run", "--scene", scene]).unwrap();
+    let problem = plan_cmd::Problem::new(&cli.problem).unwrap();
+    let plan = problem.run(seed, &mut plan_cmd::Planners::new());
+    if plan.outcome.status != Status::Solved {
+        return None;
+    }
+    let path: Vec<Joints> = plan
+        .path
+        .iter()
+        .map(|q| core::array::from_fn(|j| q[j]))
+        .collect();
+    let settings = traj_cmd::settings(&traj_cmd::TrajArgs {
+        trajectory: true,
+        rate,
+        speed: 1.0,
+        ..traj_cmd::TrajArgs::default()
+    })
+    .unwrap();
+    let space = JointSpace::new(&problem.loaded.scene);
+    let tr = Trajectory::<256>::new(&path, &UR3.limits, &settings, &space)
+        .unwrap_or_else(|e| panic!("{scene} seed {seed}: {e}"));
+    let sent: Vec<Joints> = tr.setpoints().map(|s| s.q).collect();
+    let executed = monitor::quantise(&sent).unwrap();
+    Some(monitor::check(&space, &sent, &executed))
+}
+
+/// Issue 9, wrong answer 2: the trajectory certified with its own slacks and
+/// the monitor with the planner's rule, so `urplan run --scene exp1 --seed
+/// 25` printed UNSAFE for a motion that kept 0.1 mm. Now the whole chain
+/// agrees: whatever the trajectory certifies, the monitor accepts, for
+/// every seed and both control rates.
+#[test]
+fn the_monitor_accepts_every_certified_trajectory() {
+    let (mut runs, mut worst) = (0, f32::INFINITY);
+    for scene in ["exp1", "exp2", "exp3"] {
+        for seed in 0..60 {
+            for rate in [125, 500] {
+                let Some(r) = monitor_a_run(scene, seed, rate) else {
+                    continue;
+                };
+                assert_eq!(r.unsafe_steps, 0, "{scene} seed {seed} at {rate} Hz: {r:?}");
+                assert_eq!(r.deviating, 0, "{scene} seed {seed} at {rate} Hz: {r:?}");
+                assert!(r.safe(), "{scene} seed {seed} at {rate} Hz: {r:?}");
+                worst = worst.min(r.min_clearance);
+                runs += 1;
+            }
+        }
+    }
+    assert!(runs >= 300, "only {runs} runs planned");
+    let r = monitor_a_run("exp1", 25, 125).expect("exp1 seed 25 plans");
+    assert!(r.safe(), "exp1 seed 25: {r:?}");
+    println!("{runs} runs accepted; smallest executed clearance {worst} m");
+}
+
+/// The trajectory's straight segments are certified by the planner's own
+/// check: the same answer as `Space::motion_valid` on the same two
+/// endpoints, including an end closer than MOTION_EPS to an obstacle (which
+/// the trajectory's former slack of 1e-6 m accepted).
+#[test]
+fn segments_give_the_planners_answer() {
+    use urplan_core::space::{Counters, MOTION_EPS, Space};
+    let spec = &urplan_core::scenes::EXP1;
+    let (scene, _) = urplan_tests::scene_and_goals(spec);
+    let space = JointSpace::new(&scene);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let (mut valid, mut invalid, mut grazing) = (0, 0, 0);
+    let mut free = vec![];
+    while free.len() < 40 {
+        let q = space.sample(&mut rng);
+        if space.clearance(&q) > 0.0 {
+            free.push(q);
+        }
+    }
+    // Ends with clearance in (0, MOTION_EPS): bisect towards a colliding sample.
+    let mut near = vec![];
+    for w in free.windows(2) {
+        let (mut lo, mut hi) = (w[0], space.sample(&mut rng));
+        if space.clearance(&hi) >= 0.0 {
+            continue;
+        }
+        for _ in 0..60 {
+            let mid = urplan_core::space::lerp(&lo, &hi, 0.5);
+            if space.clearance(&mid) >= 0.5 * MOTION_EPS {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            let c = space.clearance(&lo);
+            if c < MOTION_EPS {
+                break;
+            }
+        }
+        let c = space.clearance(&lo);
+        if c > 0.0 && c < MOTION_EPS {
+            near.push(lo);
+        }
+    }
+    assert!(
+        near.len() >= 3,
+        "premise: found {} grazing ends",
+        near.len()
+    );
+    let mut pairs = vec![];
+    for i in 0..free.len() {
+        pairs.push((free[i], free[(i + 7) % free.len()]));
+    }
+    for (k, q) in near.iter().enumerate() {
+        pairs.push((free[k], *q));
+    }
+    let s = TrajSettings::default();
+    for (a, b) in pairs {
+        let (ca, cb) = (space.clearance(&a), space.clearance(&b));
+        let planner = space.motion_valid(&a, ca, &b, cb, &mut Counters::default());
+        let path = [a, b];
+        let traj = Trajectory::<4>::new(&path, &UR3.limits, &s, &space);
+        assert_eq!(traj.is_ok(), planner, "{a:?} -> {b:?}: {:?}", traj.err());
+        if cb < MOTION_EPS {
+            grazing += 1;
+        } else if planner {
+            valid += 1;
+        } else {
+            invalid += 1;
+        }
+    }
+    assert!(
+        valid > 0 && invalid > 0 && grazing > 0,
+        "{valid} {invalid} {grazing}"
+    );
+}
