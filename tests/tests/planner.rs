@@ -286,7 +286,7 @@ fn start_or_goal_within_motion_eps_is_invalid_at_once() {
     s.add_box([[0.5, 0.6], [0.0, 1.0]]).unwrap();
     let near = [0.5 - 0.5 * MOTION_EPS, 0.5];
     let c = s.clearance(&near);
-    assert!(c >= 0.0 && c < MOTION_EPS, "premise: clearance {c}");
+    assert!((0.0..MOTION_EPS).contains(&c), "premise: clearance {c}");
     let free = [0.1, 0.5];
     let mut planner: Box<Planner<2, 512, 64>> = Box::default();
     let settings = Settings {

@@ -352,3 +352,69 @@ fn segments_give_the_planners_answer() {
         "{valid} {invalid} {grazing}"
     );
 }
+
+/// A wall parallel to a straight joint motion, `MOTION_EPS` plus 0.1 µm
+/// away: the planner's rule certifies the segment, and the wire's µrad
+/// rounding moves every executed setpoint 0.4 µrad towards the wall. The
+/// planner's own rule (the former monitor) then rejects the executed chords;
+/// the monitor's floor, lower by exactly the quantisation and the rejection
+/// band, accepts them, and still rejects a chord into the wall.
+#[test]
+fn the_monitor_floor_absorbs_the_wire_quantisation() {
+    use urplan_core::space::{Counters, MOTION_EPS, Space};
+    use urplan_host_sim::monitor;
+    struct Wall {
+        at: f32,
+    }
+    impl Space<6> for Wall {
+        fn bounds(&self) -> &[[f32; 2]; 6] {
+            &UR3.limits.position
+        }
+        fn clearance(&self, q: &Joints) -> f32 {
+            q[1] - self.at
+        }
+        fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {
+            (0..6).map(|j| (b[j] - a[j]).abs()).sum()
+        }
+    }
+    let q1 = 0.100_000_4f32;
+    let wall = Wall {
+        at: q1 - (MOTION_EPS + 1e-7),
+    };
+    let (a, b) = ([0.0, q1, 0.0, 0.0, 0.0, 0.0], [1.0, q1, 0.0, 0.0, 0.0, 0.0]);
+    let (ca, cb) = (wall.clearance(&a), wall.clearance(&b));
+    assert!(ca >= MOTION_EPS && wall.motion_valid(&a, ca, &b, cb, &mut Counters::default()));
+    let path = [a, b];
+    let tr = Trajectory::<4>::new(&path, &UR3.limits, &TrajSettings::default(), &wall).unwrap();
+    let sent: Vec<Joints> = tr.setpoints().map(|s| s.q).collect();
+    let executed = monitor::quantise(&sent).unwrap();
+    assert_eq!(
+        executed[0][1], 100_000,
+        "premise: q1 rounds towards the wall"
+    );
+    let decoded: Vec<Joints> = executed
+        .iter()
+        .map(|e| core::array::from_fn(|j| urplan_driver::msg::urad_to_rad(e[j])))
+        .collect();
+    let strict_rejects = decoded
+        .windows(2)
+        .filter(|w| {
+            let (c0, c1) = (wall.clearance(&w[0]), wall.clearance(&w[1]));
+            !wall.motion_valid(&w[0], c0, &w[1], c1, &mut Counters::default())
+        })
+        .count();
+    assert_eq!(
+        strict_rejects,
+        decoded.len() - 1,
+        "the planner's rule rejects them"
+    );
+    let r = monitor::check(&wall, &sent, &executed);
+    assert!(r.safe(), "{r:?}");
+    // A chord that ends in the wall is still rejected.
+    let mut into = sent.clone();
+    let last = *into.last().unwrap();
+    into.push([last[0], wall.at - 1e-3, 0.0, 0.0, 0.0, 0.0]);
+    let r = monitor::check(&wall, &into, &monitor::quantise(&into).unwrap());
+    assert_eq!(r.unsafe_steps, 1);
+    assert!(!r.safe());
+}

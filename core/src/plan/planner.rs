@@ -417,7 +417,7 @@ fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Resul
 /// planner certifies every edge it returns in this order, so this never
 /// fails unless the planner has a defect; if it does, the run reports
 /// [`Status::Uncertified`], never `Solved`.
-fn recertify<const D: usize, S: Space<D>>(
+pub(super) fn recertify<const D: usize, S: Space<D>>(
     space: &S,
     path: &[[f32; D]],
     shortcut: bool,

@@ -212,3 +212,114 @@ fn point_spaces_plan_around_a_thin_plate() {
         }
     }
 }
+
+/// The final guard re-certifies a path edge by edge: a path through a wall
+/// (what CONNECT once returned after a step that did not move) is
+/// `Uncertified` at the edge that crosses it, never `Solved`.
+#[test]
+fn the_final_guard_rejects_an_edge_through_a_wall() {
+    use super::planner::recertify;
+    use crate::space::Counters;
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
+    let mut c = Counters::default();
+    let free = [[0.1, 0.1], [0.2, 0.9], [0.3, 0.5]];
+    assert_eq!(recertify(&s, &free, false, &mut c), Status::Solved);
+    let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
+    assert_eq!(
+        recertify(&s, &through, true, &mut c),
+        Status::Uncertified {
+            edge: 1,
+            shortcut: true
+        }
+    );
+    assert_eq!(
+        Status::Uncertified {
+            edge: 1,
+            shortcut: true
+        }
+        .name(),
+        "Uncertified"
+    );
+}
+
+/// Settings that cannot work are refused before any sample, naming the field.
+#[test]
+fn unusable_settings_name_the_field() {
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.45, 0.55], [0.0, 0.5]]).unwrap();
+    let mut planner: std::boxed::Box<Planner<2, 256, 32>> = std::boxed::Box::default();
+    let cases = [
+        (
+            Settings {
+                step: 0.0,
+                ..Settings::default()
+            },
+            "step",
+        ),
+        (
+            Settings {
+                step: f32::NAN,
+                ..Settings::default()
+            },
+            "step",
+        ),
+        (
+            Settings {
+                step: 1e-8,
+                ..Settings::default()
+            },
+            "step",
+        ),
+        (
+            Settings {
+                goal_bias: 1.5,
+                ..Settings::default()
+            },
+            "goal_bias",
+        ),
+        (
+            Settings {
+                goal_radius: f32::NAN,
+                ..Settings::default()
+            },
+            "goal_radius",
+        ),
+    ];
+    for (settings, name) in cases {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let out = planner.solve(
+            &s,
+            Algorithm::Rrt,
+            &[0.1, 0.1],
+            &[[0.9, 0.1]],
+            &settings,
+            &mut rng,
+        );
+        match out.status {
+            Status::InvalidSettings { field, .. } => assert_eq!(field, name),
+            other => panic!("{settings:?}: {other:?}"),
+        }
+        assert_eq!(out.stats.iterations, 0);
+        assert!(out.status.to_string().contains(name));
+    }
+    // The smallest step the check lets through moves a state.
+    let settings = Settings {
+        step: 2.0f32.sqrt() * f32::EPSILON,
+        max_iterations: 50,
+        ..Settings::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let out = planner.solve(
+        &s,
+        Algorithm::RrtConnect,
+        &[0.1, 0.1],
+        &[[0.9, 0.1]],
+        &settings,
+        &mut rng,
+    );
+    assert!(
+        !matches!(out.status, Status::InvalidSettings { .. } | Status::Solved),
+        "{out:?}"
+    );
+}

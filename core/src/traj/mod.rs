@@ -183,8 +183,9 @@ pub struct Settings {
     /// How many times a blend that is not collision-free is halved before its
     /// waypoint becomes a full stop.
     pub max_shrinks: u8,
-    /// Most clearance evaluations spent certifying one segment or blend;
-    /// beyond it the curve counts as not certified.
+    /// Most clearance evaluations spent inside one segment, blend or
+    /// approach (besides its two ends); beyond it the curve counts as not
+    /// certified.
     pub certify_budget: u32,
     /// Jerk limit, rad/s³ on every joint (scaled by `speed³`); 0 = none.
     /// Met by a moving-average filter of the motion: see the module docs.
