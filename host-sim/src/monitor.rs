@@ -38,8 +38,8 @@
 //!    bisection finishes. Hence it accepts.
 //!
 //! What acceptance guarantees in turn: every executed chord keeps a
-//! clearance of at least `F` (about −3 µm for the UR3: never closer to an
-//! obstacle than the scene's margin minus 3 µm). A chord through an
+//! clearance of at least `F` (−3.7 µm for the UR3: never closer to an
+//! obstacle than the scene's margin minus 3.7 µm). A chord through an
 //! obstacle, or one that enters the margin by more than that, is rejected.
 
 use urplan_core::kinematics::{DOF, Joints};
@@ -167,8 +167,13 @@ mod tests {
     #[test]
     fn the_floor_is_a_few_micrometres_below_the_margin() {
         let scene: Scene<8> = Scene::from_spec(&EXP1).unwrap();
-        let f = floor(&JointSpace::new(&scene));
-        assert!(f < 0.0 && f > -1e-5, "{f}");
+        let space = JointSpace::new(&scene);
+        let f = floor(&space);
+        // Σ Rᵢ = 1.865 m: 1.865 · 1.454 µrad + 1 µm below zero.
+        let radii: f32 = scene.sweep_radii().iter().sum();
+        let want = -(radii * POSITION_SLOP_RAD + CLEARANCE_ROUNDING_M);
+        assert!((f - want).abs() < 1e-8, "{f} vs {want}");
+        assert!(f < -3.5e-6 && f > -4e-6, "{f}");
     }
 
     #[test]

@@ -178,7 +178,13 @@ impl core::fmt::Display for Status {
                 "every goal is in collision or out of bounds (best clearance {clearance:.4} m)"
             ),
             Status::InvalidGoal { .. } => f.write_str("no valid goal configuration"),
-            Status::CapacityExhausted(c) => write!(f, "capacity exhausted: {c:?}"),
+            Status::CapacityExhausted(c) => f.write_str(match c {
+                Capacity::Tree => "capacity exhausted: a tree is full",
+                Capacity::Path => "capacity exhausted: the path has more waypoints than it holds",
+                Capacity::Goals => {
+                    "capacity exhausted: more goal configurations than the goal tree holds"
+                }
+            }),
             Status::InvalidSettings { field, reason } => {
                 write!(f, "invalid setting {field}: {reason}")
             }

@@ -217,7 +217,10 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         // curve at the window's middle (and on the line where the whole
         // window is). In metres through the space's motion bound.
         let stray: [f32; DOF] = core::array::from_fn(|j| {
-            (amax[j] * (h * h / 8.0 + tf * tf / 24.0)) as f32 * (1.0 + 1e-6)
+            let x = amax[j] * (h * h / 8.0 + tf * tf / 24.0);
+            let r = x as f32;
+            // Rounded up: it must stay a bound.
+            if f64::from(r) < x { r.next_up() } else { r }
         });
         let blend_floor = PLANNER_FLOOR + space.motion_bound(&[0.0; DOF], &stray);
         let budget = settings.certify_budget;
