@@ -9,7 +9,10 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use serde_json::json;
 use urplan_core::kinematics::UR3;
-use urplan_driver::msg::rad_to_urad;
+use urplan_driver::frame::{MAX_FRAME, encode};
+use urplan_driver::msg::{
+    BoxState, Frame, Header, Msg, NakReason, SetpointMsg, VERSION, rad_to_urad,
+};
 use urplan_driver::serial::PtyEnd;
 use urplan_driver::{
     Executed, FaultConfig, FaultInjector, JointSetpoint, Paced, Sender, SenderConfig, SenderState,
@@ -18,6 +21,16 @@ use urplan_driver::{
 use crate::control_box::{ControlBox, fault_text, ur3_config};
 use crate::output::{CliError, CliResult, err, print_json};
 
+/// The standard line rates the default baud is chosen from, slowest first.
+pub const STANDARD_BAUDS: [u32; 4] = [115_200, 230_400, 460_800, 921_600];
+
+/// Largest line load the default baud rate is allowed: the setpoint stream
+/// may fill at most 80 % of the line (20 % margin for heartbeats and resends).
+pub const DEFAULT_MAX_LOAD: f64 = 0.8;
+
+/// Most setpoints `link-test` streams in one run.
+pub const MAX_SETPOINTS: u32 = 1_000_000;
+
 /// The line to the control box, shared by `link-test` and `run`.
 #[derive(Args, Debug, Clone, Copy)]
 pub struct LineArgs {
@@ -25,8 +38,10 @@ pub struct LineArgs {
     #[arg(long, default_value_t = 125)]
     pub rate: u16,
     /// Simulated line rate, baud (8N1, 10 bits a byte); 0 for unlimited.
-    #[arg(long, default_value_t = 115_200)]
-    pub baud: u32,
+    /// Default: the slowest of 115200, 230400, 460800, 921600 that the
+    /// setpoint stream fills to at most 80 % (115200 at 125 Hz, 460800 at 500 Hz).
+    #[arg(long)]
+    pub baud: Option<u32>,
     /// Chance that a byte is dropped, each direction, 0..1.
     #[arg(long, default_value_t = 0.0)]
     pub fault_drop: f64,
@@ -55,11 +70,24 @@ impl LineArgs {
         Ok(())
     }
 
-    /// The stream set-up for this line, a seed and the robot's position.
-    pub fn setup(&self, seed: u64, initial_q: [f32; 6]) -> StreamSetup {
+    /// The line rate for streaming `motion`: `--baud` as given, or the
+    /// slowest standard rate the stream fills to at most [`DEFAULT_MAX_LOAD`].
+    pub fn baud_for(&self, motion: &[JointSetpoint]) -> u32 {
+        if let Some(b) = self.baud {
+            return b;
+        }
+        let bytes = setpoint_frame_bytes(motion);
+        STANDARD_BAUDS
+            .into_iter()
+            .find(|&b| line_load(bytes, self.rate, b) <= DEFAULT_MAX_LOAD)
+            .unwrap_or(STANDARD_BAUDS[STANDARD_BAUDS.len() - 1])
+    }
+
+    /// The stream set-up for this line, a seed, the robot's position and the line rate.
+    pub fn setup(&self, seed: u64, initial_q: [f32; 6], baud: u32) -> StreamSetup {
         StreamSetup {
             rate: self.rate,
-            baud: self.baud,
+            baud,
             fault_drop: self.fault_drop,
             fault_corrupt: self.fault_corrupt,
             seed,
@@ -68,10 +96,53 @@ impl LineArgs {
     }
 }
 
+/// Mean bytes on the wire of the setpoint frames of `motion`, counted as the
+/// sender frames them but with every header field at its longest varint
+/// (epoch, sequence and ack 3 bytes each), so the figure is an upper bound
+/// of the stream's first transmissions.
+pub fn setpoint_frame_bytes(motion: &[JointSetpoint]) -> f64 {
+    if motion.is_empty() {
+        return 0.0;
+    }
+    let mut buf = [0u8; MAX_FRAME];
+    let total: usize = motion
+        .iter()
+        .enumerate()
+        .map(|(k, sp)| {
+            let q = sp.q.map(|x| rad_to_urad(x).unwrap_or(i32::MAX));
+            let frame = Frame {
+                header: Header {
+                    version: VERSION,
+                    epoch: u16::MAX,
+                    seq: u16::MAX,
+                    ack: u16::MAX,
+                },
+                msg: Msg::Setpoint(SetpointMsg {
+                    q,
+                    duration_us: sp.duration_us,
+                    last: k + 1 == motion.len(),
+                }),
+            };
+            encode(&frame, &mut buf).unwrap_or(MAX_FRAME)
+        })
+        .sum();
+    total as f64 / motion.len() as f64
+}
+
+/// Fraction of a line of `baud` (8N1: 10 bits a byte) that `bytes` a
+/// setpoint at `rate_hz` fill; 0 for an unlimited line (`baud` 0).
+pub fn line_load(bytes: f64, rate_hz: u16, baud: u32) -> f64 {
+    if baud == 0 {
+        0.0
+    } else {
+        bytes * 10.0 * f64::from(rate_hz) / f64::from(baud)
+    }
+}
+
 /// Arguments of `urplan link-test`.
 #[derive(Args, Debug)]
 pub struct LinkTestArgs {
-    /// Setpoints to stream.
+    /// Setpoints to stream, 1 to 1 000 000.
     #[arg(long, default_value_t = 10_000)]
     pub setpoints: u32,
     /// The line.
@@ -135,13 +206,18 @@ pub struct LinkReport {
     pub outcome: String,
     /// Mean bytes on the wire of a setpoint frame.
     pub bytes_per_setpoint: f64,
-    /// Control ticks the box held position mid-motion for want of a setpoint.
-    pub underruns: u64,
+    /// Control periods the box held position mid-motion for want of a setpoint.
+    pub holds: u64,
     /// Setpoint frames sent again (go-back-N) or repeated after a loss.
     pub resent: u64,
     /// Simulated duration, s.
     pub sim_s: f64,
-    /// Executed span over its nominal duration (1.0: kept pace).
+    /// Time from the first executed setpoint's control tick to the end of
+    /// the last one's period, s (0 when nothing was executed).
+    pub executed_s: f64,
+    /// Nominal duration of the executed setpoints (count × period) over
+    /// [`Self::executed_s`]: 1.0 when the box kept the control rate, 0 when
+    /// nothing was executed.
     pub pace: f64,
     /// Wall-clock time, s.
     pub wall_s: f64,
@@ -171,11 +247,15 @@ pub struct StreamSetup {
     pub initial_q: [f32; 6],
 }
 
-/// Runs one link test.
-pub fn run_link_test(a: &LinkTestArgs) -> Result<LinkReport, String> {
+/// Runs one link test, showing `progress` (setpoints executed) when given.
+pub fn run_link_test(
+    a: &LinkTestArgs,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<(LinkReport, u32), String> {
     let motion = synthetic_motion(a.setpoints, a.line.rate);
-    let setup = a.line.setup(a.seed, [0.0; 6]);
-    stream_over_pty(&motion, &setup).map(|(report, _)| report)
+    let baud = a.line.baud_for(&motion);
+    let setup = a.line.setup(a.seed, [0.0; 6], baud);
+    stream_over_pty_with(&motion, &setup, progress).map(|(report, _)| (report, baud))
 }
 
 /// Streams `motion` with the driver's sender through a real pty pair, paced
@@ -185,6 +265,15 @@ pub fn run_link_test(a: &LinkTestArgs) -> Result<LinkReport, String> {
 pub fn stream_over_pty(
     motion: &[JointSetpoint],
     a: &StreamSetup,
+) -> Result<(LinkReport, Vec<Executed>), String> {
+    stream_over_pty_with(motion, a, None)
+}
+
+/// [`stream_over_pty`], advancing `progress` to the number of setpoints executed.
+pub fn stream_over_pty_with(
+    motion: &[JointSetpoint],
+    a: &StreamSetup,
+    progress: Option<&indicatif::ProgressBar>,
 ) -> Result<(LinkReport, Vec<Executed>), String> {
     let (host, bx) = pty_pair()?;
     let faults = FaultConfig {
@@ -231,7 +320,15 @@ pub fn stream_over_pty(
         } else {
             settle = None;
         }
+        if let Some(bar) = progress
+            && now % 100_000 == 0
+        {
+            bar.set_position(cb.executed().len() as u64);
+        }
         now += dt;
+    }
+    if let Some(bar) = progress {
+        bar.set_position(cb.executed().len() as u64);
     }
     let wall_s = wall.elapsed().as_secs_f64();
     let log = cb.executed();
@@ -252,13 +349,18 @@ pub fn stream_over_pty(
         (SenderState::Done, _) if log.len() == motion.len() => "completed".to_string(),
         (_, Some(reason)) => format!("controlled stop: {reason}"),
         (SenderState::Aborted(e), None) => format!("aborted: {e}"),
-        (s, None) => format!("ended {s:?} with the box {:?}", cb.state()),
+        (s, None) => format!(
+            "ended with the {} and the box {}",
+            sender_text(s),
+            box_text(cb.state())
+        ),
     };
+    // From the first executed tick to the end of the last executed period.
     let span = match (log.first(), log.last()) {
-        (Some(f), Some(l)) if log.len() > 1 => (l.at_us - f.at_us) as f64,
+        (Some(f), Some(l)) => (l.at_us - f.at_us + period) as f64,
         _ => 0.0,
     };
-    let nominal_span = (log.len().saturating_sub(1) as u64 * period) as f64;
+    let nominal_span = (log.len() as u64 * period) as f64;
     let report = LinkReport {
         sent: sc.setpoints,
         accepted: c.accepted,
@@ -275,9 +377,10 @@ pub fn stream_over_pty(
         } else {
             0.0
         },
-        underruns: c.underruns,
+        holds: c.underruns,
         resent: sc.retransmitted + sc.repeated,
         sim_s: now as f64 * 1e-6,
+        executed_s: span * 1e-6,
         pace: if span > 0.0 { nominal_span / span } else { 0.0 },
         wall_s,
         frames_per_s: if wall_s > 0.0 {
@@ -289,26 +392,92 @@ pub fn stream_over_pty(
     Ok((report, cb.executed().to_vec()))
 }
 
+/// The sender's state in words.
+pub fn sender_text(s: SenderState) -> String {
+    match s {
+        SenderState::Connecting => "sender still connecting".into(),
+        SenderState::Streaming => "sender still streaming".into(),
+        SenderState::Done => "stream done".into(),
+        SenderState::Stopping => "sender stopping".into(),
+        SenderState::Stopped => "box stopped at the sender's request".into(),
+        SenderState::Faulted(code) => format!(
+            "box reporting a fault ({})",
+            fault_text(code).unwrap_or_else(|| "no code".into())
+        ),
+        SenderState::Refused(r) => format!("session refused by the box ({})", nak_text(r)),
+        SenderState::Aborted(e) => format!("stream aborted ({e})"),
+        SenderState::LinkLost => "link lost (no frame from the box within the timeout)".into(),
+    }
+}
+
+fn nak_text(r: NakReason) -> String {
+    match r {
+        NakReason::Gap => "sequence gap".into(),
+        NakReason::BufferFull => "buffer full".into(),
+        NakReason::NoSession => "no session".into(),
+        NakReason::Stopped => "stopped".into(),
+        NakReason::Faulted => "faulted".into(),
+        NakReason::PositionLimit { joint } => format!("joint {} position limit", joint + 1),
+        NakReason::VelocityLimit { joint } => format!("joint {} speed limit", joint + 1),
+        NakReason::RateMismatch => "control rate not supported".into(),
+        NakReason::LimitsExceedBox { joint } => {
+            format!("joint {} limits wider than the box's", joint + 1)
+        }
+        NakReason::BadStop => "stop without deceleration".into(),
+    }
+}
+
+/// The control box's state in words.
+pub fn box_text(s: BoxState) -> &'static str {
+    match s {
+        BoxState::Idle => "idle (no session)",
+        BoxState::Ready => "ready, at rest",
+        BoxState::Running => "running",
+        BoxState::Holding => "holding position mid-motion",
+        BoxState::Stopping => "stopping",
+        BoxState::Stopped => "stopped on request",
+        BoxState::Faulted => "faulted",
+    }
+}
+
 fn r3(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0
 }
 
-/// Runs `urplan link-test`.
+/// A progress bar on stderr for `len` items of `what`, or `None` when the
+/// output is JSON or stderr is not a terminal.
+pub fn progress_bar(len: u64, what: &str, json: bool) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if json || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(len);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(b)
+}
+
+/// Runs `urplan link-test`: fails unless every setpoint was executed, in
+/// order and unchanged.
 pub fn link_test(a: LinkTestArgs) -> CliResult {
     a.line.validate()?;
-    if a.setpoints == 0 || a.setpoints > 1_000_000 {
+    if a.setpoints == 0 || a.setpoints > MAX_SETPOINTS {
         return Err(err(format!(
-            "--setpoints: {} outside 1..=1000000",
+            "--setpoints: {} is outside 1..={MAX_SETPOINTS}",
             a.setpoints
         )));
     }
-    let r = run_link_test(&a).map_err(err)?;
-    // Bits a second the stream needs over what the line carries.
-    let load = if a.line.baud > 0 {
-        r.bytes_per_setpoint * 10.0 * f64::from(a.line.rate) / f64::from(a.line.baud)
-    } else {
-        0.0
-    };
+    let bar = progress_bar(u64::from(a.setpoints), "setpoints executed", a.json);
+    let result = run_link_test(&a, bar.as_ref());
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let (r, baud) = result.map_err(err)?;
+    let load = line_load(r.bytes_per_setpoint, a.line.rate, baud);
     if a.json {
         print_json(&json!({
             "sent": r.sent,
@@ -322,11 +491,12 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             "outcome": r.outcome,
             "bytes_per_setpoint": r3(r.bytes_per_setpoint),
             "executed": r.executed,
-            "underruns": r.underruns,
+            "holds": r.holds,
             "resent": r.resent,
             "rate_hz": a.line.rate,
-            "baud": a.line.baud,
+            "baud": baud,
             "line_load": r3(load),
+            "executed_duration_s": r3(r.executed_s),
             "pace": r3(r.pace),
             "sim_s": r3(r.sim_s),
             "wall_s": r3(r.wall_s),
@@ -334,8 +504,8 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
         }));
     } else {
         println!(
-            "link test      {} setpoints at {} Hz, {} baud, drop {} corrupt {}, seed {}",
-            a.setpoints, a.line.rate, a.line.baud, a.line.fault_drop, a.line.fault_corrupt, a.seed
+            "link test      {} setpoints at {} Hz, {} baud, drop {} corrupt {} (per byte), seed {}",
+            a.setpoints, a.line.rate, baud, a.line.fault_drop, a.line.fault_corrupt, a.seed
         );
         println!("outcome        {}", r.outcome);
         println!(
@@ -351,8 +521,8 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             r.gaps, r.duplicates
         );
         println!(
-            "resent         {:>8}   hold ticks {}",
-            r.resent, r.underruns
+            "resent         {:>8}   holds {} (control periods held mid-motion)",
+            r.resent, r.holds
         );
         println!(
             "order/content  {} out of order, {} mismatched",
@@ -364,8 +534,8 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
             100.0 * load
         );
         println!(
-            "pace           {:.3} (1.000: executed at the control rate)",
-            r.pace
+            "pace           {:.3} (1.000: executed at the control rate); executed in {:.3} s",
+            r.pace, r.executed_s
         );
         println!(
             "time           {:.3} s simulated, {:.3} s wall, {:.0} frames/s through the pty",
@@ -376,6 +546,12 @@ pub fn link_test(a: LinkTestArgs) -> CliResult {
         return Err(err(format!(
             "link broke its guarantees: {} executed out of order, {} mismatched",
             r.out_of_order_executed, r.mismatched
+        )));
+    }
+    if r.outcome != "completed" {
+        return Err(err(format!(
+            "link-test: the stream did not complete ({} of {} setpoints executed): {}",
+            r.executed, a.setpoints, r.outcome
         )));
     }
     Ok(())

@@ -13,7 +13,9 @@ use urplan_core::traj::Trajectory;
 use urplan_driver::JointSetpoint;
 use urplan_driver::msg::urad_to_rad;
 
-use crate::link_cmd::{LineArgs, stream_over_pty};
+use crate::link_cmd::{
+    DEFAULT_MAX_LOAD, LineArgs, STANDARD_BAUDS, line_load, setpoint_frame_bytes, stream_over_pty,
+};
 use crate::output::{CliResult, err, num, nums, print_json};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self, TRAJ_CAPACITY};
@@ -129,7 +131,27 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             duration_us: period_us,
         })
         .collect();
-    let setup = a.line.setup(a.seed, problem.loaded.start_q);
+    let bytes = setpoint_frame_bytes(&motion);
+    let baud = a.line.baud_for(&motion);
+    let load = line_load(bytes, a.line.rate, baud);
+    out.insert("line_load".into(), json!((load * 1000.0).round() / 1000.0));
+    if load > 1.0 {
+        let fits = STANDARD_BAUDS
+            .into_iter()
+            .find(|&b| line_load(bytes, a.line.rate, b) <= DEFAULT_MAX_LOAD)
+            .map_or(String::new(), |b| {
+                format!("; {b} baud carries it with margin (the default)")
+            });
+        let why = format!(
+            "--baud {baud} is too slow for {} Hz: the setpoint stream ({bytes:.1} bytes a frame, upper bound) needs {:.0} % of the line{fits}",
+            a.line.rate,
+            100.0 * load
+        );
+        out.insert("outcome".into(), json!(format!("not streamed: {why}")));
+        *report = Some(out);
+        return Err(err(format!("run: {why}")));
+    }
+    let setup = a.line.setup(a.seed, problem.loaded.start_q, baud);
     let (link, executed) =
         stream_over_pty(&motion, &setup).map_err(|e| err(format!("run: link: {e}")))?;
 
@@ -179,7 +201,9 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
             "out_of_order_executed": link.out_of_order_executed,
             "mismatched": link.mismatched,
             "bytes_per_setpoint": link.bytes_per_setpoint,
-            "baud": a.line.baud,
+            "baud": baud,
+            "executed_duration_s": link.executed_s,
+            "holds": link.holds,
             "sim_s": link.sim_s,
             "wall_s": link.wall_s,
         }),
@@ -194,8 +218,20 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
         }),
     );
     let safe = mon.unsafe_steps == 0 && mon.min_clearance >= 0.0 && mon.deviating == 0;
+    let late = if link.holds > 0 {
+        format!(
+            "; late: the box held {} control periods mid-motion ({:.3} s executed for a {:.3} s trajectory)",
+            link.holds,
+            link.executed_s,
+            traj.duration()
+        )
+    } else {
+        String::new()
+    };
     let outcome = match (completed, safe) {
-        (true, true) => "completed: goal reached, every executed step collision-free".to_string(),
+        (true, true) => {
+            format!("completed: goal reached, every executed step collision-free{late}")
+        }
         (false, true) => format!("stopped safely: {}", link.outcome),
         (_, false) => "UNSAFE: the executed motion left the certified path".to_string(),
     };
@@ -236,6 +272,14 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
         get(&["scene"]),
         get(&["seed"])
     );
+    let f = |path: &[&str], digits: usize| -> String {
+        let mut v = out.get(path[0]);
+        for p in &path[1..] {
+            v = v.and_then(|x| x.get(*p));
+        }
+        v.and_then(Value::as_f64)
+            .map_or("-".into(), |x| format!("{x:.digits$}"))
+    };
     println!(
         "plan        {} in {} iterations, {:.3} ms; path {} rad over {} waypoints",
         get(&["plan", "status"]),
@@ -245,7 +289,7 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
             .and_then(Value::as_f64)
             .unwrap_or(0.0)
             * 1e3,
-        get(&["plan", "path_length"]),
+        f(&["plan", "path_length"], 4),
         out.get("plan")
             .and_then(|p| p.get("path"))
             .and_then(Value::as_array)
@@ -254,8 +298,8 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
     if out.contains_key("trajectory") {
         println!(
             "trajectory  {} s blended ({} s stop-and-go), {} setpoints at {} Hz",
-            get(&["trajectory", "duration_s"]),
-            get(&["trajectory", "duration_stop_and_go_s"]),
+            f(&["trajectory", "duration_s"], 3),
+            f(&["trajectory", "duration_stop_and_go_s"], 3),
             get(&["trajectory", "setpoints"]),
             get(&["trajectory", "rate_hz"])
         );
@@ -273,6 +317,14 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
                 .and_then(Value::as_f64)
                 .unwrap_or(0.0),
             get(&["link", "baud"])
+        );
+        println!(
+            "execution   {} s from the first executed setpoint to the last, {} holds (control periods held mid-motion), line load {} %",
+            f(&["link", "executed_duration_s"], 3),
+            get(&["link", "holds"]),
+            out.get("line_load")
+                .and_then(Value::as_f64)
+                .map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
         );
         println!(
             "monitor     min clearance {} m over the executed motion, {} unsafe steps, {} deviating setpoints",
