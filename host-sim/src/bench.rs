@@ -4,13 +4,12 @@
 use clap::{Args, ValueEnum};
 use serde_json::{Value, json};
 use std::hint::black_box;
-use std::io::IsTerminal;
 use std::time::Instant;
 use urplan_core::kinematics::{IkOptions, UR3, forward, inverse};
 use urplan_core::plan::Status;
 
-use crate::output::{CliResult, err, num, print_json};
-use crate::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg};
+use crate::output::{CliResult, err, num, print_json, progress_bar};
+use crate::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg, SpaceChoice};
 use crate::scene_file::load;
 
 /// What to benchmark.
@@ -30,16 +29,23 @@ pub struct BenchArgs {
     /// What to benchmark.
     #[arg(value_enum, default_value = "plan")]
     pub what: BenchWhat,
-    /// The problem (for `plan`).
+    /// The problem (for `plan`; `kinematics` times clearance in its scene).
     #[command(flatten)]
     pub problem: ProblemArgs,
-    /// Number of runs, seeds 0 .. runs-1 (the thesis ran about 150).
+    /// The space (for `plan`).
+    #[command(flatten)]
+    pub space: SpaceChoice,
+    /// Number of runs, seeds 0 .. runs-1, 1 to 100 000 (the thesis ran about 150).
     #[arg(long, default_value_t = 150)]
     pub runs: u64,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
 }
+
+/// Most runs one `bench` takes (a joint-space run takes up to a few ms,
+/// so the cap is minutes, not hours).
+pub const MAX_RUNS: u64 = 100_000;
 
 /// The thesis's published row (Table of chapter 4) for a scene and planner:
 /// mean, median, max, min iterations; mean, median, max, min time (s).
@@ -91,10 +97,11 @@ fn summary(xs: &[f64]) -> (f64, f64, f64, f64, f64) {
 }
 
 /// Runs `urplan bench`.
-pub fn bench(a: BenchArgs) -> CliResult {
+pub fn bench(mut a: BenchArgs) -> CliResult {
+    a.problem.space = a.space.space;
     match a.what {
         BenchWhat::Plan => bench_plan(a),
-        BenchWhat::Kinematics => bench_kinematics(a.json),
+        BenchWhat::Kinematics => bench_kinematics(&a.problem.scene, a.json),
         BenchWhat::Memory => bench_memory(a.json),
     }
 }
@@ -163,25 +170,14 @@ fn bench_memory(json_out: bool) -> CliResult {
 }
 
 fn bench_plan(a: BenchArgs) -> CliResult {
-    if a.runs == 0 {
-        return Err(err("--runs must be at least 1"));
+    if !(1..=MAX_RUNS).contains(&a.runs) {
+        return Err(err(format!("--runs: {} is outside 1..={MAX_RUNS}", a.runs)));
     }
     let problem = Problem::new(&a.problem)?;
     let mut planners = Planners::new();
-    let bar = if !a.json && std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(a.runs);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let bar = progress_bar(a.runs, "runs", a.json);
     let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
-    let mut failures: Vec<(u64, String)> = vec![];
+    let mut failures: Vec<(u64, String, String)> = vec![];
     let mut bytes = 0;
     for seed in 0..a.runs {
         let r = problem.run(seed, &mut planners);
@@ -192,7 +188,11 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             raw_len.push(r.outcome.stats.path_length_raw as f64);
             short_len.push(r.outcome.stats.path_length as f64);
         } else {
-            failures.push((seed, r.outcome.status.name().to_string()));
+            failures.push((
+                seed,
+                r.outcome.status.name().to_string(),
+                problem.why_unsolved(&r),
+            ));
         }
         if let Some(b) = &bar {
             b.inc(1);
@@ -227,7 +227,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "time_s": {"mean": t.0, "median": t.1, "p95": t.4, "max": t.2, "min": t.3},
             "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
             "planner_bytes": bytes,
-            "failures": failures.iter().map(|(s, w)| json!({"seed": s, "status": w})).collect::<Vec<_>>(),
+            "failures": failures.iter().map(|(s, w, why)| json!({"seed": s, "status": w, "why": why})).collect::<Vec<_>>(),
             "thesis": thesis_json,
         }));
     } else {
@@ -288,9 +288,17 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "path length median: raw {:.4} {unit}, shortcut {:.4} {unit}",
             rl.1, sl.1
         );
-        for (seed, why) in failures.iter().take(10) {
-            println!("seed {seed}: {why}");
+        for (seed, status, why) in failures.iter().take(10) {
+            println!("seed {seed}: {status}: {why}");
         }
+    }
+    if solved == 0
+        && let Some((seed, status, why)) = failures.first()
+    {
+        return Err(err(format!(
+            "bench: none of {} runs solved; the first (seed {seed}) ended {status}: {why}",
+            a.runs
+        )));
     }
     Ok(())
 }
@@ -310,7 +318,8 @@ fn median_ns(batches: usize, per: usize, mut f: impl FnMut(usize)) -> f64 {
     v[v.len() / 2]
 }
 
-fn bench_kinematics(json_out: bool) -> CliResult {
+/// FK, IK and clearance timings; the clearance calls run in `scene_name`.
+fn bench_kinematics(scene_name: &str, json_out: bool) -> CliResult {
     use rand_core::{Rng, SeedableRng};
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
     let lim = UR3.limits.position;
@@ -325,7 +334,8 @@ fn bench_kinematics(json_out: bool) -> CliResult {
         })
         .collect();
     let poses: Vec<_> = configs.iter().map(|q| forward(&UR3.dh, q)).collect();
-    let scene = load("exp1")?.scene;
+    let loaded = load(scene_name)?;
+    let scene = loaded.scene;
     let opts = IkOptions::default();
     let fk = median_ns(200, 1000, |i| {
         black_box(forward(&UR3.dh, black_box(&configs[i % configs.len()])));
@@ -345,19 +355,23 @@ fn bench_kinematics(json_out: bool) -> CliResult {
     if json_out {
         print_json(&json!({
             "fk_ns": num(fk as f32), "ik_ns": num(ik as f32), "clearance_ns": num(clearance as f32),
-            "fk_max_error_m": acc.fk_m, "fk_max_error_rad": acc.fk_rad,
+            "fk_orthonormality_error": acc.fk_orthonormality,
             "ik_max_error_m": acc.ik_m, "ik_max_error_rad": acc.ik_rad, "ik_solutions_checked": acc.solutions,
-            "calls": 200_000, "statistic": "median over 200 batches of 1000 calls, random configurations, exp1 scene"
+            "scene": loaded.name,
+            "calls": 200_000, "statistic": "median over 200 batches of 1000 calls, random configurations"
         }));
     } else {
         println!("median time per call (200 batches x 1000 calls, random configurations)");
         println!("  fk          {fk:>9.1} ns   (flange pose)");
         println!("  ik          {ik:>9.1} ns   (all solutions)");
-        println!("  clearance   {clearance:>9.1} ns   (exp1: whole arm vs boxes, floor, self)");
+        println!(
+            "  clearance   {clearance:>9.1} ns   ({}: whole arm vs boxes, floor, self)",
+            loaded.name
+        );
         println!("accuracy over {} random configurations", configs.len());
         println!(
-            "  fk (f32 vs f64 chain, all 7 frames)   {:.2e} m  {:.2e} rad",
-            acc.fk_m, acc.fk_rad
+            "  fk (largest |R^T R - I| entry, frames 1-6)   {:.2e}",
+            acc.fk_orthonormality
         );
         println!(
             "  ik (fk of each of {} solutions)     {:.2e} m  {:.2e} rad",
@@ -369,8 +383,8 @@ fn bench_kinematics(json_out: bool) -> CliResult {
 
 /// Largest errors measured over a set of configurations.
 struct Accuracy {
-    fk_m: f64,
-    fk_rad: f64,
+    /// Largest |RᵀR − I| entry over every frame core's FK returns.
+    fk_orthonormality: f64,
     ik_m: f64,
     ik_rad: f64,
     solutions: usize,
@@ -385,12 +399,14 @@ fn angle_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
     2.0 * (fro / (2.0 * 2f64.sqrt())).min(1.0).asin()
 }
 
-/// FK against an independent float64 DH chain, and IK round trips.
+/// How far core's f32 FK frames drift from rotations (their orthonormality
+/// error), and IK round trips through core's FK. Core's own tests compare
+/// the FK against an independent float64 chain; the bench does not keep a
+/// second chain.
 fn accuracy(configs: &[[f32; 6]]) -> Accuracy {
     let dh = &UR3.dh;
     let mut acc = Accuracy {
-        fk_m: 0.0,
-        fk_rad: 0.0,
+        fk_orthonormality: 0.0,
         ik_m: 0.0,
         ik_rad: 0.0,
         solutions: 0,
@@ -404,37 +420,15 @@ fn accuracy(configs: &[[f32; 6]]) -> Accuracy {
         )
     };
     for q in configs {
-        // float64 chain: T = Π Rz(θ) Tz(d) Tx(a) Rx(α).
-        let mut r = [[1.0f64, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let mut p = [0.0f64; 3];
-        let frames = urplan_core::kinematics::forward_all(dh, q);
-        for i in 0..6 {
-            let (s, c) = f64::from(q[i]).sin_cos();
-            let alpha = [
-                std::f64::consts::FRAC_PI_2,
-                0.0,
-                0.0,
-                std::f64::consts::FRAC_PI_2,
-                -std::f64::consts::FRAC_PI_2,
-                0.0,
-            ][i];
-            let (sa, ca) = alpha.sin_cos();
-            let li = [[c, -s * ca, s * sa], [s, c * ca, -c * sa], [0.0, sa, ca]];
-            let lp = [
-                f64::from(dh.a[i]) * c,
-                f64::from(dh.a[i]) * s,
-                f64::from(dh.d[i]),
-            ];
-            for k in 0..3 {
-                p[k] += r[k][0] * lp[0] + r[k][1] * lp[1] + r[k][2] * lp[2];
+        for frame in urplan_core::kinematics::forward_all(dh, q).iter().skip(1) {
+            let (_, r) = mat(frame);
+            for i in 0..3 {
+                for j in 0..3 {
+                    let rtr: f64 = (0..3).map(|k| r[k][i] * r[k][j]).sum();
+                    let id = if i == j { 1.0 } else { 0.0 };
+                    acc.fk_orthonormality = acc.fk_orthonormality.max((rtr - id).abs());
+                }
             }
-            r = std::array::from_fn(|a| {
-                std::array::from_fn(|b| (0..3).map(|m| r[a][m] * li[m][b]).sum())
-            });
-            let (fp, fr) = mat(&frames[i + 1]);
-            let dp = (0..3).map(|k| (fp[k] - p[k]).powi(2)).sum::<f64>().sqrt();
-            acc.fk_m = acc.fk_m.max(dp);
-            acc.fk_rad = acc.fk_rad.max(angle_between(&fr, &r));
         }
         let target = forward(dh, q);
         let (tp, tr) = mat(&target);

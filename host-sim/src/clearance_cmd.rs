@@ -12,8 +12,8 @@ use crate::scene_file::load;
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct ClearanceArgs {
-    /// A built-in scene (exp1, exp2, exp3) or a scene file.
-    #[arg(long, value_name = "NAME_OR_FILE")]
+    /// Built-in scene (exp1, exp2, exp3) or a scene file (JSON).
+    #[arg(long, value_name = "NAME_OR_FILE", default_value = "exp1")]
     pub scene: String,
     /// Six joint angles, radians (degrees with --deg).
     #[arg(num_args = 1.., value_name = "Q")]

@@ -4,7 +4,7 @@ use clap::Args;
 use serde_json::json;
 use urplan_core::kinematics::{IkOptions, Joints, UR3, forward, inverse, pose_from_parts};
 
-use crate::output::{CliError, CliResult, err, nums, print_json};
+use crate::output::{CliError, CliResult, err, nums, print_json, show};
 
 /// Arguments of `urplan fk`.
 #[derive(Args, Debug)]
@@ -21,7 +21,10 @@ pub struct FkArgs {
     pub json: bool,
 }
 
-/// Six finite joint angles from the command line, in radians.
+/// Six joint angles from the command line, in radians: each finite and
+/// within the UR3's position limits (±2π, the elbow ±π), naming the first
+/// bad joint. Angles beyond the limits are refused rather than wrapped,
+/// because the robot cannot take them.
 pub fn parse_joints(what: &str, values: &[f64], deg: bool) -> Result<Joints, CliError> {
     if values.len() != 6 {
         return Err(err(format!(
@@ -29,6 +32,7 @@ pub fn parse_joints(what: &str, values: &[f64], deg: bool) -> Result<Joints, Cli
             values.len()
         )));
     }
+    let unit = if deg { "deg" } else { "rad" };
     let mut q = [0.0f32; 6];
     for (i, &v) in values.iter().enumerate() {
         if !v.is_finite() {
@@ -37,7 +41,21 @@ pub fn parse_joints(what: &str, values: &[f64], deg: bool) -> Result<Joints, Cli
                 i + 1
             )));
         }
-        q[i] = if deg { v.to_radians() } else { v } as f32;
+        let x = if deg { v.to_radians() } else { v } as f32;
+        let [lo, hi] = UR3.limits.position[i];
+        if !(lo..=hi).contains(&x) {
+            let (lo, hi) = if deg {
+                (lo.to_degrees(), hi.to_degrees())
+            } else {
+                (lo, hi)
+            };
+            return Err(err(format!(
+                "{what}: joint {} at {} {unit} is outside its limits [{lo:.4}, {hi:.4}] {unit}",
+                i + 1,
+                show(v)
+            )));
+        }
+        q[i] = x;
     }
     Ok(q)
 }
@@ -101,7 +119,8 @@ pub struct IkArgs {
     pub json: bool,
 }
 
-/// Finite numbers from the command line as `f32`, naming the first bad one.
+/// Finite numbers from the command line as `f32`, naming the first bad one
+/// (not a number, or too large for `f32`).
 pub fn parse_finite<const N: usize>(
     what: &str,
     names: [&str; N],
@@ -121,7 +140,15 @@ pub fn parse_finite<const N: usize>(
                 names[i]
             )));
         }
-        out[i] = v as f32;
+        let x = v as f32;
+        if !x.is_finite() {
+            return Err(err(format!(
+                "{what}: {} = {} is too large (a 32-bit float holds at most 3.4e38)",
+                names[i],
+                show(v)
+            )));
+        }
+        out[i] = x;
     }
     Ok(out)
 }

@@ -19,7 +19,7 @@ use urplan_driver::{
 };
 
 use crate::control_box::{ControlBox, fault_text, ur3_config};
-use crate::output::{CliError, CliResult, err, print_json};
+use crate::output::{CliError, CliResult, err, print_json, progress_bar};
 
 /// The standard line rates the default baud is chosen from, slowest first.
 pub const STANDARD_BAUDS: [u32; 4] = [115_200, 230_400, 460_800, 921_600];
@@ -442,23 +442,6 @@ pub fn box_text(s: BoxState) -> &'static str {
 
 fn r3(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0
-}
-
-/// A progress bar on stderr for `len` items of `what`, or `None` when the
-/// output is JSON or stderr is not a terminal.
-pub fn progress_bar(len: u64, what: &str, json: bool) -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    if json || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let b = indicatif::ProgressBar::new(len);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}"
-        ))
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    Some(b)
 }
 
 /// Runs `urplan link-test`: fails unless every setpoint was executed, in

@@ -8,10 +8,11 @@ use urplan_core::collision::{
 };
 use urplan_core::kinematics::UR3;
 
-use crate::output::{CliError, CliResult, err, num, nums, print_json};
+use crate::output::{CliError, CliResult, err, num, nums, print_json, show};
 
 /// Arguments of `urplan model`.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct ModelArgs {
     /// Add a tool capsule on the flange: LENGTH along the flange z axis and RADIUS, metres.
     #[arg(long, num_args = 2, value_names = ["LENGTH", "RADIUS"])]
@@ -31,9 +32,10 @@ pub fn parse_tool(v: &Option<Vec<f64>>) -> Result<Option<Tool>, CliError> {
         )));
     }
     for (name, x) in [("LENGTH", v[0]), ("RADIUS", v[1])] {
-        if !(x.is_finite() && x >= 0.0) {
+        if !((x as f32).is_finite() && x >= 0.0) {
             return Err(err(format!(
-                "--tool: {name} {x} is not a finite number >= 0"
+                "--tool: {name} {} is not a number in 0 ..= 3.4e38",
+                show(x)
             )));
         }
     }

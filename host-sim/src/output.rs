@@ -41,3 +41,31 @@ pub fn num(x: f32) -> Value {
 pub fn nums(xs: &[f32]) -> Value {
     Value::Array(xs.iter().map(|&x| num(x)).collect())
 }
+
+/// A number as a person would write it back: plain for 0 and magnitudes in
+/// 1e-4 .. 1e6 (`0.25`, `1000`), scientific otherwise (`1e9`, `1e308`).
+pub fn show(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e6).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A progress bar on stderr for `len` items of `what`, or `None` when the
+/// output is JSON or stderr is not a terminal.
+pub fn progress_bar(len: u64, what: &str, json: bool) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if json || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(len);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, ETA {{eta}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(b)
+}

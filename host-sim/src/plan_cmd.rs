@@ -48,9 +48,10 @@ impl AlgoArg {
 }
 
 /// Which configuration space, on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
 pub enum SpaceArg {
     /// The UR3's six joints, whole-arm collision checking.
+    #[default]
     Joint,
     /// The flange point in 3-D among the boxes (the thesis's method).
     Point3d,
@@ -69,7 +70,7 @@ impl SpaceArg {
     }
 }
 
-/// What to plan, shared by `plan` and `bench`.
+/// What to plan, shared by `plan`, `bench` and `run`.
 #[derive(Args, Debug, Clone)]
 #[command(allow_negative_numbers = true)]
 pub struct ProblemArgs {
@@ -79,8 +80,9 @@ pub struct ProblemArgs {
     /// Planner.
     #[arg(long, value_enum, default_value = "connect")]
     pub algo: AlgoArg,
-    /// Configuration space.
-    #[arg(long, value_enum, default_value = "joint")]
+    /// Configuration space: set from [`SpaceChoice`] by `plan` and `bench`;
+    /// `run` plans in joint space only, so it offers no choice.
+    #[arg(skip)]
     pub space: SpaceArg,
     /// Goal flange position X Y Z in the world, metres (default: the scene's).
     #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"])]
@@ -105,12 +107,23 @@ pub struct ProblemArgs {
     pub goal_bias: Option<f32>,
 }
 
+/// The `--space` option of `plan` and `bench`.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct SpaceChoice {
+    /// Configuration space.
+    #[arg(long, value_enum, default_value = "joint")]
+    pub space: SpaceArg,
+}
+
 /// Arguments of `urplan plan`.
 #[derive(Args, Debug)]
 pub struct PlanArgs {
     /// The problem.
     #[command(flatten)]
     pub problem: ProblemArgs,
+    /// The space.
+    #[command(flatten)]
+    pub space: SpaceChoice,
     /// Random seed (Xoshiro256++).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -323,6 +336,53 @@ impl Problem {
         }
     }
 
+    /// Why a run was not solved, in words: the goal or start error when
+    /// there is one, otherwise the status with the figures that explain it.
+    pub fn why_unsolved(&self, r: &PlanReport) -> String {
+        if let Some(e) = r.goal_error.as_ref().or(r.start_error.as_ref()) {
+            return e.clone();
+        }
+        let point = self.args.space != SpaceArg::Joint;
+        let contact = |clearance: f32, c: urplan_core::space::Contact| {
+            if point {
+                // Point spaces index their own boxes (point2d keeps a subset),
+                // so only the clearance is reported.
+                format!("clearance {clearance:.4} m of the flange point")
+            } else {
+                self.describe_contact(clearance, c.part, c.obstacle)
+            }
+        };
+        match r.outcome.status {
+            Status::Solved => "solved".into(),
+            Status::InvalidStart {
+                clearance,
+                contact: c,
+            } => {
+                format!("the start is invalid: {}", contact(clearance, c))
+            }
+            Status::InvalidGoal {
+                clearance,
+                contact: c,
+            } if clearance.is_finite() => {
+                format!("the goal is invalid: {}", contact(clearance, c))
+            }
+            Status::InvalidGoal { .. } => "the goal is invalid (outside the bounds)".into(),
+            Status::IterationLimit => format!(
+                "no path within {} samples (raise --max-iterations)",
+                r.outcome.stats.iterations
+            ),
+            Status::CapacityExhausted(c) => format!(
+                "the planner ran out of {} before a path was found",
+                match c {
+                    urplan_core::plan::Capacity::Tree => "tree nodes",
+                    urplan_core::plan::Capacity::Path => "path waypoints",
+                    urplan_core::plan::Capacity::Goals => "goal slots",
+                }
+            ),
+            other => other.name().into(),
+        }
+    }
+
     /// "clearance -0.0068 m, capsule elbow against slab_B", by name.
     fn describe_contact(
         &self,
@@ -453,7 +513,8 @@ pub fn report_json(r: &PlanReport) -> Map<String, Value> {
 }
 
 /// Runs `urplan plan`.
-pub fn plan(a: PlanArgs) -> CliResult {
+pub fn plan(mut a: PlanArgs) -> CliResult {
+    a.problem.space = a.space.space;
     let problem = Problem::new(&a.problem)?;
     let mut planners = Planners::new();
     let r = problem.run(a.seed, &mut planners);
@@ -485,11 +546,11 @@ pub fn plan(a: PlanArgs) -> CliResult {
         return Err(e);
     }
     if !solved {
-        let why = r
-            .goal_error
-            .or(r.start_error)
-            .unwrap_or_else(|| format!("{:?}", r.outcome.status));
-        return Err(err(format!("plan: {}: {why}", r.outcome.status.name())));
+        return Err(err(format!(
+            "plan: {}: {}",
+            r.outcome.status.name(),
+            problem.why_unsolved(&r)
+        )));
     }
     Ok(())
 }

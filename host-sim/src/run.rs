@@ -23,7 +23,7 @@ use crate::traj_cmd::{self, TRAJ_CAPACITY};
 /// Arguments of `urplan run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// The problem (joint space only).
+    /// The problem (planned in joint space: the robot moves its joints).
     #[command(flatten)]
     pub problem: ProblemArgs,
     /// Random seed of the planner (Xoshiro256++).
@@ -68,13 +68,13 @@ pub fn execute(a: &RunArgs) -> (Option<serde_json::Map<String, Value>>, CliResul
 }
 
 fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>) -> CliResult {
-    if a.problem.space != SpaceArg::Joint {
-        return Err(err(
-            "run: --space must be joint (the robot moves its joints)",
-        ));
-    }
     a.line.validate()?;
-    let problem = Problem::new(&a.problem)?;
+    // The robot moves its joints: run plans in joint space whatever the
+    // (CLI-hidden) space field of the problem says.
+    let problem = Problem::new(&ProblemArgs {
+        space: SpaceArg::Joint,
+        ..a.problem.clone()
+    })?;
     let mut planners = Planners::new();
     let plan = problem.run(a.seed, &mut planners);
     let mut out = serde_json::Map::new();
@@ -82,11 +82,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     out.insert("seed".into(), json!(a.seed));
     out.insert("plan".into(), Value::Object(report_json(&plan)));
     if plan.outcome.status != Status::Solved {
-        let why = plan
-            .goal_error
-            .clone()
-            .or(plan.start_error.clone())
-            .unwrap_or_else(|| plan.outcome.status.name().into());
+        let why = problem.why_unsolved(&plan);
         out.insert("outcome".into(), json!(format!("not planned: {why}")));
         *report = Some(out);
         return Err(err(format!("run: planning failed: {why}")));
