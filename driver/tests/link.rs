@@ -364,3 +364,103 @@ fn an_empty_stream_is_done_after_the_handshake() {
     assert_eq!(s.state(), SenderState::Done);
     assert_eq!(r.state(), BoxState::Ready);
 }
+
+/// Streams `n` setpoints at `rate` over a 115 200-baud line (each direction
+/// through its own seeded fault injector); returns the sender's end state,
+/// the box and the executed log.
+fn faulty_stream(
+    n: usize,
+    rate: u16,
+    baud: u32,
+    drop: f32,
+    corrupt: f32,
+    seed: u64,
+) -> (
+    SenderState,
+    Sender<32>,
+    urplan_driver::Receiver<32>,
+    Vec<urplan_driver::Executed>,
+    Vec<JointSetpoint>,
+) {
+    let d: Duplex<65536> = Duplex::new();
+    let (a, b) = d.ends();
+    let cfg = FaultConfig {
+        drop,
+        corrupt,
+        ..Default::default()
+    };
+    let a: FaultInjector<_, _, 1024> =
+        FaultInjector::new(a, Xoshiro256PlusPlus::seed_from_u64(seed), cfg);
+    let b: FaultInjector<_, _, 1024> =
+        FaultInjector::new(b, Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5eed), cfg);
+    let mut a = Paced::new(a, baud);
+    let mut b = Paced::new(b, baud);
+    let (mut s, mut r) = (sender(rate), rx(rate));
+    let sent = motion(n, rate);
+    let mut now = 0;
+    let period = 1_000_000 / u64::from(rate);
+    let log = run(
+        &mut s,
+        &mut r,
+        &mut a,
+        &mut b,
+        &mut sent.iter().copied(),
+        &mut now,
+        100,
+        3 * n as u64 * period + 10_000_000,
+    );
+    (s.state(), s, r, log, sent)
+}
+
+#[test]
+fn realistic_byte_faults_never_stop_a_long_stream() {
+    // 0.1 % of bytes dropped and 0.05 % corrupted, each way: a 36-byte frame
+    // is lost about once in 19. Every seed must deliver all 10 000
+    // setpoints, in order, unchanged, at the control rate.
+    for (rate, baud) in [(125u16, 115_200u32), (500, 460_800)] {
+        for seed in 0..4u64 {
+            let (st, s, r, log, sent) = faulty_stream(10_000, rate, baud, 0.001, 0.0005, seed);
+            assert_eq!(
+                st,
+                SenderState::Done,
+                "{rate} Hz seed {seed}: {} executed, {:?}, box {:?}",
+                log.len(),
+                s.counters(),
+                r.counters()
+            );
+            assert_eq!(check_exact(&log, &sent), 10_000, "{rate} Hz seed {seed}");
+            assert_eq!(r.counters().watchdog_stops, 0);
+            assert!(
+                r.counters().crc + r.counters().rejected_other() > 0,
+                "{rate} Hz seed {seed}: the faults did hit frames"
+            );
+            assert_eq!(
+                r.counters().underruns,
+                0,
+                "{rate} Hz seed {seed}: the box never held mid-motion"
+            );
+        }
+    }
+}
+
+#[test]
+fn extreme_byte_faults_end_in_a_safe_stop() {
+    // 5 % of bytes dropped and 1 % corrupted each way lose ~9 frames in 10;
+    // 30 % dropped loses all of them. The stream cannot complete: the link
+    // must end in a watchdog stop (or never start), with nothing executed
+    // out of order or changed.
+    for (drop, corrupt) in [(0.05f32, 0.01f32), (0.3, 0.0)] {
+        for seed in 0..4u64 {
+            let (st, _s, r, log, sent) = faulty_stream(10_000, 125, 115_200, drop, corrupt, seed);
+            check_exact(&log, &sent);
+            assert!(log.len() < 10_000, "drop {drop} seed {seed}: completed");
+            assert_ne!(st, SenderState::Done);
+            match r.state() {
+                BoxState::Faulted => assert_eq!(r.fault(), FaultCode::Watchdog),
+                // Never got a session, or never a setpoint: it never moved.
+                BoxState::Idle | BoxState::Ready => assert!(log.is_empty()),
+                other => panic!("drop {drop} seed {seed}: box {other:?}, sender {st:?}"),
+            }
+        }
+    }
+}
