@@ -66,8 +66,96 @@ fn every_scene_runs_to_the_goal_collision_free() {
     }
 }
 
+/// What every run must show whatever happened on the line: nothing
+/// executed out of order, changed, unsafe or off the plan.
+fn assert_executed_safely(report: &serde_json::Map<String, Value>) {
+    for (path, what) in [
+        (["link", "out_of_order_executed"], "executed out of order"),
+        (["link", "mismatched"], "mismatched"),
+        (["monitor", "unsafe_steps"], "unsafe steps"),
+        (["monitor", "deviating_setpoints"], "deviating setpoints"),
+    ] {
+        assert_eq!(field(report, &path).as_u64(), Some(0), "{what}: {report:?}");
+    }
+}
+
 #[test]
-fn a_lossy_line_ends_completed_or_in_a_controlled_stop() {
+fn a_line_with_realistic_byte_faults_completes_every_run() {
+    // 0.1 % of bytes dropped and 0.05 % corrupted, each way, on the default
+    // line for the rate: every scene, several seeds, both rates complete,
+    // without the box holding mid-motion.
+    for scene in ["exp1", "exp2", "exp3"] {
+        for seed in ["1", "2", "3"] {
+            for rate in ["125", "500"] {
+                let (report, result) = execute(&args(&[
+                    "--scene",
+                    scene,
+                    "--seed",
+                    seed,
+                    "--rate",
+                    rate,
+                    "--fault-drop",
+                    "0.001",
+                    "--fault-corrupt",
+                    "0.0005",
+                ]));
+                let report = report.expect("a report");
+                assert_executed_safely(&report);
+                assert!(
+                    result.is_ok(),
+                    "{scene} seed {seed} at {rate} Hz: {result:?}"
+                );
+                assert_eq!(field(&report, &["link", "outcome"]), "completed");
+                assert_eq!(field(&report, &["link", "holds"]).as_u64(), Some(0));
+                let rejected = field(&report, &["link", "rejected_crc"]).as_u64().unwrap()
+                    + field(&report, &["link", "rejected_other"])
+                        .as_u64()
+                        .unwrap();
+                assert!(rejected > 0, "{scene} seed {seed}: the faults hit frames");
+            }
+        }
+    }
+}
+
+#[test]
+fn ten_thousand_setpoints_through_the_pty_complete_at_realistic_fault_rates() {
+    use urplan_host_sim::link_cmd::{LinkTestArgs, run_link_test};
+    for seed in [1u64, 2, 3] {
+        let a = match Cli::try_parse_from([
+            "urplan",
+            "link-test",
+            "--setpoints",
+            "10000",
+            "--rate",
+            "500",
+            "--fault-drop",
+            "0.001",
+            "--fault-corrupt",
+            "0.0005",
+            "--seed",
+            &seed.to_string(),
+        ])
+        .expect("arguments")
+        .command
+        {
+            Command::LinkTest(a) => a,
+            other => panic!("{other:?}"),
+        };
+        let a: LinkTestArgs = a;
+        let (r, baud) = run_link_test(&a, None).expect("the link test runs");
+        assert_eq!(r.outcome, "completed", "seed {seed}: {r:?}");
+        assert_eq!(r.executed, 10_000);
+        assert_eq!((r.out_of_order_executed, r.mismatched), (0, 0));
+        assert_eq!(r.holds, 0, "seed {seed} at {baud} baud: {r:?}");
+        assert!(r.rejected_crc + r.rejected_other > 0);
+    }
+}
+
+#[test]
+fn a_line_with_extreme_byte_faults_ends_in_a_controlled_stop() {
+    // 5 % of bytes dropped and 1 % corrupted lose about 9 frames in 10: at
+    // 115 200 baud the stream cannot keep the box fed, and the box must stop
+    // under control (its watchdog), having executed only what was sent.
     for seed in ["1", "2", "3"] {
         let (report, result) = execute(&args(&[
             "--scene",
@@ -82,30 +170,13 @@ fn a_lossy_line_ends_completed_or_in_a_controlled_stop() {
             "0.01",
         ]));
         let report = report.expect("a report");
-        let outcome = field(&report, &["link", "outcome"])
-            .as_str()
-            .unwrap()
-            .to_string();
-        // Whatever happened on the line, nothing unsafe or out of order was executed.
-        assert_eq!(
-            field(&report, &["link", "out_of_order_executed"]).as_u64(),
-            Some(0),
-            "{report:?}"
-        );
-        assert_eq!(field(&report, &["link", "mismatched"]).as_u64(), Some(0));
-        assert_eq!(
-            field(&report, &["monitor", "unsafe_steps"]).as_u64(),
-            Some(0)
-        );
-        assert_eq!(
-            field(&report, &["monitor", "deviating_setpoints"]).as_u64(),
-            Some(0)
-        );
+        assert_executed_safely(&report);
+        let outcome = field(&report, &["link", "outcome"]).as_str().unwrap();
         assert!(
-            outcome == "completed" || outcome.starts_with("controlled stop"),
+            outcome.starts_with("controlled stop: watchdog"),
             "seed {seed}: {outcome}"
         );
-        assert_eq!(result.is_ok(), outcome == "completed", "{result:?}");
+        assert!(result.is_err(), "an incomplete run fails");
     }
 }
 
