@@ -49,12 +49,50 @@ fn ensure_target() -> Result<(), String> {
     )
 }
 
+/// Type-checks the fuzz targets (their own workspace in `fuzz/`, excluded
+/// from the root one) on stable, so the harness cannot rot between fuzzing
+/// campaigns. `--no-default-features` leaves out libFuzzer's C++ runtime,
+/// which only `cargo fuzz` needs; nothing is linked or fuzzed here.
+fn fuzz_harness() -> Result<(), String> {
+    let fuzz = root().join("fuzz");
+    run(
+        "fuzz targets compile",
+        cargo().args([
+            "check",
+            "--manifest-path",
+            &fuzz.join("Cargo.toml").to_string_lossy(),
+            "--bins",
+            "--no-default-features",
+            "--locked",
+            "--target-dir",
+            &root().join("target").join("fuzz-check").to_string_lossy(),
+        ]),
+    )?;
+    run(
+        "clippy on the fuzz targets",
+        cargo().args([
+            "clippy",
+            "--manifest-path",
+            &fuzz.join("Cargo.toml").to_string_lossy(),
+            "--bins",
+            "--no-default-features",
+            "--locked",
+            "--target-dir",
+            &root().join("target").join("fuzz-check").to_string_lossy(),
+            "--",
+            "-D",
+            "warnings",
+        ]),
+    )
+}
+
 fn test() -> Result<(), String> {
     run(
         "tests of every workspace crate",
         cargo().args(["test", "--workspace", "--all-targets"]),
     )?;
     run("doc tests", cargo().args(["test", "--workspace", "--doc"]))?;
+    fuzz_harness()?;
     ensure_target()?;
     for krate in ["urplan-core", "urplan-driver"] {
         run(
