@@ -321,7 +321,7 @@ pub fn stream_over_pty_with(
             settle = None;
         }
         if let Some(bar) = progress
-            && now % 100_000 == 0
+            && now.is_multiple_of(100_000)
         {
             bar.set_position(cb.executed().len() as u64);
         }

@@ -120,7 +120,16 @@ fn negative_numbers_are_values_not_options() {
 
 #[test]
 fn every_subcommand_defaults_to_the_same_scene() {
-    let v = json_ok(&["clearance", "0", "-1.5708", "0", "-1.5708", "0", "0", "--json"]);
+    let v = json_ok(&[
+        "clearance",
+        "0",
+        "-1.5708",
+        "0",
+        "-1.5708",
+        "0",
+        "0",
+        "--json",
+    ]);
     let with = json_ok(&[
         "clearance",
         "--scene",
@@ -164,7 +173,10 @@ fn run_help_offers_only_what_run_accepts() {
 #[test]
 fn unsolved_plans_say_why_in_words() {
     let e = fails(&["plan", "--max-iterations", "1", "--step", "0.0001"]);
-    assert!(e.contains("IterationLimit: no path within 1 samples"), "{e}");
+    assert!(
+        e.contains("IterationLimit: no path within 1 samples"),
+        "{e}"
+    );
     assert!(!e.contains("IterationLimit: IterationLimit"), "{e}");
     // A goal point inside a box, in the point space: no Debug struct.
     let e = fails(&[
@@ -206,7 +218,12 @@ fn a_bench_where_every_run_fails_says_why_and_fails() {
     ]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["solved"], 0);
-    assert!(v["failures"][0]["why"].as_str().unwrap().contains("no path"));
+    assert!(
+        v["failures"][0]["why"]
+            .as_str()
+            .unwrap()
+            .contains("no path")
+    );
     // Progress bars only on a terminal: none here.
     assert!(
         !String::from_utf8_lossy(&out.stderr).contains("runs,"),
@@ -230,7 +247,10 @@ fn run_and_setpoint_counts_are_capped() {
 #[test]
 fn link_test_fails_unless_the_stream_completes() {
     let e = fails(&["link-test", "--setpoints", "100", "--fault-drop", "1.0"]);
-    assert!(e.contains("did not complete") && e.contains("0 of 100"), "{e}");
+    assert!(
+        e.contains("did not complete") && e.contains("0 of 100"),
+        "{e}"
+    );
     assert!(!e.contains("LinkLost"), "words, not a variant name: {e}");
     let v = json_ok(&["link-test", "--setpoints", "200", "--json"]);
     assert_eq!(v["outcome"], "completed");
@@ -285,5 +305,8 @@ fn run_text_report_shows_holds_and_executed_duration() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("0 holds"), "{text}");
-    assert!(text.contains("s from the first executed setpoint"), "{text}");
+    assert!(
+        text.contains("s from the first executed setpoint"),
+        "{text}"
+    );
 }
