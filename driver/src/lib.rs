@@ -26,6 +26,7 @@ pub mod sender;
 #[cfg(feature = "std")]
 pub mod serial;
 pub mod transport;
+pub mod ur;
 
 pub use fault::{FaultConfig, FaultInjector, FaultStats};
 pub use frame::{DecodeError, Decoded, EncodeError, FrameDecoder, decode_payload, encode};
