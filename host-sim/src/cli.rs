@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 use crate::kin_cmd;
+use crate::ur;
 use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
 
@@ -38,6 +39,8 @@ pub enum Command {
     LinkTest(link_cmd::LinkTestArgs),
     /// Decode or encode one link frame.
     Frame(frame_cmd::FrameArgs),
+    /// A real UR control box over Ethernet: URScript, the reverse interface, RTDE, a simulated UR.
+    Ur(ur::UrArgs),
 }
 
 /// Runs the command line; errors are one line on stderr and a nonzero exit.
@@ -53,6 +56,7 @@ pub fn main() -> ExitCode {
         Command::Clearance(a) => clearance_cmd::clearance(a),
         Command::LinkTest(a) => link_cmd::link_test(a),
         Command::Frame(a) => frame_cmd::frame(a),
+        Command::Ur(a) => ur::ur(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

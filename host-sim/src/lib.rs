@@ -14,3 +14,4 @@ pub mod plan_cmd;
 pub mod run;
 pub mod scene_file;
 pub mod traj_cmd;
+pub mod ur;

@@ -1,0 +1,150 @@
+//! `urplan ur`: a real UR control box over Ethernet. The project's URScript
+//! program ([`script`]), standalone exports ([`export`]), RTDE state
+//! ([`state`]), the whole job against a robot ([`run`]) and a simulated UR
+//! robot over real TCP ([`sim`]). The wire formats are `urplan_driver::ur`'s;
+//! this module owns the sockets. `driver/UR.md` documents all of it.
+
+use clap::{Args, Subcommand};
+use urplan_core::kinematics::{Joints, UR3};
+use urplan_core::space::{Counters, JointSpace, Space};
+use urplan_driver::msg::{DOF, WireLimits};
+
+use crate::output::{CliError, CliResult, err};
+use crate::scene_file::MAX_BOXES;
+
+pub mod export;
+pub mod rtde_client;
+pub mod run;
+pub mod script;
+pub mod sim;
+pub mod state;
+
+/// Arguments of `urplan ur`.
+#[derive(Args, Debug)]
+pub struct UrArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: UrCommand,
+}
+
+/// The `urplan ur` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum UrCommand {
+    /// Print urplan's URScript program (connects back, streams servoj, stops on a timeout).
+    Script(script::ScriptArgs),
+    /// Write the planned motion as a standalone URScript program or a ROS 2 JointTrajectory YAML.
+    Export(export::ExportArgs),
+    /// Read the robot's state over RTDE (one sample, or a stream).
+    State(state::StateArgs),
+    /// Plan from the robot's actual joints, send the program, stream the motion, watch it.
+    Run(run::UrRunArgs),
+    /// A simulated UR robot over real TCP: RTDE, the secondary interface, servoj execution.
+    Sim(sim::SimArgs),
+}
+
+/// Runs `urplan ur ...`.
+pub fn ur(a: UrArgs) -> CliResult {
+    match a.command {
+        UrCommand::Script(a) => script::script(a),
+        UrCommand::Export(a) => export::export(a),
+        UrCommand::State(a) => state::state(a),
+        UrCommand::Run(a) => run::run(a),
+        UrCommand::Sim(a) => sim::sim(a),
+    }
+}
+
+/// The controller rate, Hz, on the command line: 125 (CB3) or 500 (e-Series).
+pub fn parse_rate(s: &str) -> Result<u32, String> {
+    match s {
+        "125" => Ok(125),
+        "500" => Ok(500),
+        _ => Err(format!(
+            "{s} Hz: the rate must be 125 (CB3) or 500 (e-Series)"
+        )),
+    }
+}
+
+/// The control period of `rate_hz`, µs.
+pub fn period_us(rate_hz: u32) -> u32 {
+    1_000_000 / rate_hz
+}
+
+/// The UR3's joint limits in the driver's integer units.
+pub fn wire_limits() -> Result<WireLimits, CliError> {
+    WireLimits::from_si(&UR3.limits.position, &UR3.limits.velocity)
+        .map_err(|e| err(format!("UR3 limits: {e}")))
+}
+
+/// The bound `ur run` holds the executed motion to, per joint, radians:
+/// `B_j = v_j·(lookahead + 3·T + 0.02 s)`.
+///
+/// Why: servoj lags its target by about the lookahead time (UR's manual;
+/// the simulator's first-order model has `|x − q| ≤ v·τ` for an input
+/// moving at most `v`, `τ` = lookahead at gain 2000); on top of that the
+/// comparison is against the last setpoint *sent*, which the robot reads up
+/// to one period later, the RTDE sample is up to one period old, and the
+/// streamer's pacing adds up to one period; 20 ms cover network and
+/// scheduling delay. `v_j` is the joint's speed limit, which no setpoint
+/// exceeds.
+pub fn tracking_bound(lookahead_s: f64, rate_hz: u32) -> [f64; DOF] {
+    let t = 1.0 / f64::from(rate_hz);
+    UR3.limits
+        .velocity
+        .map(|v| f64::from(v) * (lookahead_s + 3.0 * t + 0.02))
+}
+
+/// What the collision monitor says about an executed motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Executed {
+    /// Configurations checked.
+    pub configurations: usize,
+    /// Smallest clearance (signed distance minus the margin) of any, metres.
+    pub min_clearance: f32,
+    /// Consecutive pairs whose straight motion the certifier rejects.
+    pub unsafe_steps: usize,
+    /// Index of the first rejected configuration or step, if any.
+    pub first_unsafe: Option<usize>,
+}
+
+impl Executed {
+    /// Every configuration and every step between them is collision-free.
+    pub fn safe(&self) -> bool {
+        self.unsafe_steps == 0 && self.min_clearance >= 0.0
+    }
+}
+
+/// Checks executed configurations with the project's one certifier:
+/// `clearance` of each and `JointSpace::motion_valid` of each consecutive
+/// pair (a pair that did not move is only its configuration).
+// merge: replace with crate::monitor
+pub fn check_executed(scene: &urplan_core::collision::Scene<MAX_BOXES>, qs: &[Joints]) -> Executed {
+    let space = JointSpace::new(scene);
+    let mut counters = Counters::default();
+    let mut out = Executed {
+        configurations: qs.len(),
+        min_clearance: f32::INFINITY,
+        unsafe_steps: 0,
+        first_unsafe: None,
+    };
+    let mut prev: Option<(Joints, f32)> = None;
+    for (k, q) in qs.iter().enumerate() {
+        let c = space.clearance(q);
+        out.min_clearance = out.min_clearance.min(c);
+        let bad_state = !(c >= 0.0);
+        let bad_step =
+            prev.is_some_and(|(p, cp)| p != *q && !space.motion_valid(&p, cp, q, c, &mut counters));
+        if bad_step {
+            out.unsafe_steps += 1;
+        }
+        if (bad_state || bad_step) && out.first_unsafe.is_none() {
+            out.first_unsafe = Some(k);
+        }
+        prev = Some((*q, c));
+    }
+    out
+}
+
+/// Radians from `f64` to the planner's `f32`.
+pub fn to_joints(q: &[f64; DOF]) -> Joints {
+    q.map(|x| x as f32)
+}
