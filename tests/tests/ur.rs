@@ -296,7 +296,7 @@ fn a_setpoint_beyond_a_speed_limit_is_a_protective_stop_naming_the_joint() {
     assert_eq!(c.read(&mut b).unwrap(), 0);
     // A robot in a protective stop refuses the next program.
     let mut s = TcpStream::connect(sim.secondary_addr).unwrap();
-    let mut p2 = script::program(&ScriptParams {
+    let p2 = script::program(&ScriptParams {
         host: "127.0.0.1".into(),
         port: 1,
         rate,
@@ -304,7 +304,7 @@ fn a_setpoint_beyond_a_speed_limit_is_a_protective_stop_naming_the_joint() {
         gain: 2000.0,
     })
     .into_bytes();
-    s.write_all(&mut p2).unwrap();
+    s.write_all(&p2).unwrap();
     drop(s);
     let all = sim.wait_programs(2, Duration::from_secs(3)).unwrap();
     assert_eq!(
@@ -541,8 +541,8 @@ fn the_joint_trajectory_yaml_parses_with_increasing_times() {
             .map(|x| x.as_f64().unwrap())
             .collect();
         assert_eq!(pos.len(), 6);
-        for j in 0..6 {
-            assert_eq!(pos[j] as f32, sp.q[j]);
+        for (x, q) in pos.iter().zip(&sp.q) {
+            assert_eq!(*x as f32, *q);
         }
         assert_eq!(p["velocities"].as_sequence().unwrap().len(), 6);
     }

@@ -130,7 +130,7 @@ pub fn check_executed(scene: &urplan_core::collision::Scene<MAX_BOXES>, qs: &[Jo
     for (k, q) in qs.iter().enumerate() {
         let c = space.clearance(q);
         out.min_clearance = out.min_clearance.min(c);
-        let bad_state = !(c >= 0.0);
+        let bad_state = c.is_nan() || c < 0.0;
         let bad_step =
             prev.is_some_and(|(p, cp)| p != *q && !space.motion_valid(&p, cp, q, c, &mut counters));
         if bad_step {
