@@ -231,6 +231,28 @@ pub fn movej_program(path: &[Joints], tol: f32, speed: f32) -> String {
     s
 }
 
+/// `x` as a YAML float that YAML 1.1 readers (PyYAML) take as a float too:
+/// the shortest round-trip form, with a `.` in the mantissa and a signed exponent.
+fn yaml_float(x: f32) -> String {
+    let s = format!("{x:?}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let m = if m.contains('.') {
+                m.to_string()
+            } else {
+                format!("{m}.0")
+            };
+            let e = if e.starts_with('-') {
+                e.to_string()
+            } else {
+                format!("+{e}")
+            };
+            format!("{m}e{e}")
+        }
+        None => s,
+    }
+}
+
 /// A ROS 2 `trajectory_msgs/JointTrajectory` in YAML: UR joint names, one
 /// point per setpoint with positions, velocities and `time_from_start`.
 pub fn joint_trajectory_yaml(setpoints: &[Setpoint], period: f64) -> String {
@@ -247,8 +269,8 @@ pub fn joint_trajectory_yaml(setpoints: &[Setpoint], period: f64) -> String {
     for (k, p) in setpoints.iter().enumerate() {
         // The time from the index, not the f32 field, so it is exact in ns.
         let ns = (k as f64 * period * 1e9).round() as u64;
-        let pos: Vec<String> = p.q.iter().map(|x| format!("{x:?}")).collect();
-        let vel: Vec<String> = p.qd.iter().map(|x| format!("{x:?}")).collect();
+        let pos: Vec<String> = p.q.iter().map(|&x| yaml_float(x)).collect();
+        let vel: Vec<String> = p.qd.iter().map(|&x| yaml_float(x)).collect();
         let _ = writeln!(s, "  - positions: [{}]", pos.join(", "));
         let _ = writeln!(s, "    velocities: [{}]", vel.join(", "));
         let _ = writeln!(s, "    accelerations: []");
@@ -329,6 +351,15 @@ mod tests {
         let q = [1, -2, 3_000_000, -4_000_004, 0, i32::MAX];
         let p = servoj_program(&[q], 500, 0.03, 2000.0, &[0.0; 6]);
         assert_eq!(parse_servoj_targets(&p), Ok(vec![q]));
+    }
+
+    #[test]
+    fn yaml_floats_have_a_dot_and_a_signed_exponent() {
+        assert_eq!(yaml_float(1e-7), "1.0e-7");
+        assert_eq!(yaml_float(-7.3094807e-6), "-7.3094807e-6");
+        assert_eq!(yaml_float(1e20), "1.0e+20");
+        assert_eq!(yaml_float(0.5), "0.5");
+        assert_eq!(yaml_float(0.0), "0.0");
     }
 
     #[test]

@@ -113,6 +113,11 @@ impl RtdeClient {
         Ok(c)
     }
 
+    /// Bytes of one data package of the subscribed recipe (header, recipe id, fields).
+    pub fn package_len(&self) -> usize {
+        4 + self.recipe.data_len()
+    }
+
     /// The local address of the connection (the PC's address as the robot sees it).
     pub fn local_ip(&self) -> Result<IpAddr, String> {
         self.stream

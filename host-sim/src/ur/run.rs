@@ -323,6 +323,7 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     drop(s);
 
     // RTDE from here on in its own thread: the client must read every package.
+    let package_len = client.package_len();
     let (tx, rx) = mpsc::channel::<Sample>();
     let reader = thread::spawn(move || {
         loop {
@@ -551,7 +552,7 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
         "rtde".into(),
         json!({
             "samples": samples.len(),
-            "bytes_per_package": 168,
+            "bytes_per_package": package_len,
         }),
     );
     out.insert(
