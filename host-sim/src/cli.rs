@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use crate::kin_cmd;
 use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
+use crate::plot;
 
 /// urplan: whole-arm motion planning for the UR3.
 #[derive(Parser, Debug)]
@@ -38,6 +39,10 @@ pub enum Command {
     LinkTest(link_cmd::LinkTestArgs),
     /// Decode or encode one link frame.
     Frame(frame_cmd::FrameArgs),
+    /// Pictures of a plan: the scene in four views, the trees, the joint curves (SVG and PNG).
+    Plot(plot::PlotArgs),
+    /// A GIF of the arm executing the timed motion, with the clearance of every frame.
+    Animate(plot::AnimateArgs),
 }
 
 /// Runs the command line; errors are one line on stderr and a nonzero exit.
@@ -53,6 +58,8 @@ pub fn main() -> ExitCode {
         Command::Clearance(a) => clearance_cmd::clearance(a),
         Command::LinkTest(a) => link_cmd::link_test(a),
         Command::Frame(a) => frame_cmd::frame(a),
+        Command::Plot(a) => plot::plot(a),
+        Command::Animate(a) => plot::animate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -11,6 +11,7 @@ pub mod link_cmd;
 pub mod model_cmd;
 pub mod output;
 pub mod plan_cmd;
+pub mod plot;
 pub mod run;
 pub mod scene_file;
 pub mod traj_cmd;

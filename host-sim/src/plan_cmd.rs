@@ -214,6 +214,11 @@ impl Problem {
         s
     }
 
+    /// The goal flange position in the world, metres (the scene's or `--goal-position`).
+    pub fn goal_point(&self) -> [f32; 3] {
+        self.goal_position
+    }
+
     /// The flange's start position in the world, metres.
     pub fn start_point(&self) -> [f32; 3] {
         let p = forward(&UR3.dh, &self.loaded.start_q).translation.vector;
@@ -399,6 +404,21 @@ impl Planners {
             point3: Box::new(Planner::new()),
             point2: Box::new(Planner::new()),
         }
+    }
+}
+
+impl Planners {
+    /// The joint-space planner (its trees and paths from the last joint run).
+    pub fn joint(&self) -> &HostPlanner<6> {
+        &self.joint
+    }
+    /// The 3-D point-space planner.
+    pub fn point3(&self) -> &HostPlanner<3> {
+        &self.point3
+    }
+    /// The 2-D point-space planner.
+    pub fn point2(&self) -> &HostPlanner<2> {
+        &self.point2
     }
 }
 

@@ -36,6 +36,9 @@ pub struct RunArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Pictures of the executed motion (`--plot DIR`, `--view`).
+    #[command(flatten)]
+    pub plot: crate::plot::PlotHook,
 }
 
 /// What the independent monitor saw of the executed motion.
@@ -201,6 +204,12 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     };
     out.insert("outcome".into(), json!(outcome));
     *report = Some(out);
+    let executed_q: Vec<Joints> = executed
+        .iter()
+        .map(|e| core::array::from_fn(|j| urad_to_rad(e.setpoint.q[j])))
+        .collect();
+    let (pl, ex) = (&planners, &executed_q);
+    crate::plot::write_run(&a.plot, &problem, &plan, pl, a.seed, ex, traj.period())?;
     if !safe {
         return Err(err(
             "run: the monitor saw an unsafe or deviating executed motion",
