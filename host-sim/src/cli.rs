@@ -5,9 +5,9 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 use crate::kin_cmd;
+use crate::plot;
 use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
-use crate::plot;
 
 /// urplan: whole-arm motion planning for the UR3.
 #[derive(Parser, Debug)]

@@ -26,13 +26,17 @@ pub fn frame_count(duration: f32, fps: u32) -> usize {
 /// [`GREEN_AT`] and above, through yellow, to red at 0 (the margin), dark
 /// red below; in 20 steps, so a whole animation needs few colours.
 pub fn clearance_color(c: f32) -> Rgba {
-    if !(c >= 0.0) {
+    if c.is_nan() || c < 0.0 {
         return Rgba::rgb(120, 0, 0);
     }
     let t = ((c / GREEN_AT).min(1.0) * 20.0).round() / 20.0;
     if t >= 0.5 {
         let u = (t - 0.5) * 2.0; // yellow → green
-        Rgba::rgb((230.0 * (1.0 - u)).round() as u8, (200.0 - 30.0 * u).round() as u8, 20)
+        Rgba::rgb(
+            (230.0 * (1.0 - u)).round() as u8,
+            (200.0 - 30.0 * u).round() as u8,
+            20,
+        )
     } else {
         let u = t * 2.0; // red → yellow
         Rgba::rgb(230, (200.0 * u).round() as u8, 20)
@@ -99,7 +103,14 @@ pub fn frame_times(duration: f32, fps: u32) -> Vec<f32> {
 fn projectors(a: &Animation, w: u32, h: u32) -> [Projector; 2] {
     let scene = &a.loaded.scene;
     let step = (a.motion.q.len() / 40).max(1);
-    let poses: Vec<Joints> = a.motion.q.iter().step_by(step).copied().chain(a.motion.q.last().copied()).collect();
+    let poses: Vec<Joints> = a
+        .motion
+        .q
+        .iter()
+        .step_by(step)
+        .copied()
+        .chain(a.motion.q.last().copied())
+        .collect();
     let content = world::content(scene, &poses, &[a.goal_point]);
     let (w, h) = (w as f32, h as f32);
     let top = 48.0;
@@ -108,7 +119,12 @@ fn projectors(a: &Animation, w: u32, h: u32) -> [Projector; 2] {
     let right = [12.0 + pw, top, w - 18.0 - pw, h - top - 6.0];
     let (azimuth, elevation) = a.view;
     [
-        Projector::fit(View::Perspective { azimuth, elevation }, &content, left, 20.0),
+        Projector::fit(
+            View::Perspective { azimuth, elevation },
+            &content,
+            left,
+            20.0,
+        ),
         Projector::fit(View::Top, &content, right, 24.0),
     ]
 }
@@ -132,7 +148,13 @@ pub fn frame(c: &mut dyn Canvas, a: &Animation, projs: &[Projector; 2], t: f32) 
     let bw = label.len() as f32 * TextSize::Large.advance() + 16.0;
     let bx = w as f32 - bw - 8.0;
     c.rect(bx, 6.0, bw, 36.0, col, Some(Line::solid(INK, 1.0)));
-    c.text((bx + bw / 2.0, 24.0), &label, TextSize::Large, Anchor::Middle, INK);
+    c.text(
+        (bx + bw / 2.0, 24.0),
+        &label,
+        TextSize::Large,
+        Anchor::Middle,
+        INK,
+    );
     for p in projs {
         world::panel_frame(c, p);
         let around = world::content(scene, &[q], &[]);
@@ -143,7 +165,16 @@ pub fn frame(c: &mut dyn Canvas, a: &Animation, projs: &[Projector; 2], t: f32) 
         }
         let g = p.px(a.goal_point);
         c.circle(g, 4.0, GOAL);
-        world::arm(c, p, scene, &Pose { q, fill: col, outline: Some(INK) });
+        world::arm(
+            c,
+            p,
+            scene,
+            &Pose {
+                q,
+                fill: col,
+                outline: Some(INK),
+            },
+        );
         world::panel_end(c, p);
     }
     clearance
@@ -168,7 +199,11 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
         frames.push(r.rgba());
     }
     // Delay in centiseconds (the GIF's unit) of the frames' spacing.
-    let dt = if times.len() > 1 { times[1] - times[0] } else { 0.0 };
+    let dt = if times.len() > 1 {
+        times[1] - times[0]
+    } else {
+        0.0
+    };
     let delay = (dt * 100.0).round().max(1.0) as u16;
 
     let mut palette: Vec<[u8; 3]> = Vec::new();
@@ -177,12 +212,12 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
     'scan: for f in &frames {
         for px in f.chunks_exact(4) {
             let key = [px[0], px[1], px[2]];
-            if !index.contains_key(&key) {
+            if let std::collections::hash_map::Entry::Vacant(e) = index.entry(key) {
                 if palette.len() == 256 {
                     fits = false;
                     break 'scan;
                 }
-                index.insert(key, palette.len() as u8);
+                e.insert(palette.len() as u8);
                 palette.push(key);
             }
         }
@@ -194,11 +229,16 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
         } else {
             Vec::new()
         };
-        let mut enc = gif::Encoder::new(&mut out, w16, h16, &flat).map_err(|e| format!("GIF: {e}"))?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(|e| format!("GIF: {e}"))?;
+        let mut enc =
+            gif::Encoder::new(&mut out, w16, h16, &flat).map_err(|e| format!("GIF: {e}"))?;
+        enc.set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| format!("GIF: {e}"))?;
         for mut f in frames {
             let mut frame = if fits {
-                let buf: Vec<u8> = f.chunks_exact(4).map(|p| index[&[p[0], p[1], p[2]]]).collect();
+                let buf: Vec<u8> = f
+                    .chunks_exact(4)
+                    .map(|p| index[&[p[0], p[1], p[2]]])
+                    .collect();
                 gif::Frame {
                     width: w16,
                     height: h16,

@@ -302,7 +302,10 @@ mod tests {
             scale: 10.0,
             depth: 0.0,
         };
-        let b = Projected { px: (50.0, 0.0), ..a };
+        let b = Projected {
+            px: (50.0, 0.0),
+            ..a
+        };
         let s = stadium(a, b, 1.0, 8);
         for p in &s {
             // Every outline point is 10 px from the segment (0,0)-(50,0).

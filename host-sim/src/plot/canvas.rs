@@ -7,12 +7,14 @@
 
 use std::fmt::Write as _;
 
+use embedded_graphics::Drawable;
 use embedded_graphics::mono_font::{MonoFont, MonoTextStyle, ascii};
 use embedded_graphics::pixelcolor::Rgb888;
 use embedded_graphics::prelude::{DrawTarget, OriginDimensions, Pixel, Point, RgbColor, Size};
 use embedded_graphics::text::{Alignment, Baseline, Text, TextStyleBuilder};
-use embedded_graphics::Drawable;
-use tiny_skia::{FillRule, Mask, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform};
+use tiny_skia::{
+    FillRule, LineCap, LineJoin, Mask, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform,
+};
 
 /// An sRGB colour with alpha (255 = opaque).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -132,7 +134,11 @@ pub trait Canvas {
 
     /// A filled axis-aligned rectangle.
     fn rect(&mut self, x: f32, y: f32, w: f32, h: f32, fill: Rgba, outline: Option<Line>) {
-        self.polygon(&[(x, y), (x + w, y), (x + w, y + h), (x, y + h)], fill, outline);
+        self.polygon(
+            &[(x, y), (x + w, y), (x + w, y + h), (x, y + h)],
+            fill,
+            outline,
+        );
     }
     /// A straight segment.
     fn segment(&mut self, a: Px, b: Px, line: Line) {
@@ -153,11 +159,7 @@ pub struct Svg {
 /// bytes only depend on the drawing).
 fn c(x: f32) -> String {
     let r = (x * 10.0).round() / 10.0;
-    if r == 0.0 {
-        "0".into()
-    } else {
-        format!("{r}")
-    }
+    if r == 0.0 { "0".into() } else { format!("{r}") }
 }
 
 fn points(pts: &[Px]) -> String {
@@ -342,7 +344,9 @@ impl Raster {
     }
     /// The PNG file's bytes.
     pub fn png(&self) -> Result<Vec<u8>, String> {
-        self.pm.encode_png().map_err(|e| format!("PNG encoding: {e}"))
+        self.pm
+            .encode_png()
+            .map_err(|e| format!("PNG encoding: {e}"))
     }
     /// The pixels, RGBA, row by row (every pixel is opaque).
     pub fn rgba(&self) -> Vec<u8> {
@@ -396,17 +400,20 @@ impl OriginDimensions for Target<'_> {
 impl DrawTarget for Target<'_> {
     type Color = Rgb888;
     type Error = std::convert::Infallible;
-    fn draw_iter<I: IntoIterator<Item = Pixel<Rgb888>>>(&mut self, pixels: I) -> Result<(), Self::Error> {
+    fn draw_iter<I: IntoIterator<Item = Pixel<Rgb888>>>(
+        &mut self,
+        pixels: I,
+    ) -> Result<(), Self::Error> {
         let w = self.0.width() as i32;
         let [x0, y0, x1, y1] = self.1;
         let data = self.0.pixels_mut();
         for Pixel(p, col) in pixels {
-            if p.x >= x0 && p.y >= y0 && p.x < x1 && p.y < y1 {
-                if let Some(px) =
-                    tiny_skia::PremultipliedColorU8::from_rgba(col.r(), col.g(), col.b(), 255)
-                {
-                    data[(p.y * w + p.x) as usize] = px;
-                }
+            let inside = p.x >= x0 && p.y >= y0 && p.x < x1 && p.y < y1;
+            if let (true, Some(px)) = (
+                inside,
+                tiny_skia::PremultipliedColorU8::from_rgba(col.r(), col.g(), col.b(), 255),
+            ) {
+                data[(p.y * w + p.x) as usize] = px;
             }
         }
         Ok(())
@@ -422,7 +429,12 @@ impl Canvas for Raster {
         self.mask = rect.and_then(|[x, y, w, h]| {
             let mut m = Mask::new(self.pm.width(), self.pm.height())?;
             let r = tiny_skia::Rect::from_xywh(x, y, w, h)?;
-            m.fill_path(&PathBuilder::from_rect(r), FillRule::Winding, false, Transform::identity());
+            m.fill_path(
+                &PathBuilder::from_rect(r),
+                FillRule::Winding,
+                false,
+                Transform::identity(),
+            );
             Some(m)
         });
     }
@@ -432,8 +444,13 @@ impl Canvas for Raster {
         }
         if let Some(path) = path_of(pts, true) {
             let paint = self.paint(fill);
-            self.pm
-                .fill_path(&path, &paint, FillRule::Winding, Transform::identity(), self.mask.as_ref());
+            self.pm.fill_path(
+                &path,
+                &paint,
+                FillRule::Winding,
+                Transform::identity(),
+                self.mask.as_ref(),
+            );
             if let Some(l) = outline {
                 self.stroke_path(&path, &l);
             }
@@ -447,8 +464,13 @@ impl Canvas for Raster {
     fn circle(&mut self, p: Px, r: f32, fill: Rgba) {
         if let Some(path) = PathBuilder::from_circle(p.0, p.1, r) {
             let paint = self.paint(fill);
-            self.pm
-                .fill_path(&path, &paint, FillRule::Winding, Transform::identity(), self.mask.as_ref());
+            self.pm.fill_path(
+                &path,
+                &paint,
+                FillRule::Winding,
+                Transform::identity(),
+                self.mask.as_ref(),
+            );
         }
     }
     fn text(&mut self, at: Px, s: &str, size: TextSize, anchor: Anchor, color: Rgba) {

@@ -16,7 +16,9 @@ use super::camera::{DEFAULT_VIEW, parse_view};
 use super::canvas::{Canvas, Line, Raster, Rgba, Svg};
 use super::figures::{self, Picture};
 use super::joints::{self, Motion};
-use super::world::{self, EXECUTED_PATH, GOAL_TREE, RAW_PATH, SHORTCUT_PATH, START_TREE, Track, TreeDraw};
+use super::world::{
+    self, EXECUTED_PATH, GOAL_TREE, RAW_PATH, SHORTCUT_PATH, START_TREE, Track, TreeDraw,
+};
 use crate::output::{CliError, CliResult, err};
 use crate::plan_cmd::{PlanReport, Planners, Problem, ProblemArgs, SpaceArg};
 use crate::traj_cmd::{self, TRAJ_CAPACITY, TrajArgs};
@@ -41,7 +43,12 @@ pub struct PlotArgs {
     #[arg(long, default_value = "1200x900", value_name = "WxH")]
     pub size: String,
     /// Perspective camera: azimuth,elevation in degrees.
-    #[arg(long, default_value = "-50,30", value_name = "AZ,EL", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value = "-50,30",
+        value_name = "AZ,EL",
+        allow_hyphen_values = true
+    )]
     pub view: String,
 }
 
@@ -68,7 +75,12 @@ pub struct AnimateArgs {
     #[arg(long, default_value = "800x400", value_name = "WxH")]
     pub size: String,
     /// Perspective camera: azimuth,elevation in degrees.
-    #[arg(long, default_value = "-50,30", value_name = "AZ,EL", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value = "-50,30",
+        value_name = "AZ,EL",
+        allow_hyphen_values = true
+    )]
     pub view: String,
 }
 
@@ -81,19 +93,30 @@ pub struct PlotHook {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Perspective camera of --plot: azimuth,elevation in degrees.
-    #[arg(long, value_name = "AZ,EL", requires = "plot", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "AZ,EL",
+        requires = "plot",
+        allow_hyphen_values = true
+    )]
     pub view: Option<String>,
 }
 
 /// Parses `--size WxH` (16..=8192 pixels each way).
 pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
-    let bad = || err(format!("--size {s}: expected WIDTHxHEIGHT in pixels, e.g. 1200x900"));
+    let bad = || {
+        err(format!(
+            "--size {s}: expected WIDTHxHEIGHT in pixels, e.g. 1200x900"
+        ))
+    };
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
     for (name, v) in [("width", w), ("height", h)] {
         if !(16..=8192).contains(&v) {
-            return Err(err(format!("--size {s}: {name} {v} is not within 16..8192 pixels")));
+            return Err(err(format!(
+                "--size {s}: {name} {v} is not within 16..8192 pixels"
+            )));
         }
     }
     Ok((w, h))
@@ -134,8 +157,16 @@ pub fn write_pair(
     write_file(dir, &format!("{stem}.png"), &png)?;
     let png_ms = t1.elapsed().as_secs_f64() * 1e3;
     Ok([
-        Written { name: format!("{stem}.svg"), bytes: text.len(), ms: svg_ms },
-        Written { name: format!("{stem}.png"), bytes: png.len(), ms: png_ms },
+        Written {
+            name: format!("{stem}.svg"),
+            bytes: text.len(),
+            ms: svg_ms,
+        },
+        Written {
+            name: format!("{stem}.png"),
+            bytes: png.len(),
+            ms: png_ms,
+        },
     ])
 }
 
@@ -167,7 +198,11 @@ fn trees_of<const D: usize, const N: usize, const P: usize>(
 ) -> Vec<TreeDraw> {
     [(0, "start tree", START_TREE), (1, "goal tree", GOAL_TREE)]
         .into_iter()
-        .filter_map(|(i, label, col)| p.tree(i).filter(|t| !t.is_empty()).map(|t| tree_draw(t, label, col, point)))
+        .filter_map(|(i, label, col)| {
+            p.tree(i)
+                .filter(|t| !t.is_empty())
+                .map(|t| tree_draw(t, label, col, point))
+        })
         .collect()
 }
 
@@ -215,28 +250,54 @@ pub fn picture<'a>(
                 pic.waypoints = path[1..path.len() - 1].to_vec();
             }
             if !raw.is_empty() {
-                pic.tracks.push(Track { label: "flange path, raw".into(), points: world::flange_track(scene, &raw, 16), line: raw_line });
+                pic.tracks.push(Track {
+                    label: "flange path, raw".into(),
+                    points: world::flange_track(scene, &raw, 16),
+                    line: raw_line,
+                });
             }
             if !path.is_empty() {
-                pic.tracks.push(Track { label: "flange path, shortcut".into(), points: world::flange_track(scene, &path, 16), line: short_line });
+                pic.tracks.push(Track {
+                    label: "flange path, shortcut".into(),
+                    points: world::flange_track(scene, &path, 16),
+                    line: short_line,
+                });
             }
             pic.trees = trees_of(planners.joint(), |q| world::flange(scene, q));
             pic.note = Some("trees: flange (FK) of every node, edges straight".into());
         }
         SpaceArg::Point3d => {
             let v = |p: &Vec<f32>| Vec3::new(p[0], p[1], p[2]);
-            pic.tracks.push(Track { label: "flange path, raw".into(), points: report.path_raw.iter().map(v).collect(), line: raw_line });
-            pic.tracks.push(Track { label: "flange path, shortcut".into(), points: report.path.iter().map(v).collect(), line: short_line });
+            pic.tracks.push(Track {
+                label: "flange path, raw".into(),
+                points: report.path_raw.iter().map(v).collect(),
+                line: raw_line,
+            });
+            pic.tracks.push(Track {
+                label: "flange path, shortcut".into(),
+                points: report.path.iter().map(v).collect(),
+                line: short_line,
+            });
             pic.trees = trees_of(planners.point3(), |p| Vec3::new(p[0], p[1], p[2]));
             pic.note = Some("point space: the flange point alone".into());
         }
         SpaceArg::Point2d => {
             let z = problem.start_point()[2];
             let v = |p: &Vec<f32>| Vec3::new(p[0], p[1], z);
-            pic.tracks.push(Track { label: "flange path, raw".into(), points: report.path_raw.iter().map(v).collect(), line: raw_line });
-            pic.tracks.push(Track { label: "flange path, shortcut".into(), points: report.path.iter().map(v).collect(), line: short_line });
+            pic.tracks.push(Track {
+                label: "flange path, raw".into(),
+                points: report.path_raw.iter().map(v).collect(),
+                line: raw_line,
+            });
+            pic.tracks.push(Track {
+                label: "flange path, shortcut".into(),
+                points: report.path.iter().map(v).collect(),
+                line: short_line,
+            });
             pic.trees = trees_of(planners.point2(), |p| Vec3::new(p[0], p[1], z));
-            pic.note = Some(format!("2-D space (x, y), drawn at the start height z = {z:.3} m"));
+            pic.note = Some(format!(
+                "2-D space (x, y), drawn at the start height z = {z:.3} m"
+            ));
         }
     }
     if let Some(ex) = executed {
@@ -250,10 +311,18 @@ pub fn picture<'a>(
 }
 
 /// The timed trajectory of a joint path at `rate` Hz, as `plan --trajectory` makes it.
-pub fn setpoints(problem: &Problem, path: &[Joints], rate: u32) -> Result<(Vec<Setpoint>, f32), CliError> {
-    let settings = traj_cmd::settings(&TrajArgs { rate, ..TrajArgs::default() })?;
-    let traj = Trajectory::<TRAJ_CAPACITY>::new(path, &UR3.limits, &settings, &problem.loaded.scene)
-        .map_err(|e| err(format!("trajectory: {e}")))?;
+pub fn setpoints(
+    problem: &Problem,
+    path: &[Joints],
+    rate: u32,
+) -> Result<(Vec<Setpoint>, f32), CliError> {
+    let settings = traj_cmd::settings(&TrajArgs {
+        rate,
+        ..TrajArgs::default()
+    })?;
+    let traj =
+        Trajectory::<TRAJ_CAPACITY>::new(path, &UR3.limits, &settings, &problem.loaded.scene)
+            .map_err(|e| err(format!("trajectory: {e}")))?;
     Ok((traj.setpoints().collect(), traj.period()))
 }
 
@@ -267,7 +336,9 @@ fn check_rate(rate: u32) -> Result<(), CliError> {
     if rate == 125 || rate == 500 {
         Ok(())
     } else {
-        Err(err(format!("--rate {rate}: must be 125 (CB3) or 500 (e-Series)")))
+        Err(err(format!(
+            "--rate {rate}: must be 125 (CB3) or 500 (e-Series)"
+        )))
     }
 }
 
@@ -288,20 +359,36 @@ pub fn plot(a: PlotArgs) -> CliResult {
     let report = problem.run(a.seed, &mut planners);
     let pic = picture(&problem, &report, &planners, a.seed, view, None);
     let mut files = Vec::new();
-    files.extend(write_pair(&a.out, "scene", size, &|c| figures::scene(c, &pic))?);
-    files.extend(write_pair(&a.out, "trees", size, &|c| figures::trees(c, &pic))?);
+    files.extend(write_pair(&a.out, "scene", size, &|c| {
+        figures::scene(c, &pic)
+    })?);
+    files.extend(write_pair(&a.out, "trees", size, &|c| {
+        figures::trees(c, &pic)
+    })?);
     let solved = report.outcome.status == Status::Solved;
     if solved && a.problem.space == SpaceArg::Joint {
         let path = joints6(&report.path);
         let (sp, _) = setpoints(&problem, &path, a.rate)?;
         let motion = Motion::from_setpoints(&sp);
-        let title = format!("{}: planned trajectory at {} Hz, {:.3} s", problem.loaded.name, a.rate, sp.last().map_or(0.0, |s| s.t));
-        files.extend(write_pair(&a.out, "joints", size, &|c| joints::figure(c, &motion, &UR3.limits, &title))?);
+        let title = format!(
+            "{}: planned trajectory at {} Hz, {:.3} s",
+            problem.loaded.name,
+            a.rate,
+            sp.last().map_or(0.0, |s| s.t)
+        );
+        files.extend(write_pair(&a.out, "joints", size, &|c| {
+            joints::figure(c, &motion, &UR3.limits, &title)
+        })?);
     }
     print_written(&files);
     if !solved {
-        let why = report.goal_error.or(report.start_error).unwrap_or_else(|| report.outcome.status.name().into());
-        return Err(err(format!("plot: planning failed ({why}); wrote scene and trees only")));
+        let why = report
+            .goal_error
+            .or(report.start_error)
+            .unwrap_or_else(|| report.outcome.status.name().into());
+        return Err(err(format!(
+            "plot: planning failed ({why}); wrote scene and trees only"
+        )));
     }
     if a.problem.space != SpaceArg::Joint {
         println!("joints: not drawn (point spaces have no joint trajectory)");
@@ -335,9 +422,20 @@ fn write_gif(
     };
     let (bytes, clearances) = anim::gif(&a, w, h).map_err(err)?;
     std::fs::write(file, &bytes).map_err(|e| err(format!("{}: {e}", file.display())))?;
-    let name = file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let name = file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
     let min = clearances.iter().copied().fold(f32::INFINITY, f32::min);
-    Ok((Written { name, bytes: bytes.len(), ms: t0.elapsed().as_secs_f64() * 1e3 }, clearances.len(), min))
+    Ok((
+        Written {
+            name,
+            bytes: bytes.len(),
+            ms: t0.elapsed().as_secs_f64() * 1e3,
+        },
+        clearances.len(),
+        min,
+    ))
 }
 
 /// Runs `urplan animate`.
@@ -349,24 +447,49 @@ pub fn animate(a: AnimateArgs) -> CliResult {
         return Err(err(format!("--fps {}: must be within 1..100", a.fps)));
     }
     if a.problem.space != SpaceArg::Joint {
-        return Err(err("animate: --space must be joint (the arm moves its joints)"));
+        return Err(err(
+            "animate: --space must be joint (the arm moves its joints)",
+        ));
     }
     let problem = Problem::new(&a.problem)?;
     let mut planners = Planners::new();
     let report = problem.run(a.seed, &mut planners);
     if report.outcome.status != Status::Solved {
-        let why = report.goal_error.or(report.start_error).unwrap_or_else(|| report.outcome.status.name().into());
+        let why = report
+            .goal_error
+            .or(report.start_error)
+            .unwrap_or_else(|| report.outcome.status.name().into());
         return Err(err(format!("animate: planning failed: {why}")));
     }
     let path = joints6(&report.path);
     let (sp, period) = setpoints(&problem, &path, a.rate)?;
     let q: Vec<Joints> = sp.iter().map(|s| s.q).collect();
     let scene = &problem.loaded.scene;
-    let track = Track { label: "planned".into(), points: world::flange_track(scene, &path, 16), line: Line::solid(SHORTCUT_PATH.alpha(160), 1.5) };
-    let title = format!("{}: planned motion, seed {}, {} Hz", problem.loaded.name, a.seed, a.rate);
-    let (wr, frames, min) = write_gif(&a.out, &problem, &q, period, title, Some(track), a.fps, view, size)?;
+    let track = Track {
+        label: "planned".into(),
+        points: world::flange_track(scene, &path, 16),
+        line: Line::solid(SHORTCUT_PATH.alpha(160), 1.5),
+    };
+    let title = format!(
+        "{}: planned motion, seed {}, {} Hz",
+        problem.loaded.name, a.seed, a.rate
+    );
+    let (wr, frames, min) = write_gif(
+        &a.out,
+        &problem,
+        &q,
+        period,
+        title,
+        Some(track),
+        a.fps,
+        view,
+        size,
+    )?;
     let duration = (q.len().saturating_sub(1)) as f32 * period;
-    println!("{:<16} {:>9} bytes  {:>8.1} ms  {frames} frames at {} fps, {duration:.3} s, min clearance {min:.4} m", wr.name, wr.bytes, wr.ms, a.fps);
+    println!(
+        "{:<16} {:>9} bytes  {:>8.1} ms  {frames} frames at {} fps, {duration:.3} s, min clearance {min:.4} m",
+        wr.name, wr.bytes, wr.ms, a.fps
+    );
     Ok(())
 }
 
@@ -393,18 +516,50 @@ pub fn write_run(
     let size = (1200, 900);
     let pic = picture(problem, report, planners, seed, view, Some(executed));
     let mut files = Vec::new();
-    files.extend(write_pair(dir, "scene", size, &|c| figures::scene(c, &pic))?);
-    files.extend(write_pair(dir, "trees", size, &|c| figures::trees(c, &pic))?);
+    files.extend(write_pair(dir, "scene", size, &|c| {
+        figures::scene(c, &pic)
+    })?);
+    files.extend(write_pair(dir, "trees", size, &|c| {
+        figures::trees(c, &pic)
+    })?);
     let motion = Motion::from_positions(executed, period);
-    let title = format!("{}: executed by the simulated box, {} setpoints", problem.loaded.name, executed.len());
-    files.extend(write_pair(dir, "joints", size, &|c| joints::figure(c, &motion, &UR3.limits, &title))?);
+    let title = format!(
+        "{}: executed by the simulated box, {} setpoints",
+        problem.loaded.name,
+        executed.len()
+    );
+    files.extend(write_pair(dir, "joints", size, &|c| {
+        joints::figure(c, &motion, &UR3.limits, &title)
+    })?);
     let scene = &problem.loaded.scene;
-    let track = Track { label: "executed".into(), points: executed.iter().map(|q| world::flange(scene, q)).collect(), line: Line::solid(EXECUTED_PATH.alpha(160), 1.5) };
-    let title = format!("{}: executed by the simulated box, seed {seed}", problem.loaded.name);
-    let (wr, ..) = write_gif(&dir.join("animation.gif"), problem, executed, period, title, Some(track), 25, view, (800, 400))?;
+    let track = Track {
+        label: "executed".into(),
+        points: executed.iter().map(|q| world::flange(scene, q)).collect(),
+        line: Line::solid(EXECUTED_PATH.alpha(160), 1.5),
+    };
+    let title = format!(
+        "{}: executed by the simulated box, seed {seed}",
+        problem.loaded.name
+    );
+    let (wr, ..) = write_gif(
+        &dir.join("animation.gif"),
+        problem,
+        executed,
+        period,
+        title,
+        Some(track),
+        25,
+        view,
+        (800, 400),
+    )?;
     files.push(wr);
     for f in &files {
-        eprintln!("plot: {} ({} bytes, {:.1} ms)", dir.join(&f.name).display(), f.bytes, f.ms);
+        eprintln!(
+            "plot: {} ({} bytes, {:.1} ms)",
+            dir.join(&f.name).display(),
+            f.bytes,
+            f.ms
+        );
     }
     Ok(())
 }

@@ -45,13 +45,22 @@ impl Picture<'_> {
         let mut poses = vec![self.start];
         poses.extend(self.goal_q);
         poses.extend(self.waypoints.iter().copied());
-        let mut extra: Vec<Vec3> = self.tracks.iter().flat_map(|t| t.points.iter().copied()).collect();
+        let mut extra: Vec<Vec3> = self
+            .tracks
+            .iter()
+            .flat_map(|t| t.points.iter().copied())
+            .collect();
         extra.extend(self.trees.iter().flat_map(|t| t.nodes.iter().copied()));
         extra.push(self.goal_point);
         let content = world::content(self.scene, &poses, &extra);
         let rects = world::four_panels(w, h, TITLE_H, LEGEND_H);
         let (azimuth, elevation) = self.view;
-        let views = [View::Top, View::Front, View::Side, View::Perspective { azimuth, elevation }];
+        let views = [
+            View::Top,
+            View::Front,
+            View::Side,
+            View::Perspective { azimuth, elevation },
+        ];
         std::array::from_fn(|i| Projector::fit(views[i], &content, rects[i], 34.0))
     }
 }
@@ -60,7 +69,13 @@ fn title(c: &mut dyn Canvas, text: &str, note: Option<&str>) {
     c.text((8.0, 15.0), text, TextSize::Large, Anchor::Start, INK);
     if let Some(n) = note {
         let (w, _) = c.size();
-        c.text((w as f32 - 8.0, 15.0), n, TextSize::Normal, Anchor::End, INK);
+        c.text(
+            (w as f32 - 8.0, 15.0),
+            n,
+            TextSize::Normal,
+            Anchor::End,
+            INK,
+        );
     }
 }
 
@@ -87,12 +102,39 @@ pub fn scene(c: &mut dyn Canvas, pic: &Picture) {
         world::floor(c, p, &around);
         world::obstacles(c, p, pic.scene);
         for q in &pic.waypoints {
-            world::arm(c, p, pic.scene, &Pose { q: *q, fill: WAYPOINT, outline: None });
+            world::arm(
+                c,
+                p,
+                pic.scene,
+                &Pose {
+                    q: *q,
+                    fill: WAYPOINT,
+                    outline: None,
+                },
+            );
         }
         if let Some(q) = pic.goal_q {
-            world::arm(c, p, pic.scene, &Pose { q, fill: GOAL, outline: Some(INK) });
+            world::arm(
+                c,
+                p,
+                pic.scene,
+                &Pose {
+                    q,
+                    fill: GOAL,
+                    outline: Some(INK),
+                },
+            );
         }
-        world::arm(c, p, pic.scene, &Pose { q: pic.start, fill: START, outline: Some(INK) });
+        world::arm(
+            c,
+            p,
+            pic.scene,
+            &Pose {
+                q: pic.start,
+                fill: START,
+                outline: Some(INK),
+            },
+        );
         for t in &pic.tracks {
             world::track(c, p, t);
         }
@@ -107,7 +149,11 @@ pub fn scene(c: &mut dyn Canvas, pic: &Picture) {
     if !pic.waypoints.is_empty() {
         items.push(("waypoints".into(), WAYPOINT, false));
     }
-    items.extend(pic.tracks.iter().map(|t| (t.label.clone(), t.line.color, true)));
+    items.extend(
+        pic.tracks
+            .iter()
+            .map(|t| (t.label.clone(), t.line.color, true)),
+    );
     items.push(("obstacles".into(), OBSTACLE, false));
     items.push(("floor (z = 0)".into(), world::FLOOR, false));
     legend_strip(c, &items);
@@ -132,9 +178,27 @@ pub fn trees(c: &mut dyn Canvas, pic: &Picture) {
         world::floor(c, p, &around);
         world::obstacles(c, p, pic.scene);
         if let Some(q) = pic.goal_q {
-            world::arm(c, p, pic.scene, &Pose { q, fill: GOAL.alpha(60), outline: None });
+            world::arm(
+                c,
+                p,
+                pic.scene,
+                &Pose {
+                    q,
+                    fill: GOAL.alpha(60),
+                    outline: None,
+                },
+            );
         }
-        world::arm(c, p, pic.scene, &Pose { q: pic.start, fill: START.alpha(60), outline: None });
+        world::arm(
+            c,
+            p,
+            pic.scene,
+            &Pose {
+                q: pic.start,
+                fill: START.alpha(60),
+                outline: None,
+            },
+        );
         for t in &pic.trees {
             world::tree(c, p, t);
         }
@@ -148,9 +212,19 @@ pub fn trees(c: &mut dyn Canvas, pic: &Picture) {
     let mut items: Vec<(String, Rgba, bool)> = pic
         .trees
         .iter()
-        .map(|t| (format!("{} ({} nodes)", t.label, t.nodes.len()), t.color.alpha(255), true))
+        .map(|t| {
+            (
+                format!("{} ({} nodes)", t.label, t.nodes.len()),
+                t.color.alpha(255),
+                true,
+            )
+        })
         .collect();
-    items.extend(pic.tracks.iter().map(|t| (t.label.clone(), t.line.color, true)));
+    items.extend(
+        pic.tracks
+            .iter()
+            .map(|t| (t.label.clone(), t.line.color, true)),
+    );
     items.push(("obstacles".into(), OBSTACLE, false));
     legend_strip(c, &items);
 }

@@ -47,7 +47,8 @@ fn diff(s: &Series) -> Series {
             continue;
         }
         out.t.push(0.5 * (s.t[k] + s.t[k - 1]));
-        out.v.push(std::array::from_fn(|j| (s.v[k][j] - s.v[k - 1][j]) / h));
+        out.v
+            .push(std::array::from_fn(|j| (s.v[k][j] - s.v[k - 1][j]) / h));
     }
     out
 }
@@ -136,11 +137,22 @@ pub fn figure(c: &mut dyn Canvas, m: &Motion, limits: &JointLimits, title: &str)
             ];
             let plot = PlotArea::new(rect, (0.0, t_end), (y0, y1));
             c.begin(&format!("panel-{id}-{}", j + 1));
-            c.rect(rect[0], rect[1], rect[2], rect[3], Rgba::rgb(255, 255, 255), Some(Line::solid(FRAME, 1.0)));
+            c.rect(
+                rect[0],
+                rect[1],
+                rect[2],
+                rect[3],
+                Rgba::rgb(255, 255, 255),
+                Some(Line::solid(FRAME, 1.0)),
+            );
             plot.ticks(c);
             c.begin(&format!("limit-{id}-{}", j + 1));
             for lim in [lo, hi] {
-                c.segment(plot.px(0.0, lim), plot.px(t_end, lim), Line::dashed(LIMIT, 1.2));
+                c.segment(
+                    plot.px(0.0, lim),
+                    plot.px(t_end, lim),
+                    Line::dashed(LIMIT, 1.2),
+                );
             }
             c.end();
             let pts: Vec<Px> = series
@@ -153,11 +165,23 @@ pub fn figure(c: &mut dyn Canvas, m: &Motion, limits: &JointLimits, title: &str)
             c.polyline(&pts, Line::solid(JOINT_COLORS[j], 1.5));
             c.end();
             let label = format!("{name}{} ({unit})", j + 1);
-            c.text((rect[0] + pw - 5.0, rect[1] + 9.0), &label, TextSize::Small, Anchor::End, INK);
+            c.text(
+                (rect[0] + pw - 5.0, rect[1] + 9.0),
+                &label,
+                TextSize::Small,
+                Anchor::End,
+                INK,
+            );
             c.end();
         }
     }
-    c.text((w - 8.0, h - 6.0), "t (s)", TextSize::Small, Anchor::End, INK);
+    c.text(
+        (w - 8.0, h - 6.0),
+        "t (s)",
+        TextSize::Small,
+        Anchor::End,
+        INK,
+    );
 }
 
 /// A panel's data-to-pixel map, with room for tick labels inside.
@@ -170,7 +194,12 @@ struct PlotArea {
 
 impl PlotArea {
     fn new(rect: [f32; 4], x: (f32, f32), y: (f32, f32)) -> Self {
-        let inner = [rect[0] + 34.0, rect[1] + 16.0, rect[2] - 40.0, rect[3] - 30.0];
+        let inner = [
+            rect[0] + 34.0,
+            rect[1] + 16.0,
+            rect[2] - 40.0,
+            rect[3] - 30.0,
+        ];
         Self { rect, x, y, inner }
     }
     fn px(&self, x: f32, y: f32) -> Px {
@@ -191,7 +220,13 @@ impl PlotArea {
             let (px, _) = self.px(t, self.y.0);
             c.segment((px, iy), (px, iy + ih), grid);
             c.segment((px, iy + ih), (px, iy + ih + 4.0), tick);
-            c.text((px, iy + ih + 10.0), &tick_label(t, step), TextSize::Small, Anchor::Middle, INK);
+            c.text(
+                (px, iy + ih + 10.0),
+                &tick_label(t, step),
+                TextSize::Small,
+                Anchor::Middle,
+                INK,
+            );
             k += 1;
         }
         let step = nice_step(self.y.1 - self.y.0, 5.0);
@@ -201,7 +236,13 @@ impl PlotArea {
             let (_, py) = self.px(self.x.0, v);
             c.segment((ix, py), (ix + iw, py), grid);
             c.segment((ix - 4.0, py), (ix, py), tick);
-            c.text((ix - 5.0, py), &tick_label(v, step), TextSize::Small, Anchor::End, INK);
+            c.text(
+                (ix - 5.0, py),
+                &tick_label(v, step),
+                TextSize::Small,
+                Anchor::End,
+                INK,
+            );
             k += 1;
         }
         let _ = self.rect;

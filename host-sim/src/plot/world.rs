@@ -78,7 +78,11 @@ pub fn flange<const B: usize>(scene: &Scene<B>, q: &Joints) -> Vec3 {
 
 /// The flange's path along straight joint-space segments of `path`
 /// (each segment sampled `per_segment` times: a curve in the world).
-pub fn flange_track<const B: usize>(scene: &Scene<B>, path: &[Joints], per_segment: usize) -> Vec<Vec3> {
+pub fn flange_track<const B: usize>(
+    scene: &Scene<B>,
+    path: &[Joints],
+    per_segment: usize,
+) -> Vec<Vec3> {
     let mut out = Vec::new();
     for (i, w) in path.windows(2).enumerate() {
         let start = if i == 0 { 0 } else { 1 };
@@ -148,7 +152,14 @@ fn corners(b: &Aabb) -> [Vec3; 8] {
 /// Panel frame; clips what follows to the panel until [`panel_end`].
 pub fn panel_frame(c: &mut dyn Canvas, p: &Projector) {
     let [x, y, w, h] = p.rect;
-    c.rect(x, y, w, h, Rgba::rgb(255, 255, 255), Some(Line::solid(FRAME, 1.0)));
+    c.rect(
+        x,
+        y,
+        w,
+        h,
+        Rgba::rgb(255, 255, 255),
+        Some(Line::solid(FRAME, 1.0)),
+    );
     c.clip(Some([x + 1.0, y + 1.0, w - 2.0, h - 2.0]));
 }
 
@@ -157,8 +168,18 @@ pub fn panel_end(c: &mut dyn Canvas, p: &Projector) {
     c.clip(None);
     let [x, y, w, h] = p.rect;
     c.rect(x, y, w, 20.0, Rgba(255, 255, 255, 200), None);
-    c.text((x + 6.0, y + 10.0), &p.view.title(), TextSize::Normal, Anchor::Start, INK);
-    c.polygon(&[(x, y), (x + w, y), (x + w, y + h), (x, y + h)], Rgba(0, 0, 0, 0), Some(Line::solid(FRAME, 1.0)));
+    c.text(
+        (x + 6.0, y + 10.0),
+        &p.view.title(),
+        TextSize::Normal,
+        Anchor::Start,
+        INK,
+    );
+    c.polygon(
+        &[(x, y), (x + w, y), (x + w, y + h), (x, y + h)],
+        Rgba(0, 0, 0, 0),
+        Some(Line::solid(FRAME, 1.0)),
+    );
     axes(c, p);
 }
 
@@ -173,15 +194,25 @@ pub fn floor(c: &mut dyn Canvas, p: &Projector, around: &[Vec3]) {
             if gy < y + h {
                 let top = gy.max(y);
                 c.rect(x + 1.0, top, w - 2.0, y + h - 1.0 - top, FLOOR, None);
-                c.segment((x + 1.0, top), (x + w - 1.0, top), Line::solid(OBSTACLE_EDGE, 1.0));
+                c.segment(
+                    (x + 1.0, top),
+                    (x + w - 1.0, top),
+                    Line::solid(OBSTACLE_EDGE, 1.0),
+                );
             }
         }
         View::Top => {}
         View::Perspective { .. } => {
             let (lo, hi) = super::camera::bounds(around);
             let step = 0.1;
-            let (x0, x1) = ((lo.x / step).floor() * step - step, (hi.x / step).ceil() * step + step);
-            let (y0, y1) = ((lo.y / step).floor() * step - step, (hi.y / step).ceil() * step + step);
+            let (x0, x1) = (
+                (lo.x / step).floor() * step - step,
+                (hi.x / step).ceil() * step + step,
+            );
+            let (y0, y1) = (
+                (lo.y / step).floor() * step - step,
+                (hi.y / step).ceil() * step + step,
+            );
             let quad = [
                 p.px(Vec3::new(x0, y0, 0.0)),
                 p.px(Vec3::new(x1, y0, 0.0)),
@@ -194,11 +225,19 @@ pub fn floor(c: &mut dyn Canvas, p: &Projector, around: &[Vec3]) {
             let ny = ((y1 - y0) / step).round() as i32;
             for i in 0..=nx {
                 let gx = x0 + i as f32 * step;
-                c.segment(p.px(Vec3::new(gx, y0, 0.0)), p.px(Vec3::new(gx, y1, 0.0)), grid);
+                c.segment(
+                    p.px(Vec3::new(gx, y0, 0.0)),
+                    p.px(Vec3::new(gx, y1, 0.0)),
+                    grid,
+                );
             }
             for j in 0..=ny {
                 let gy = y0 + j as f32 * step;
-                c.segment(p.px(Vec3::new(x0, gy, 0.0)), p.px(Vec3::new(x1, gy, 0.0)), grid);
+                c.segment(
+                    p.px(Vec3::new(x0, gy, 0.0)),
+                    p.px(Vec3::new(x1, gy, 0.0)),
+                    grid,
+                );
             }
             // World axes at the origin, 0.2 m.
             let o = p.px(Vec3::ZERO);
@@ -270,7 +309,14 @@ pub fn obstacles(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
                 y0 = y0.min(q.1);
                 y1 = y1.max(q.1);
             }
-            c.rect(x0, y0, (x1 - x0).max(1.0), (y1 - y0).max(1.0), OBSTACLE, edge);
+            c.rect(
+                x0,
+                y0,
+                (x1 - x0).max(1.0),
+                (y1 - y0).max(1.0),
+                OBSTACLE,
+                edge,
+            );
         }
     }
 }
@@ -348,7 +394,10 @@ pub fn tick_label(v: f32, step: f32) -> String {
         })
         .unwrap_or(6) as usize;
     let s = format!("{v:.dec$}");
-    if s.trim_start_matches('-').chars().all(|ch| ch == '0' || ch == '.') {
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|ch| ch == '0' || ch == '.')
+    {
         format!("{:.dec$}", 0.0)
     } else {
         s
@@ -371,7 +420,13 @@ pub fn axes(c: &mut dyn Canvas, p: &Projector) {
         let px = x + (u - u0) * p.scale();
         if px > x + 14.0 && px < x + w - 14.0 {
             c.segment((px, y + h), (px, y + h - 5.0), tick);
-            c.text((px, y + h - 11.0), &tick_label(u, step), TextSize::Small, Anchor::Middle, INK);
+            c.text(
+                (px, y + h - 11.0),
+                &tick_label(u, step),
+                TextSize::Small,
+                Anchor::Middle,
+                INK,
+            );
         }
         k += 1;
     }
@@ -382,11 +437,23 @@ pub fn axes(c: &mut dyn Canvas, p: &Projector) {
         let py = y + h - (v - v0) * p.scale();
         if py > y + 40.0 && py < y + h - 20.0 {
             c.segment((x, py), (x + 5.0, py), tick);
-            c.text((x + 8.0, py), &tick_label(v, step), TextSize::Small, Anchor::Start, INK);
+            c.text(
+                (x + 8.0, py),
+                &tick_label(v, step),
+                TextSize::Small,
+                Anchor::Start,
+                INK,
+            );
         }
         k += 1;
     }
-    c.text((x + w - 6.0, y + h - 24.0), hn, TextSize::Small, Anchor::End, INK);
+    c.text(
+        (x + w - 6.0, y + h - 24.0),
+        hn,
+        TextSize::Small,
+        Anchor::End,
+        INK,
+    );
     c.text((x + 8.0, y + 28.0), vn, TextSize::Small, Anchor::Start, INK);
 }
 
