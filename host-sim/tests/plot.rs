@@ -83,7 +83,14 @@ fn decode_gif(path: &Path) -> (u16, u16, Vec<u16>) {
     let (w, h) = (dec.width(), dec.height());
     let mut delays = Vec::new();
     while let Some(frame) = dec.read_next_frame().unwrap() {
-        assert_eq!((frame.width, frame.height), (w, h));
+        // The first frame is whole; later ones hold the rectangle that changed.
+        if delays.is_empty() {
+            assert_eq!(
+                (frame.left, frame.top, frame.width, frame.height),
+                (0, 0, w, h)
+            );
+        }
+        assert!(frame.left + frame.width <= w && frame.top + frame.height <= h);
         delays.push(frame.delay);
     }
     (w, h, delays)
@@ -363,6 +370,24 @@ fn animation_has_ceil_duration_times_fps_plus_one_frames_and_the_same_bytes_twic
     let expect = (duration * 10.0).ceil() as usize + 1;
     assert_eq!(delays.len(), expect, "duration {duration} s at 10 fps");
     assert_eq!(anim::frame_count(duration as f32, 10), expect);
+    // The first frame shows the start's clearance in its colour (top right box).
+    let f = std::fs::File::open(&a).unwrap();
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(std::io::BufReader::new(f)).unwrap();
+    let first = dec.read_next_frame().unwrap().unwrap();
+    let i = 4 * (10 * 320 + (320 - 12));
+    let c = problem
+        .loaded
+        .scene
+        .clearance(&problem.loaded.start_q)
+        .distance;
+    let want = anim::clearance_color(c);
+    assert_eq!(
+        &first.buffer[i..i + 3],
+        &[want.0, want.1, want.2],
+        "clearance {c}"
+    );
     // Evenly spaced frames, 0.1 s or a little less each.
     assert!(
         delays

@@ -233,18 +233,16 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
             gif::Encoder::new(&mut out, w16, h16, &flat).map_err(|e| format!("GIF: {e}"))?;
         enc.set_repeat(gif::Repeat::Infinite)
             .map_err(|e| format!("GIF: {e}"))?;
+        let mut prev: Option<Vec<u8>> = None;
         for mut f in frames {
             let mut frame = if fits {
                 let buf: Vec<u8> = f
                     .chunks_exact(4)
                     .map(|p| index[&[p[0], p[1], p[2]]])
                     .collect();
-                gif::Frame {
-                    width: w16,
-                    height: h16,
-                    buffer: Cow::Owned(buf),
-                    ..gif::Frame::default()
-                }
+                let sub = changed(prev.as_deref(), &buf, w as usize, h as usize);
+                prev = Some(buf);
+                sub
             } else {
                 gif::Frame::from_rgba_speed(w16, h16, &mut f, 10)
             };
@@ -253,6 +251,47 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
         }
     }
     Ok((out, clearances))
+}
+
+/// The frame of palette indices `cur` as the smallest rectangle that
+/// differs from `prev` (the whole frame first; one pixel when nothing
+/// changed), kept on screen under the next (GIF disposal "keep").
+fn changed(prev: Option<&[u8]>, cur: &[u8], w: usize, h: usize) -> gif::Frame<'static> {
+    let (mut x0, mut y0, mut x1, mut y1) = (0, 0, w, h);
+    if let Some(p) = prev {
+        (x0, y0, x1, y1) = (w, h, 0, 0);
+        for y in 0..h {
+            let row = y * w..(y + 1) * w;
+            let (a, b) = (&p[row.clone()], &cur[row]);
+            if a == b {
+                continue;
+            }
+            let first = a.iter().zip(b).position(|(u, v)| u != v).unwrap_or(0);
+            let last = w - a
+                .iter()
+                .rev()
+                .zip(b.iter().rev())
+                .position(|(u, v)| u != v)
+                .unwrap_or(0);
+            (x0, x1, y0, y1) = (x0.min(first), x1.max(last), y0.min(y), y + 1);
+        }
+        if x0 >= x1 {
+            (x0, y0, x1, y1) = (0, 0, 1, 1);
+        }
+    }
+    let mut buf = Vec::with_capacity((x1 - x0) * (y1 - y0));
+    for y in y0..y1 {
+        buf.extend_from_slice(&cur[y * w + x0..y * w + x1]);
+    }
+    gif::Frame {
+        left: x0 as u16,
+        top: y0 as u16,
+        width: (x1 - x0) as u16,
+        height: (y1 - y0) as u16,
+        buffer: Cow::Owned(buf),
+        dispose: gif::DisposalMethod::Keep,
+        ..gif::Frame::default()
+    }
 }
 
 #[cfg(test)]
@@ -281,6 +320,21 @@ mod tests {
         assert!(r.0 > 200 && r.1 == 0);
         assert_eq!(clearance_color(-0.01), Rgba::rgb(120, 0, 0));
         assert_eq!(clearance_color(f32::NAN), Rgba::rgb(120, 0, 0));
+    }
+
+    #[test]
+    fn frames_after_the_first_hold_only_what_changed() {
+        let a = vec![0u8; 12];
+        let mut b = a.clone();
+        b[5] = 1; // (1, 1) of a 4x3 frame
+        b[10] = 2; // (2, 2)
+        let f = changed(Some(&a), &b, 4, 3);
+        assert_eq!((f.left, f.top, f.width, f.height), (1, 1, 2, 2));
+        assert_eq!(&*f.buffer, &[1, 0, 0, 2]);
+        let same = changed(Some(&a), &a, 4, 3);
+        assert_eq!((same.width, same.height), (1, 1));
+        let first = changed(None, &b, 4, 3);
+        assert_eq!((first.width, first.height, first.buffer.len()), (4, 3, 12));
     }
 
     #[test]
