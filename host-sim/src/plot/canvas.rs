@@ -498,3 +498,48 @@ impl Canvas for Raster {
         let _ = Text::with_text_style(s, p, style, ts).draw(&mut Target(&mut self.pm, bounds));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svg_coordinates_are_rounded_and_text_escaped() {
+        let mut s = Svg::new(20, 10);
+        s.polyline(
+            &[(-0.01, 1.26), (3.0, 4.04)],
+            Line::dashed(Rgba(1, 2, 3, 128), 1.0),
+        );
+        s.text(
+            (1.0, 2.0),
+            "a<b & \"c\"",
+            TextSize::Small,
+            Anchor::Middle,
+            BACKGROUND,
+        );
+        s.clip(Some([0.0, 0.0, 5.0, 5.0]));
+        s.circle((1.0, 1.0), 0.5, BACKGROUND);
+        s.clip(None);
+        let t = s.finish();
+        assert!(t.contains("points=\"0,1.3 3,4\""), "{t}");
+        assert!(
+            t.contains("stroke-opacity=\"0.502\" stroke-width=\"1\""),
+            "{t}"
+        );
+        assert!(t.contains("a&lt;b &amp; &quot;c&quot;"), "{t}");
+        assert!(t.contains("clip-path=\"url(#clip1)\""));
+        assert!(roxmltree::Document::parse(&t).is_ok());
+    }
+
+    #[test]
+    fn raster_draws_opaque_colours_and_clips() {
+        let mut r = Raster::new(10, 10, false).unwrap();
+        r.clip(Some([0.0, 0.0, 5.0, 10.0]));
+        r.rect(0.0, 0.0, 10.0, 10.0, Rgba::rgb(10, 20, 30), None);
+        r.clip(None);
+        let px = r.rgba();
+        assert_eq!(&px[4 * 12..4 * 12 + 4], &[10, 20, 30, 255]);
+        assert_eq!(&px[4 * 17..4 * 17 + 4], &[255, 255, 255, 255]);
+        assert!(Raster::new(0, 10, true).is_err());
+    }
+}

@@ -186,7 +186,6 @@ pub fn figure(c: &mut dyn Canvas, m: &Motion, limits: &JointLimits, title: &str)
 
 /// A panel's data-to-pixel map, with room for tick labels inside.
 struct PlotArea {
-    rect: [f32; 4],
     x: (f32, f32),
     y: (f32, f32),
     inner: [f32; 4],
@@ -200,7 +199,7 @@ impl PlotArea {
             rect[2] - 40.0,
             rect[3] - 30.0,
         ];
-        Self { rect, x, y, inner }
+        Self { x, y, inner }
     }
     fn px(&self, x: f32, y: f32) -> Px {
         let [ix, iy, iw, ih] = self.inner;
@@ -245,6 +244,5 @@ impl PlotArea {
             );
             k += 1;
         }
-        let _ = self.rect;
     }
 }
