@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use crate::kin_cmd;
 use crate::ur;
+use crate::plot;
 use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
 
@@ -41,6 +42,10 @@ pub enum Command {
     Frame(frame_cmd::FrameArgs),
     /// A real UR control box over Ethernet: URScript, the reverse interface, RTDE, a simulated UR.
     Ur(ur::UrArgs),
+    /// Pictures of a plan: the scene in four views, the trees, the joint curves (SVG and PNG).
+    Plot(plot::PlotArgs),
+    /// A GIF of the arm executing the timed motion, with the clearance of every frame.
+    Animate(plot::AnimateArgs),
 }
 
 /// Runs the command line; errors are one line on stderr and a nonzero exit.
@@ -57,6 +62,8 @@ pub fn main() -> ExitCode {
         Command::LinkTest(a) => link_cmd::link_test(a),
         Command::Frame(a) => frame_cmd::frame(a),
         Command::Ur(a) => ur::ur(a),
+        Command::Plot(a) => plot::plot(a),
+        Command::Animate(a) => plot::animate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,7 @@ pub mod model_cmd;
 pub mod monitor;
 pub mod output;
 pub mod plan_cmd;
+pub mod plot;
 pub mod run;
 pub mod scene_file;
 pub mod traj_cmd;
