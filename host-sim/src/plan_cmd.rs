@@ -154,7 +154,13 @@ pub struct PlanReport {
 impl Problem {
     /// Loads the scene and checks the goal arguments.
     pub fn new(args: &ProblemArgs) -> Result<Self, CliError> {
-        let loaded = load(&args.scene)?;
+        Self::with_scene(load(&args.scene)?, args)
+    }
+
+    /// Checks the goal arguments against a scene already loaded (`args.scene`
+    /// is not read): the one place that turns arguments into a problem, for
+    /// the CLI and the Python bindings alike.
+    pub fn with_scene(loaded: LoadedScene, args: &ProblemArgs) -> Result<Self, CliError> {
         let goal_position = match &args.goal_position {
             Some(v) => parse_finite("--goal-position", ["x", "y", "z"], v)?,
             None => loaded.goal_position,
@@ -484,14 +490,24 @@ pub fn plan(a: PlanArgs) -> CliResult {
     if let Some(e) = traj_error {
         return Err(e);
     }
-    if !solved {
-        let why = r
-            .goal_error
-            .or(r.start_error)
-            .unwrap_or_else(|| format!("{:?}", r.outcome.status));
-        return Err(err(format!("plan: {}: {why}", r.outcome.status.name())));
+    match failure(&r) {
+        Some(why) => Err(err(why)),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// The one-line error of a run that did not solve (`plan: InvalidGoal: ...`),
+/// `None` for a solved one; the CLI's and the Python bindings' message.
+pub fn failure(r: &PlanReport) -> Option<String> {
+    if r.outcome.status == Status::Solved {
+        return None;
+    }
+    let why = r
+        .goal_error
+        .clone()
+        .or_else(|| r.start_error.clone())
+        .unwrap_or_else(|| format!("{:?}", r.outcome.status));
+    Some(format!("plan: {}: {why}", r.outcome.status.name()))
 }
 
 fn print_table(problem: &Problem, r: &PlanReport, m: &Map<String, Value>) {

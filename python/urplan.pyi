@@ -1,0 +1,126 @@
+"""urplan: whole-arm motion planning for the Universal Robots UR3.
+
+Angles in radians, lengths in metres. Joint configurations are array-likes
+of 6 numbers; poses are 4x4 homogeneous matrices. Results are numpy float64
+arrays. Bad input raises ValueError, an unsolvable problem raises
+PlanningError; both carry the `urplan` CLI's one-line message.
+"""
+
+import os
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+
+__version__: str
+
+class PlanningError(Exception):
+    """A problem with no solution as posed: invalid start or goal, no IK
+    solution, iteration or tree limit. The message is the CLI's."""
+
+class Contact:
+    """The closest robot capsule and obstacle at a configuration."""
+
+    capsule: str
+    """The robot's capsule ("forearm", "wrist3", ...)."""
+    obstacle: str
+    """A box's name, "floor", or another capsule (self-collision)."""
+    clearance: float
+    """Distance minus the scene's margin, metres (negative: in collision)."""
+
+class Scene:
+    """Boxes, floor, robot base, safety margin, and the scene's start and goal."""
+
+    @staticmethod
+    def builtin(name: str) -> "Scene":
+        """A built-in scene: "exp1", "exp2" or "exp3" (the thesis's experiments)."""
+    @staticmethod
+    def load(path: Union[str, "os.PathLike[str]"]) -> "Scene":
+        """A scene file (the JSON format of core/data/scenes/), read exactly
+        as the CLI's --scene reads it (a built-in name works too)."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def margin(self) -> float:
+        """Safety margin, metres."""
+    @property
+    def start(self) -> npt.NDArray[np.float64]:
+        """The scene's start configuration, shape (6,)."""
+    @property
+    def goal_pose(self) -> npt.NDArray[np.float64]:
+        """The scene's goal flange pose in the world, 4x4."""
+    def clearance(self, q: ArrayLike) -> float:
+        """Clearance of q, metres: smallest distance from the arm to any box,
+        the floor or itself, minus the margin. Equals `urplan clearance`."""
+    def contact(self, q: ArrayLike) -> Contact:
+        """The closest capsule and obstacle at q, by name, and the clearance."""
+    def motion_valid(self, qa: ArrayLike, qb: ArrayLike) -> bool:
+        """Whether the straight joint motion qa -> qb is certified
+        collision-free (the planner's own check: no sampling; every point of
+        a valid motion keeps >= 0.05 mm clearance)."""
+
+class Plan:
+    """One planning run."""
+
+    status: str
+    """"Solved", "InvalidStart", "InvalidGoal", "IterationLimit", "TreeFull", ..."""
+    error: Optional[str]
+    """Why it did not solve (the CLI's one-line message), or None."""
+    path: npt.NDArray[np.float64]
+    """The shortcut path, shape (N, 6)."""
+    path_raw: npt.NDArray[np.float64]
+    """The path as found, before shortcutting, shape (N, 6)."""
+    iterations: int
+    nodes: Tuple[int, int]
+    """Nodes of the start tree and of the goal tree."""
+    state_checks: int
+    clearance_evals: int
+    planning_time_s: float
+    """Wall-clock seconds of goal IK, planning and shortcutting (the CLI's figure)."""
+    path_length: float
+    path_length_raw: float
+
+def fk(q: ArrayLike) -> npt.NDArray[np.float64]:
+    """The UR3's flange pose in its base frame at q: a 4x4 matrix."""
+
+def ik(pose: ArrayLike, near: Optional[ArrayLike] = None) -> list[npt.NDArray[np.float64]]:
+    """Every IK solution (at most 8) of a flange pose in the UR3's base frame,
+    within the joint limits, each the 2*pi-equivalent nearest to `near`.
+    Raises PlanningError when the pose has no solution."""
+
+def plan(
+    scene: Scene,
+    start: Optional[ArrayLike] = None,
+    goal_pose: Optional[ArrayLike] = None,
+    goal_q: Optional[ArrayLike] = None,
+    algo: str = "connect",
+    seed: int = 1,
+    shortcut: bool = True,
+    step: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    goal_bias: Optional[float] = None,
+    raise_on_failure: bool = True,
+) -> Plan:
+    """Plans a joint path with the CLI's planner and defaults (the same path
+    as `urplan plan --seed SEED --json`).
+
+    start: default the scene's start. goal_pose: flange pose in the world
+    (4x4), default the scene's goal; or goal_q, a goal configuration.
+    algo: "connect" (RRT-Connect) or "rrt". step (rad), max_iterations,
+    goal_bias (RRT): the CLI's --step, --max-iterations, --goal-bias.
+    The GIL is released while planning. An unsolved run raises PlanningError,
+    or with raise_on_failure=False returns a Plan whose status says why."""
+
+def trajectory(
+    scene: Scene,
+    path: ArrayLike,
+    rate: int = 125,
+    speed: float = 1.0,
+    blend_tolerance: float = 0.05,
+    jerk: float = 0.0,
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Times an (N, 6) joint path into setpoints within the UR3's limits at
+    125 Hz (CB3) or 500 Hz (e-Series): (t, q, qd) of shapes (M,), (M, 6),
+    (M, 6). The options are `urplan plan --trajectory`'s."""
