@@ -1,7 +1,7 @@
 """urplan: whole-arm motion planning for the Universal Robots UR3.
 
-Angles in radians, lengths in metres. Joint configurations are array-likes
-of 6 numbers; poses are 4x4 homogeneous matrices. Results are numpy float64
+Angles in radians, lengths in metres. Joint configurations are sequences
+(lists, tuples, 1-D numpy arrays) of 6 numbers; poses are 4x4 homogeneous matrices. Results are numpy float64
 arrays. Bad input raises ValueError, an unsolvable problem raises
 PlanningError; both carry the `urplan` CLI's one-line message.
 """
@@ -51,12 +51,22 @@ class Scene:
     @property
     def goal_pose(self) -> npt.NDArray[np.float64]:
         """The scene's goal flange pose in the world, 4x4."""
-    def clearance(self, q: ArrayLike) -> float:
+    @property
+    def joint_limits(self) -> npt.NDArray[np.float64]:
+        """Joint position limits, shape (6, 2): [lower, upper] per joint."""
+    def goal_configurations(
+        self, goal_pose: Optional[ArrayLike] = None, near: Optional[Sequence[float]] = None
+    ) -> list[npt.NDArray[np.float64]]:
+        """The collision-free IK solutions of a world flange pose (default:
+        the scene's goal), each nearest to `near` (default: the scene's
+        start): the goals the planner plans to. Raises PlanningError when
+        there are none."""
+    def clearance(self, q: Sequence[float]) -> float:
         """Clearance of q, metres: smallest distance from the arm to any box,
         the floor or itself, minus the margin. Equals `urplan clearance`."""
-    def contact(self, q: ArrayLike) -> Contact:
+    def contact(self, q: Sequence[float]) -> Contact:
         """The closest capsule and obstacle at q, by name, and the clearance."""
-    def motion_valid(self, qa: ArrayLike, qb: ArrayLike) -> bool:
+    def motion_valid(self, qa: Sequence[float], qb: Sequence[float]) -> bool:
         """Whether the straight joint motion qa -> qb is certified
         collision-free (the planner's own check: no sampling; every point of
         a valid motion keeps >= 0.05 mm clearance)."""
@@ -82,19 +92,19 @@ class Plan:
     path_length: float
     path_length_raw: float
 
-def fk(q: ArrayLike) -> npt.NDArray[np.float64]:
+def fk(q: Sequence[float]) -> npt.NDArray[np.float64]:
     """The UR3's flange pose in its base frame at q: a 4x4 matrix."""
 
-def ik(pose: ArrayLike, near: Optional[ArrayLike] = None) -> list[npt.NDArray[np.float64]]:
+def ik(pose: ArrayLike, near: Optional[Sequence[float]] = None) -> list[npt.NDArray[np.float64]]:
     """Every IK solution (at most 8) of a flange pose in the UR3's base frame,
     within the joint limits, each the 2*pi-equivalent nearest to `near`.
     Raises PlanningError when the pose has no solution."""
 
 def plan(
     scene: Scene,
-    start: Optional[ArrayLike] = None,
+    start: Optional[Sequence[float]] = None,
     goal_pose: Optional[ArrayLike] = None,
-    goal_q: Optional[ArrayLike] = None,
+    goal_q: Optional[Sequence[float]] = None,
     algo: str = "connect",
     seed: int = 1,
     shortcut: bool = True,

@@ -319,7 +319,8 @@ impl Problem {
         }
     }
 
-    fn describe_goal(&self, e: urplan_core::space::GoalError) -> String {
+    /// The CLI's one line for a goal error, naming the contact of the best IK solution.
+    pub fn describe_goal(&self, e: urplan_core::space::GoalError) -> String {
         match e {
             urplan_core::space::GoalError::InCollision(c) => format!(
                 "every goal configuration collides; the best has {}",

@@ -9,7 +9,7 @@
 use std::cell::RefCell;
 
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike2};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
@@ -34,18 +34,16 @@ fn value_error(e: CliError) -> PyErr {
     PyValueError::new_err(e.0)
 }
 
-/// Six joint angles (radians) from any array-like, with the CLI's checks.
-fn joints(what: &str, q: &PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Joints> {
-    let v: Vec<f64> = q.as_array().iter().copied().collect();
-    parse_joints(what, &v, false).map_err(value_error)
+/// Six joint angles (radians) from a sequence or 1-D array, with the CLI's
+/// checks. (A `Vec<f64>` argument takes lists, tuples and numpy arrays alike,
+/// and costs far less per call than a numpy conversion: the OMPL comparison
+/// calls it from every validity check.)
+fn joints(what: &str, q: &[f64]) -> PyResult<Joints> {
+    parse_joints(what, q, false).map_err(value_error)
 }
 
 /// Six joint angles within the UR3's limits.
-fn joints_in_limits(
-    what: &str,
-    scene: &LoadedScene,
-    q: &PyArrayLike1<'_, f64, AllowTypeChange>,
-) -> PyResult<Joints> {
+fn joints_in_limits(what: &str, scene: &LoadedScene, q: &[f64]) -> PyResult<Joints> {
     let q = joints(what, q)?;
     scene
         .scene
@@ -91,6 +89,22 @@ fn joints_array<'py>(py: Python<'py>, q: &Joints) -> Bound<'py, PyArray1<f64>> {
         .map(|&x| f64::from(x))
         .collect::<Vec<_>>()
         .into_pyarray(py)
+}
+
+/// The CLI's defaults for a joint-space problem (`urplan plan` with no options).
+fn joint_args(scene: &str) -> ProblemArgs {
+    ProblemArgs {
+        scene: scene.to_string(),
+        algo: AlgoArg::Connect,
+        space: SpaceArg::Joint,
+        goal_position: None,
+        goal_rotation: None,
+        goal_joints: None,
+        no_shortcut: false,
+        step: None,
+        max_iterations: None,
+        goal_bias: None,
+    }
 }
 
 /// A planning scene: boxes, floor, robot base, safety margin, and the
@@ -175,18 +189,14 @@ impl Scene {
 
     /// Clearance of configuration `q` (radians), metres: the smallest
     /// distance from the arm to any box, the floor or itself, minus the margin.
-    fn clearance(
-        &self,
-        py: Python<'_>,
-        q: PyArrayLike1<'_, f64, AllowTypeChange>,
-    ) -> PyResult<f64> {
+    fn clearance(&self, py: Python<'_>, q: Vec<f64>) -> PyResult<f64> {
         let q = joints_in_limits("clearance", &self.loaded, &q)?;
         let scene = &self.loaded.scene;
         Ok(py.detach(|| f64::from(scene.clearance(&q).distance)))
     }
 
     /// The closest capsule and obstacle at `q`, by name, with the clearance.
-    fn contact(&self, q: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Contact> {
+    fn contact(&self, q: Vec<f64>) -> PyResult<Contact> {
         let q = joints_in_limits("contact", &self.loaded, &q)?;
         let scene = &self.loaded.scene;
         let c = scene.clearance(&q);
@@ -200,12 +210,7 @@ impl Scene {
     /// Whether the straight joint motion from `qa` to `qb` is certified
     /// collision-free: the planner's own check (`Space::motion_valid`), no
     /// sampling. Every point of a valid motion keeps a clearance >= 0.05 mm.
-    fn motion_valid(
-        &self,
-        py: Python<'_>,
-        qa: PyArrayLike1<'_, f64, AllowTypeChange>,
-        qb: PyArrayLike1<'_, f64, AllowTypeChange>,
-    ) -> PyResult<bool> {
+    fn motion_valid(&self, py: Python<'_>, qa: Vec<f64>, qb: Vec<f64>) -> PyResult<bool> {
         let a = joints_in_limits("motion_valid: qa", &self.loaded, &qa)?;
         let b = joints_in_limits("motion_valid: qb", &self.loaded, &qb)?;
         let space = JointSpace::new(&self.loaded.scene);
@@ -214,6 +219,45 @@ impl Scene {
             let cb = space.clearance(&b);
             space.motion_valid(&a, ca, &b, cb, &mut Counters::default())
         }))
+    }
+
+    /// Joint position limits, radians: shape (6, 2), [lower, upper] per joint.
+    #[getter]
+    fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let l = &self.loaded.scene.limits().position;
+        Array2::from_shape_fn((6, 2), |(i, j)| f64::from(l[i][j])).into_pyarray(py)
+    }
+
+    /// The collision-free IK solutions of a flange pose in the world
+    /// (default: the scene's goal), each the 2π-equivalent nearest to `near`
+    /// (default: the scene's start): the goal configurations the planner
+    /// itself plans to.
+    #[pyo3(signature = (goal_pose=None, near=None))]
+    fn goal_configurations<'py>(
+        &self,
+        py: Python<'py>,
+        goal_pose: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+        near: Option<Vec<f64>>,
+    ) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
+        let (p, r) = match &goal_pose {
+            Some(m) => pose_parts("goal_pose", m)?,
+            None => (self.loaded.goal_position, self.loaded.goal_rotation),
+        };
+        let near = match &near {
+            Some(q) => joints("near", q)?,
+            None => self.loaded.start_q,
+        };
+        let space = JointSpace::new(&self.loaded.scene);
+        let goals = py
+            .detach(|| space.goal_configurations(&pose_from_parts(p, r), &near))
+            .map_err(|e| {
+                let args = joint_args(&self.loaded.name);
+                let why = Problem::with_scene(self.loaded.clone(), &args)
+                    .map(|pr| pr.describe_goal(e))
+                    .unwrap_or_else(|_| e.to_string());
+                PlanningError::new_err(format!("goal_configurations: {why}"))
+            })?;
+        Ok(goals.iter().map(|q| joints_array(py, q)).collect())
     }
 
     fn __repr__(&self) -> String {
@@ -273,10 +317,7 @@ thread_local! {
 
 /// The UR3's flange pose in its base frame at `q` (radians): a 4×4 matrix.
 #[pyfunction]
-fn fk<'py>(
-    py: Python<'py>,
-    q: PyArrayLike1<'py, f64, AllowTypeChange>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn fk<'py>(py: Python<'py>, q: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let q = joints("fk", &q)?;
     Ok(homogeneous(py, &forward(&UR3.dh, &q)))
 }
@@ -288,7 +329,7 @@ fn fk<'py>(
 fn ik<'py>(
     py: Python<'py>,
     pose: PyArrayLike2<'py, f64, AllowTypeChange>,
-    near: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+    near: Option<Vec<f64>>,
 ) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
     let (p, r) = pose_parts("pose", &pose)?;
     let near = near.map(|n| joints("near", &n)).transpose()?;
@@ -311,9 +352,9 @@ fn ik<'py>(
 fn plan(
     py: Python<'_>,
     scene: &Scene,
-    start: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+    start: Option<Vec<f64>>,
     goal_pose: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
-    goal_q: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+    goal_q: Option<Vec<f64>>,
     algo: &str,
     seed: u64,
     shortcut: bool,
@@ -346,13 +387,9 @@ fn plan(
         }
         None => (None, None),
     };
-    let goal_joints = goal_q
-        .map(|q| -> PyResult<Vec<f64>> { Ok(q.as_array().iter().copied().collect()) })
-        .transpose()?;
+    let goal_joints = goal_q;
     let args = ProblemArgs {
-        scene: loaded.name.clone(),
         algo,
-        space: SpaceArg::Joint,
         goal_position,
         goal_rotation,
         goal_joints,
@@ -360,6 +397,7 @@ fn plan(
         step,
         max_iterations,
         goal_bias,
+        ..joint_args(&loaded.name)
     };
     let problem = Problem::with_scene(loaded, &args).map_err(value_error)?;
     let r = py.detach(|| PLANNERS.with(|p| problem.run(seed, &mut p.borrow_mut())));

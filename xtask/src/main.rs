@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 mod firmware;
+mod python;
 
 const EMBEDDED_TARGET: &str = "thumbv7em-none-eabihf";
 
@@ -71,6 +72,7 @@ fn test() -> Result<(), String> {
         )?;
     }
     firmware::firmware(&[])?;
+    python::python()?;
     run(
         "clippy",
         cargo().args([
@@ -91,7 +93,11 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("firmware") => firmware::firmware(&args[1..]),
-        _ => Err("usage: cargo xtask test | cargo xtask firmware [--bless] [--profile]".into()),
+        Some("python") => python::python(),
+        _ => Err(
+            "usage: cargo xtask test | cargo xtask firmware [--bless] [--profile] | cargo xtask python"
+                .into(),
+        ),
     };
     match result {
         Ok(()) => {
