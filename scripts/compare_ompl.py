@@ -15,6 +15,9 @@ shortcut pass (urplan: its own; OMPL: `PathSimplifier.reduceVertices`, which
 checks with the same certified validator). Times are Python wall clock around
 each call.
 
+Every returned path is then re-checked densely (every 1 mrad of the largest
+joint step, outside the timing): the worst clearance found is the last column.
+
 The second table plans with OMPL's default discrete motion validator
 (states sampled at the space's resolution, no certificate) and re-checks
 every raw path segment by segment with the certified check and densely
@@ -129,7 +132,7 @@ def ompl_run(scene, space, motion, rng_range, time_limit):
     t1 = time.perf_counter()
     planner.solve(time_limit)
     solved = pdef.hasExactSolution()
-    raw, length_raw, length = None, float("nan"), float("nan")
+    raw, final, length_raw, length = None, None, float("nan"), float("nan")
     if solved:
         path = pdef.getSolutionPath()
         raw = np.array([[path.getState(i)[j] for j in range(6)] for i in range(path.getStateCount())])
@@ -137,6 +140,7 @@ def ompl_run(scene, space, motion, rng_range, time_limit):
         if motion == "certified":
             og.PathSimplifier(si).reduceVertices(path)
         length = path.length()
+        final = np.array([[path.getState(i)[j] for j in range(6)] for i in range(path.getStateCount())])
     t = t_ik + time.perf_counter() - t1
     return {
         "solved": solved,
@@ -144,6 +148,7 @@ def ompl_run(scene, space, motion, rng_range, time_limit):
         "state_calls": counts[0],
         "motion_calls": counts[1],
         "path_raw": raw,
+        "path": final,
         "length_raw": length_raw,
         "length": length,
     }
@@ -230,11 +235,16 @@ def main(argv=None):
                     runs.append({
                         "solved": p.status == "Solved", "time_s": t, "state_calls": p.state_checks,
                         "motion_calls": None, "length_raw": p.path_length_raw, "length": p.path_length,
+                        "path": p.path,
                     })
                 else:
                     r = ompl_run(scene, space, "certified", rng_range, a.time_limit)
                     r.pop("path_raw")
                     runs.append(r)
+            # Every returned path, re-checked densely (after the timing).
+            for r in runs:
+                path = r.pop("path")
+                r["dense_min_clearance_m"] = dense_min_clearance(scene, path) if r["solved"] else None
             results[label] = runs
             dump["runs"].append({"scene": scene.name, "planner": label, "runs": runs})
         u_med = percentile([r["time_s"] for r in results[planners[0][0]] if r["solved"]], 50)
@@ -250,10 +260,11 @@ def main(argv=None):
             ratio = (
                 f"{u_med / percentile(t, 50):.3f} / {u_med / percentile(net, 50):.3f}" if is_ompl and ok else "-"
             )
+            worst = min((r["dense_min_clearance_m"] for r in ok), default=float("nan"))
             rows.append(
                 f"| {scene.name} | {label} | {len(ok)}/{len(runs)} | {ms(t)} | {ms(net) if is_ompl else '-'} "
                 f"| {percentile([r['length_raw'] for r in ok], 50):.3f} → {percentile([r['length'] for r in ok], 50):.3f} "
-                f"| {calls_med:.0f} / {mcalls} | {ratio} |"
+                f"| {calls_med:.0f} / {mcalls} | {ratio} | {worst * 1e3:+.2f} |"
             )
         # OMPL with its default (discrete, uncertified) motion validator, re-checked.
         runs, n_cert_fail, n_margin, worst = [], 0, 0, math.inf
@@ -276,7 +287,7 @@ def main(argv=None):
         )
         dump["runs"].append({
             "scene": scene.name, "planner": "OMPL RRTConnect, discrete validator",
-            "runs": [{k: v for k, v in r.items() if k != "path_raw"} for r in runs],
+            "runs": [{k: v for k, v in r.items() if k not in ("path_raw", "path")} for r in runs],
             "certified_failures": n_cert_fail, "margin_breaks": n_margin, "worst_dense_clearance_m": worst,
         })
 
@@ -285,8 +296,9 @@ def main(argv=None):
           f"(no-op checker, {calls} calls)")
     print()
     print("| scene | planner | solved | time ms median / p95 / max | OMPL time without callback overhead ms median / p95 / max "
-          "| path length rad raw → shortcut (median) | state / motion checks (median) | urplan ÷ OMPL median time (with / without overhead) |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| path length rad raw → shortcut (median) | state / motion checks (median) | urplan ÷ OMPL median time (with / without overhead) "
+          "| worst dense clearance of the paths, mm |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(r)
     print()

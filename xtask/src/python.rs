@@ -77,18 +77,12 @@ pub fn python() -> Result<(), String> {
             .arg(&manifest)
             .arg("--check"),
     )?;
-    // The same profile as the workspace tests' build of the binary: reused.
+    // Exactly the workspace tests' build (same features, same profile), so
+    // inside `cargo xtask test` this is a no-op that just yields target/debug/urplan;
+    // building the binary alone would unify features differently and relink.
     run(
         "the urplan binary for the Python tests",
-        cargo().args([
-            "build",
-            "--profile",
-            "test",
-            "-p",
-            "urplan-host-sim",
-            "--bin",
-            "urplan",
-        ]),
+        cargo().args(["test", "--workspace", "--all-targets", "--no-run"]),
     )?;
     let mut pytest = venv_cmd(&bin.join("python"));
     pytest
