@@ -167,7 +167,13 @@ pub struct PlanReport {
 impl Problem {
     /// Loads the scene and checks the goal arguments.
     pub fn new(args: &ProblemArgs) -> Result<Self, CliError> {
-        let loaded = load(&args.scene)?;
+        Self::with_scene(load(&args.scene)?, args)
+    }
+
+    /// Checks the goal arguments against a scene already loaded (`args.scene`
+    /// is not read): the one place that turns arguments into a problem, for
+    /// the CLI and the Python bindings alike.
+    pub fn with_scene(loaded: LoadedScene, args: &ProblemArgs) -> Result<Self, CliError> {
         let goal_position = match &args.goal_position {
             Some(v) => parse_finite("--goal-position", ["x", "y", "z"], v)?,
             None => loaded.goal_position,
@@ -331,7 +337,8 @@ impl Problem {
         }
     }
 
-    fn describe_goal(&self, e: urplan_core::space::GoalError) -> String {
+    /// The CLI's one line for a goal error, naming the contact of the best IK solution.
+    pub fn describe_goal(&self, e: urplan_core::space::GoalError) -> String {
         match e {
             urplan_core::space::GoalError::InCollision(c) => format!(
                 "every goal configuration collides; the best has {}",
@@ -565,14 +572,23 @@ pub fn plan(mut a: PlanArgs) -> CliResult {
     if let Some(e) = traj_error {
         return Err(e);
     }
-    if !solved {
-        return Err(err(format!(
-            "plan: {}: {}",
-            r.outcome.status.name(),
-            problem.why_unsolved(&r)
-        )));
+    match failure(&problem, &r) {
+        Some(why) => Err(err(why)),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// The one-line error of a run that did not solve (`plan: InvalidGoal: ...`),
+/// `None` for a solved one; the CLI's and the Python bindings' message.
+pub fn failure(problem: &Problem, r: &PlanReport) -> Option<String> {
+    if r.outcome.status == Status::Solved {
+        return None;
+    }
+    Some(format!(
+        "plan: {}: {}",
+        r.outcome.status.name(),
+        problem.why_unsolved(r)
+    ))
 }
 
 fn print_table(problem: &Problem, r: &PlanReport, m: &Map<String, Value>) {
