@@ -5,8 +5,8 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 use crate::kin_cmd;
-use crate::ur;
 use crate::plot;
+use crate::ur;
 use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
 use crate::{frame_cmd, link_cmd};
 

@@ -6,10 +6,9 @@
 use clap::Args;
 use serde_json::{Value, json};
 use std::time::Instant;
-use urplan_core::kinematics::{Joints, UR3};
+use urplan_core::kinematics::Joints;
 use urplan_core::plan::Status;
 use urplan_core::space::JointSpace;
-use urplan_core::traj::Trajectory;
 use urplan_driver::JointSetpoint;
 use urplan_driver::msg::urad_to_rad;
 
@@ -19,7 +18,7 @@ use crate::link_cmd::{
 use crate::monitor;
 use crate::output::{CliResult, err, num, nums, print_json};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
-use crate::traj_cmd::{self, TRAJ_CAPACITY};
+use crate::traj_cmd::{self};
 
 /// Arguments of `urplan run`.
 #[derive(Args, Debug)]
@@ -98,8 +97,7 @@ fn execute_into(a: &RunArgs, report: &mut Option<serde_json::Map<String, Value>>
     let scene = &problem.loaded.scene;
     let t0 = Instant::now();
     let traj =
-        Trajectory::<TRAJ_CAPACITY>::new(&path, &UR3.limits, &settings, &JointSpace::new(scene))
-            .map_err(|e| err(format!("run: trajectory: {e}")))?;
+        traj_cmd::time_path(&path, scene, &settings).map_err(|e| err(format!("run: {e}")))?;
     let setpoints: Vec<_> = traj.setpoints().collect();
     let traj_s = t0.elapsed().as_secs_f64();
     out.insert(

@@ -7,14 +7,28 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::Instant;
+use urplan_core::collision::Scene;
 use urplan_core::kinematics::{Joints, UR3};
-use urplan_core::space::Space;
+use urplan_core::space::{JointSpace, Space};
 use urplan_core::traj::{PERIOD_CB3, PERIOD_E_SERIES, Setpoint, Settings, Trajectory};
 
 use crate::output::{CliError, err, num};
 
 /// Most distinct waypoints a path may have for `--trajectory`.
 pub const TRAJ_CAPACITY: usize = 256;
+
+/// Times a planned joint path in `scene`: the one place the host builds a
+/// [`Trajectory`] of a scene's path (`run`, `plot`, `ur`, the Python
+/// bindings), certified through the scene's [`JointSpace`], the planner's
+/// certifier. The error is the trajectory's one-line reason.
+pub fn time_path<'p, const B: usize>(
+    path: &'p [Joints],
+    scene: &Scene<B>,
+    settings: &Settings,
+) -> Result<Trajectory<'p, TRAJ_CAPACITY>, String> {
+    Trajectory::new(path, &UR3.limits, settings, &JointSpace::new(scene))
+        .map_err(|e| format!("trajectory: {e}"))
+}
 
 /// Trajectory options of `urplan plan` (flattened into its arguments).
 #[derive(Args, Debug, Clone, PartialEq)]

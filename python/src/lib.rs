@@ -464,8 +464,7 @@ fn trajectory<'py>(
     let model = &scene.loaded.scene;
     let (t, q, qd) = py
         .detach(|| -> Result<_, String> {
-            let traj = Trajectory::<TRAJ_CAPACITY>::new(&waypoints, &UR3.limits, &settings, model)
-                .map_err(|e| format!("trajectory: {e}"))?;
+            let traj = traj_cmd::time_path(&waypoints, model, &settings)?;
             let n = traj.setpoint_count();
             let (mut t, mut q, mut qd) = (
                 Vec::with_capacity(n),

@@ -9,7 +9,7 @@ use clap::Args;
 use urplan_core::geometry::Vec3;
 use urplan_core::kinematics::{Joints, UR3};
 use urplan_core::plan::{Status, Tree};
-use urplan_core::traj::{Setpoint, Trajectory};
+use urplan_core::traj::Setpoint;
 
 use super::anim::{self, Animation, Timed};
 use super::camera::{DEFAULT_VIEW, parse_view};
@@ -21,7 +21,7 @@ use super::world::{
 };
 use crate::output::{CliError, CliResult, err};
 use crate::plan_cmd::{PlanReport, Planners, Problem, ProblemArgs, SpaceArg};
-use crate::traj_cmd::{self, TRAJ_CAPACITY, TrajArgs};
+use crate::traj_cmd::{self, TrajArgs};
 
 /// Arguments of `urplan plot`.
 #[derive(Args, Debug)]
@@ -320,9 +320,7 @@ pub fn setpoints(
         rate,
         ..TrajArgs::default()
     })?;
-    let traj =
-        Trajectory::<TRAJ_CAPACITY>::new(path, &UR3.limits, &settings, &problem.loaded.scene)
-            .map_err(|e| err(format!("trajectory: {e}")))?;
+    let traj = traj_cmd::time_path(path, &problem.loaded.scene, &settings).map_err(err)?;
     Ok((traj.setpoints().collect(), traj.period()))
 }
 

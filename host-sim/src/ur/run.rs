@@ -20,7 +20,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 use urplan_core::kinematics::{Joints, UR3};
 use urplan_core::plan::Status;
-use urplan_core::traj::{Setpoint, Settings, Trajectory};
+use urplan_core::traj::{Setpoint, Settings};
 use urplan_driver::msg::{DOF, MicroRad, rad_to_urad};
 use urplan_driver::ur::rtde::{self, RobotState};
 use urplan_driver::ur::{Emit, REVERSE_MSG_LEN, ServoStreamer, StreamerConfig};
@@ -30,7 +30,7 @@ use super::script::{self, ScriptParams};
 use super::{check_executed, parse_rate, period_us, to_joints, tracking_bound, wire_limits};
 use crate::output::{CliError, CliResult, err, num, nums, print_json};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
-use crate::traj_cmd::{self, TRAJ_CAPACITY};
+use crate::traj_cmd::{self};
 
 /// Seconds the last target is held after the stream, before `IDLE`.
 pub const HOLD_S: f64 = 0.5;
@@ -143,9 +143,7 @@ pub fn plan_motion(
         ..traj_cmd::TrajArgs::default()
     })?;
     let setpoints: Vec<Setpoint> = {
-        let traj =
-            Trajectory::<TRAJ_CAPACITY>::new(&path, &UR3.limits, &settings, &problem.loaded.scene)
-                .map_err(|e| err(format!("trajectory: {e}")))?;
+        let traj = traj_cmd::time_path(&path, &problem.loaded.scene, &settings).map_err(err)?;
         out.insert(
             "trajectory".into(),
             json!({
