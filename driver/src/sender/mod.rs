@@ -16,10 +16,9 @@ use core::fmt;
 use heapless::Deque;
 
 use crate::frame::{Decoded, FrameDecoder, MAX_FRAME, encode};
-use crate::limits::{LimitsError, Violation};
+use crate::limits::LimitsError;
 use crate::msg::{
-    BoxState, DOF, FaultCode, Frame, Header, MicroRad, Msg, NakReason, SetpointMsg, StatusMsg,
-    VERSION, WireLimits, rad_to_urad, seq_diff,
+    DOF, FaultCode, Frame, Header, MicroRad, NakReason, SetpointMsg, StatusMsg, VERSION, WireLimits,
 };
 use crate::transport::Transport;
 

@@ -2,7 +2,8 @@
 //! acks they carry, Naks (a gap rewinds the stream, go-back-N), faults, and
 //! the timers that notice a silent box.
 
-use super::*;
+use super::{BoxInfo, Sender, SenderState};
+use crate::msg::{BoxState, FaultCode, Frame, Msg, NakReason, StatusMsg, seq_diff};
 
 impl<const W: usize> Sender<W> {
     pub(super) fn handle(&mut self, now: u64, f: &Frame) {

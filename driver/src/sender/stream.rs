@@ -2,7 +2,11 @@
 //! next setpoint from the source, each checked against the limits before it
 //! is sent.
 
-use super::*;
+use heapless::Deque;
+
+use super::{JointSetpoint, LOSS_MEMORY_US, REWIND_SPAN, Sender, SenderState, SetpointError};
+use crate::limits::Violation;
+use crate::msg::{DOF, MicroRad, Msg, SetpointMsg, rad_to_urad, seq_diff};
 
 impl<const W: usize> Sender<W> {
     #[allow(clippy::needless_range_loop)]

@@ -1,7 +1,11 @@
 //! Building the firmware: `cargo build` and `cargo clippy` in `firmware/`, with
 //! its own configuration and a path remapping that keeps the sizes reproducible.
 
-use super::*;
+use std::path::PathBuf;
+use std::process::Command;
+
+use super::firmware_dir;
+use crate::{EMBEDDED_TARGET, root, run};
 
 /// `cargo <subcommand>` in the firmware crate, with its own `.cargo/config.toml` and
 /// target dir. Source paths are remapped (the repository to `/urplan`, Cargo's home to

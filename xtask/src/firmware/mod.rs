@@ -17,13 +17,10 @@
 //! (the figures and their check), `profile.rs` (`--profile`), `checks.rs` (the
 //! path and the UART stream against the host's).
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
 
-use super::{EMBEDDED_TARGET, ensure_target, root, run};
+use super::{EMBEDDED_TARGET, ensure_target, root};
 
 mod build;
 mod checks;

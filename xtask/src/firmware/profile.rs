@@ -1,7 +1,11 @@
 //! `--profile`: instruction counts per function in the firmware's profiled regions.
 
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Stdio;
+
+use super::firmware_dir;
 use super::qemu::{qemu_command, wait_with_timeout};
-use super::*;
 
 /// The profiled regions: the firmware calls the start marker, then `urplan_profile_end`.
 pub(super) const PROFILE_REGIONS: [(&str, &str); 2] = [

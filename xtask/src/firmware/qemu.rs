@@ -1,6 +1,11 @@
 //! Running the firmware under QEMU (mps2-an386), UART0 captured to a file, with a timeout.
 
-use super::*;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use super::{RunOutput, firmware_dir};
+use crate::run;
 
 /// A whole run under QEMU takes seconds; past this it hangs.
 pub(super) const QEMU_TIMEOUT: Duration = Duration::from_secs(300);

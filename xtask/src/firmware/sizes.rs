@@ -1,7 +1,11 @@
 //! Flash, RAM and stack figures: read from the ELF, reported, and compared with
 //! `firmware/expected/urplan-firmware.size` (growth fails; `--bless` records).
 
-use super::*;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::root;
 
 /// The board's memory map as `firmware/link/memory.x` states it.
 pub(super) const FLASH: (u64, u64) = (0x0000_0000, 512 * 1024);

@@ -1,7 +1,13 @@
 //! The clearance query of a [`Scene`]: one FK chain, then bounding-sphere
 //! bounds that skip every exact distance that cannot be the minimum.
 
-use super::*;
+use super::{MAX_CAPSULES, MAX_PAIRS, Obstacle, Scene, TOOL_INDEX};
+use crate::collision::robot::{UR3_CAPSULES, UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain};
+use crate::geometry::{
+    Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
+    segment_segment_distance,
+};
+use crate::kinematics::{DOF, Joints, UR3};
 
 /// The clearance of a configuration and where it is smallest.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -292,7 +298,7 @@ impl<const B: usize> Scene<B> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::segment_segment_distance;
+    use crate::collision::Tool;
     use crate::scenes::EXP1;
     use proptest::prelude::*;
 

@@ -6,18 +6,14 @@ use core::fmt;
 
 use super::robot::{
     TOOL_NAME, Tool, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
-    UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain, spec_points,
+    spec_points,
 };
 use super::sweep::sweep_radii;
-
+use crate::geometry::{Aabb, Frame, Vec3};
+use crate::kinematics::{DOF, JointLimits, Pose, UR3, check_rotation};
+use crate::scenes::SceneSpec;
 mod clearance;
 
-use crate::geometry::{
-    Aabb, Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
-    segment_segment_distance,
-};
-use crate::kinematics::{DOF, JointLimits, Joints, Pose, UR3, check_rotation};
-use crate::scenes::SceneSpec;
 pub use clearance::Clearance;
 
 /// Longest box name a [`Scene`] stores, bytes.
