@@ -20,7 +20,7 @@ use super::world::{
     self, EXECUTED_PATH, GOAL_TREE, RAW_PATH, SHORTCUT_PATH, START_TREE, Track, TreeDraw,
 };
 use crate::output::{CliError, CliResult, err};
-use crate::plan_cmd::{PlanReport, Planners, Problem, ProblemArgs, SpaceArg};
+use crate::plan_cmd::{PlanReport, Planners, Problem, ProblemArgs, SpaceArg, SpaceChoice};
 use crate::traj_cmd::{self, TrajArgs};
 
 /// Arguments of `urplan plot`.
@@ -30,6 +30,9 @@ pub struct PlotArgs {
     /// The problem.
     #[command(flatten)]
     pub problem: ProblemArgs,
+    /// The space.
+    #[command(flatten)]
+    pub space: SpaceChoice,
     /// Random seed of the planner (Xoshiro256++).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -347,7 +350,8 @@ fn create_dir(dir: &Path) -> Result<(), CliError> {
 /// Runs `urplan plot`. Scene and trees are written even when planning
 /// fails (then the command fails after writing them); joints only for a
 /// solved joint-space plan.
-pub fn plot(a: PlotArgs) -> CliResult {
+pub fn plot(mut a: PlotArgs) -> CliResult {
+    a.problem.space = a.space.space;
     let size = parse_size(&a.size)?;
     let view = parse_view(&a.view).map_err(err)?;
     check_rate(a.rate)?;
