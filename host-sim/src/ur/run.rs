@@ -275,6 +275,11 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     if !(a.speed > 0.0 && a.speed <= 1.0) {
         return Err(err(format!("--speed {}: must be in (0, 1]", a.speed)));
     }
+    ScriptParams {
+        host: "localhost".into(),
+        ..params.clone()
+    }
+    .validate()?;
     // 1. The start: the robot's actual joints.
     let addr = resolve(&a.robot, a.rtde_port).map_err(err)?;
     let mut client =
@@ -296,6 +301,40 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     let targets: Vec<Joints> = planned.setpoints.iter().map(|s| s.q).collect();
     let goal = *targets.last().unwrap_or(&start);
     let mut streamer = streamer(a.rate, a.timeout_ms, &start)?;
+    // servoj lags its target and so cuts the corners of the certified
+    // trajectory. Before anything moves, the simulator's tracking model
+    // (stated in driver/UR.md) predicts the executed motion, and the one
+    // certifier must accept it too. A model, not a certificate of UR's
+    // controller: the RTDE samples are checked again after the motion.
+    let t = 1.0 / f64::from(a.rate);
+    let hold = (HOLD_S / t).ceil() as usize;
+    let predicted: Vec<Joints> = super::sim::predict(
+        first.actual_q,
+        &targets,
+        hold,
+        super::sim::servoj_alpha(t, a.lookahead, a.gain),
+    )
+    .iter()
+    .map(to_joints)
+    .collect();
+    let pred = check_executed(&scene, &predicted);
+    out.insert(
+        "predicted".into(),
+        json!({
+            "model": "first-order servoj tracking, tau = lookahead*2000/gain",
+            "periods": pred.configurations,
+            "min_clearance_m": num(pred.min_clearance),
+            "unsafe_steps": pred.unsafe_steps,
+        }),
+    );
+    if !pred.safe() {
+        let at = pred.first_unsafe.unwrap_or(0);
+        return Err(err(format!(
+            "refusing to move: servoj's lag would cut a corner out of the certified clearance at period {at} \
+             (min clearance {:.5} m with lookahead {} s, gain {}); plan with another seed, a lower --speed or a larger margin",
+            pred.min_clearance, a.lookahead, a.gain
+        )));
+    }
     // 3. The program, connecting back to us.
     let local = match a.local_host {
         Some(ip) => ip,

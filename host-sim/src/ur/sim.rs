@@ -564,6 +564,36 @@ fn serve_secondary(mut s: TcpStream, shared: Arc<Shared>) {
     shared.running.store(false, Ordering::SeqCst);
 }
 
+/// The tracking model's gain per period: `α = 1 − exp(−T/τ)`, `τ = lookahead·2000/gain`.
+pub fn servoj_alpha(period_s: f64, lookahead_s: f64, gain: f64) -> f64 {
+    let tau = lookahead_s * 2000.0 / gain;
+    1.0 - (-period_s / tau).exp()
+}
+
+/// The configurations the tracking model executes, one per period, from
+/// `start` through `targets` (each held for one period) and `hold` more
+/// periods on the last: what the simulator does with an undisturbed stream.
+pub fn predict(
+    start: [f64; DOF],
+    targets: &[[f32; DOF]],
+    hold: usize,
+    alpha: f64,
+) -> Vec<[f64; DOF]> {
+    let mut x = start;
+    let last = targets.last().copied();
+    targets
+        .iter()
+        .copied()
+        .chain(last.into_iter().cycle().take(hold))
+        .map(|q| {
+            for j in 0..DOF {
+                x[j] += alpha * (f64::from(q[j]) - x[j]);
+            }
+            x
+        })
+        .collect()
+}
+
 /// Runs urplan's program with `params` until it ends.
 fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
     let mut report = ProgramReport {
@@ -590,8 +620,7 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
     let _ = s.set_nodelay(true);
     lock(&shared.robot).runtime_state = rtde::RUNTIME_PLAYING;
     let t = params.period();
-    let tau = params.lookahead * 2000.0 / params.gain;
-    let alpha = 1.0 - (-t / tau).exp();
+    let alpha = servoj_alpha(t, params.lookahead, params.gain);
     let lim = &UR3.limits;
     let (mut x, mut prev) = {
         let r = lock(&shared.robot);
