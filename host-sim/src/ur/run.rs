@@ -609,6 +609,11 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
             "configurations": mon.configurations,
             "min_clearance_m": num(mon.min_clearance),
             "unsafe_steps": mon.unsafe_steps,
+            "first_unsafe_sample": mon.first_unsafe,
+            "largest_sample_gap_s": samples
+                .windows(2)
+                .map(|w| w[1].0.duration_since(w[0].0).as_secs_f64())
+                .fold(0.0, f64::max),
             "final_q": final_q,
             "goal_error_rad": goal_error,
             "final_state": final_state.map(|s| state_json(&s)),
@@ -677,6 +682,11 @@ fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)])
     let (Some(first), Some(last)) = (sent.first(), sent.last()) else {
         return Value::Null;
     };
+    // No motion, no delay to find.
+    let moved = (0..DOF).any(|j| sent.iter().any(|(_, q)| (q[j] - first.1[j]).abs() > 1e-3));
+    if !moved {
+        return Value::Null;
+    }
     let mut best: Option<(f64, u32)> = None;
     for d_ms in 0..=300u32 {
         let d = Duration::from_millis(u64::from(d_ms));

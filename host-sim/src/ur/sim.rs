@@ -321,14 +321,18 @@ fn serve_rtde(mut s: TcpStream, shared: Arc<Shared>) {
     let mut next = Instant::now();
     let mut said = lock(&shared.messages).len();
     let mut chunk = [0u8; 1024];
+    // Non-blocking reads and a high-resolution sleep: a socket read timeout
+    // (SO_RCVTIMEO) is rounded to the kernel's tick, too coarse for 2 ms.
+    if s.set_nonblocking(true).is_err() {
+        return;
+    }
     while !shared.shutdown.load(Ordering::SeqCst) {
         let wait = if streaming {
             next.saturating_duration_since(Instant::now())
-                .max(Duration::from_micros(200))
+                .min(Duration::from_millis(1))
         } else {
-            Duration::from_millis(20)
+            Duration::from_millis(1)
         };
-        let _ = s.set_read_timeout(Some(wait));
         match s.read(&mut chunk) {
             Ok(0) => return,
             Ok(n) => {
@@ -364,7 +368,7 @@ fn serve_rtde(mut s: TcpStream, shared: Arc<Shared>) {
                         };
                         framer.consume(size);
                         match reply {
-                            Some(n) if s.write_all(&out[..n]).is_err() => return,
+                            Some(n) if !write_all_nb(&mut s, &out[..n]) => return,
                             _ => {}
                         }
                         if streaming {
@@ -376,7 +380,8 @@ fn serve_rtde(mut s: TcpStream, shared: Arc<Shared>) {
                     }
                 }
             }
-            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
+            Err(e) if e.kind() == ErrorKind::WouldBlock => thread::sleep(wait),
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
             Err(_) => return,
         }
         let new: Vec<String> = lock(&shared.messages)[said..].to_vec();
@@ -402,7 +407,7 @@ fn serve_rtde(mut s: TcpStream, shared: Arc<Shared>) {
                 }
             };
             match st.encode(r, &mut out) {
-                Ok(n) if s.write_all(&out[..n]).is_ok() => {}
+                Ok(n) if write_all_nb(&mut s, &out[..n]) => {}
                 _ => return,
             }
             next += period;
@@ -479,6 +484,24 @@ fn handle_rtde(
     reply.encode(out).ok()
 }
 
+/// Writes all of `b` to a non-blocking socket, waiting up to 1 s for room:
+/// a client that does not read for a second is dropped, as the robot does.
+fn write_all_nb(s: &mut TcpStream, mut b: &[u8]) -> bool {
+    let give_up = Instant::now() + Duration::from_secs(1);
+    while !b.is_empty() {
+        match s.write(b) {
+            Ok(0) => return false,
+            Ok(n) => b = &b[n..],
+            Err(e) if e.kind() == ErrorKind::WouldBlock && Instant::now() < give_up => {
+                thread::sleep(Duration::from_micros(100));
+            }
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(_) => return false,
+        }
+    }
+    true
+}
+
 fn send_text(s: &mut TcpStream, m: &str) {
     let mut out = [0u8; 600];
     let msg: String = m.chars().take(200).collect();
@@ -489,7 +512,7 @@ fn send_text(s: &mut TcpStream, m: &str) {
     })
     .encode(&mut out)
     {
-        let _ = s.write_all(&out[..n]);
+        let _ = write_all_nb(s, &out[..n]);
     }
 }
 
@@ -618,6 +641,10 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
         }
     };
     let _ = s.set_nodelay(true);
+    if let Err(e) = s.set_nonblocking(true) {
+        report.end = ProgramEnd::ConnectFailed(format!("reverse socket: {e}"));
+        return report;
+    }
     lock(&shared.robot).runtime_state = rtde::RUNTIME_PLAYING;
     let t = params.period();
     let alpha = servoj_alpha(t, params.lookahead, params.gain);
@@ -640,20 +667,21 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
         if shared.kill.load(Ordering::SeqCst) {
             break ProgramEnd::Stopped("the program was stopped on the robot".into());
         }
+        // Poll the non-blocking socket until a whole message or the end of
+        // the period (read timeouts are rounded to the kernel tick).
         while have < 32 && !eof {
-            let wait = deadline
-                .saturating_duration_since(Instant::now())
-                .max(Duration::from_micros(200));
-            let _ = s.set_read_timeout(Some(wait));
             match s.read(&mut buf[have..]) {
                 Ok(0) => eof = true,
                 Ok(n) => have += n,
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => break,
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    let left = deadline.saturating_duration_since(Instant::now());
+                    if left.is_zero() {
+                        break;
+                    }
+                    thread::sleep(left.min(Duration::from_micros(100)));
+                }
                 Err(_) => eof = true,
-            }
-            if Instant::now() >= deadline {
-                break;
             }
         }
         if have == 32 {
