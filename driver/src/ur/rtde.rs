@@ -1222,4 +1222,48 @@ mod tests {
         f.push(&[0, 3, b'?']);
         assert_eq!(f.ready(), Err(RtdeError::UnknownType { byte: b'?' }));
     }
+
+    proptest::proptest! {
+        /// Any bytes, and any single-byte corruption of a valid state package:
+        /// errors, never a panic; what decodes re-encodes to what decodes the same.
+        #[test]
+        fn decoding_never_panics(bytes in proptest::collection::vec(proptest::num::u8::ANY, 0..400),
+                                 at in 0usize..168, val in proptest::num::u8::ANY) {
+            let mut t = [0u8; 256];
+            let types = types_csv(&Field::STATE.map(|f| Some(f.ty())), &mut t).unwrap();
+            let recipe = Recipe::from_reply(1, types, &Field::STATE).unwrap();
+            let mut good = [0u8; MAX_PACKET];
+            let n = RobotState::default().encode(&recipe, &mut good).unwrap();
+            good[at % n] = val;
+            for input in [&bytes[..], &good[..n]] {
+                for from in [Origin::Client, Origin::Robot] {
+                    if let Ok(p) = Packet::decode(input, from) {
+                        let mut out = [0u8; MAX_PACKET];
+                        if let Ok(m) = p.encode(&mut out) {
+                            proptest::prop_assert_eq!(Packet::decode(&out[..m], from), Ok(p));
+                        }
+                        if let Packet::DataPackage { recipe: id, data } = p {
+                            let _ = RobotState::default().update(&recipe, id, data);
+                        }
+                        if let Packet::SetupOutputsReply { recipe: id, types } = p {
+                            let _ = Recipe::from_reply(id, types, &Field::STATE);
+                        }
+                    }
+                }
+                let mut f = RtdeFramer::<256>::new();
+                let mut rest = input;
+                while !rest.is_empty() {
+                    let took = f.push(&rest[..rest.len().min(37)]);
+                    rest = &rest[took..];
+                    match f.ready() {
+                        Ok(Some(size)) => f.consume(size),
+                        Ok(None) if took == 0 => break,
+                        Ok(None) => {}
+                        Err(_) => {}
+                    }
+                }
+                let _ = crate::ur::ReverseMsg::decode(input);
+            }
+        }
+    }
 }
