@@ -273,6 +273,11 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     if !(a.speed > 0.0 && a.speed <= 1.0) {
         return Err(err(format!("--speed {}: must be in (0, 1]", a.speed)));
     }
+    ScriptParams {
+        host: "localhost".into(),
+        ..params.clone()
+    }
+    .validate()?;
     // 1. The start: the robot's actual joints.
     let addr = resolve(&a.robot, a.rtde_port).map_err(err)?;
     let mut client =
@@ -294,6 +299,40 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     let targets: Vec<Joints> = planned.setpoints.iter().map(|s| s.q).collect();
     let goal = *targets.last().unwrap_or(&start);
     let mut streamer = streamer(a.rate, a.timeout_ms, &start)?;
+    // servoj lags its target and so cuts the corners of the certified
+    // trajectory. Before anything moves, the simulator's tracking model
+    // (stated in driver/UR.md) predicts the executed motion, and the one
+    // certifier must accept it too. A model, not a certificate of UR's
+    // controller: the RTDE samples are checked again after the motion.
+    let t = 1.0 / f64::from(a.rate);
+    let hold = (HOLD_S / t).ceil() as usize;
+    let predicted: Vec<Joints> = super::sim::predict(
+        first.actual_q,
+        &targets,
+        hold,
+        super::sim::servoj_alpha(t, a.lookahead, a.gain),
+    )
+    .iter()
+    .map(to_joints)
+    .collect();
+    let pred = check_executed(&scene, &predicted);
+    out.insert(
+        "predicted".into(),
+        json!({
+            "model": "first-order servoj tracking, tau = lookahead*2000/gain",
+            "periods": pred.configurations,
+            "min_clearance_m": num(pred.min_clearance),
+            "unsafe_steps": pred.unsafe_steps,
+        }),
+    );
+    if !pred.safe() {
+        let at = pred.first_unsafe.unwrap_or(0);
+        return Err(err(format!(
+            "refusing to move: servoj's lag would cut a corner out of the certified clearance at period {at} \
+             (min clearance {:.5} m with lookahead {} s, gain {}); plan with another seed, a lower --speed or a larger margin",
+            pred.min_clearance, a.lookahead, a.gain
+        )));
+    }
     // 3. The program, connecting back to us.
     let local = match a.local_host {
         Some(ip) => ip,
@@ -568,6 +607,11 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
             "configurations": mon.configurations,
             "min_clearance_m": num(mon.min_clearance),
             "unsafe_steps": mon.unsafe_steps,
+            "first_unsafe_sample": mon.first_unsafe,
+            "largest_sample_gap_s": samples
+                .windows(2)
+                .map(|w| w[1].0.duration_since(w[0].0).as_secs_f64())
+                .fold(0.0, f64::max),
             "final_q": final_q,
             "goal_error_rad": goal_error,
             "final_state": final_state.map(|s| state_json(&s)),
@@ -636,6 +680,11 @@ fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)])
     let (Some(first), Some(last)) = (sent.first(), sent.last()) else {
         return Value::Null;
     };
+    // No motion, no delay to find.
+    let moved = (0..DOF).any(|j| sent.iter().any(|(_, q)| (q[j] - first.1[j]).abs() > 1e-3));
+    if !moved {
+        return Value::Null;
+    }
     let mut best: Option<(f64, u32)> = None;
     for d_ms in 0..=300u32 {
         let d = Duration::from_millis(u64::from(d_ms));
