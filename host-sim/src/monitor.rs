@@ -97,6 +97,63 @@ impl Report {
     }
 }
 
+/// What the monitor saw along a sequence of executed configurations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chords {
+    /// Configurations checked.
+    pub configurations: usize,
+    /// Smallest clearance over every configuration, metres.
+    pub min_clearance: f32,
+    /// Chords (consecutive distinct configurations) not certified at `floor`.
+    pub unsafe_steps: usize,
+    /// Index of the first configuration in collision or ending an
+    /// uncertified chord.
+    pub first_unsafe: Option<usize>,
+    /// Clearance evaluations spent.
+    pub clearance_evals: u32,
+}
+
+/// Measures every configuration of `qs` and certifies every chord between
+/// consecutive distinct ones at `floor` with the planner's certifier: the
+/// one walk behind [`check`] and the simulated UR's monitor.
+pub fn chords<S: Space<DOF> + ?Sized>(
+    space: &S,
+    qs: impl IntoIterator<Item = Joints>,
+    floor: f32,
+) -> Chords {
+    let mut out = Chords {
+        configurations: 0,
+        min_clearance: f32::INFINITY,
+        unsafe_steps: 0,
+        first_unsafe: None,
+        clearance_evals: 0,
+    };
+    let mut counters = Counters::default();
+    let mut prev: Option<(Joints, f32)> = None;
+    for (k, q) in qs.into_iter().enumerate() {
+        out.configurations += 1;
+        let c = space.clearance(&q);
+        counters.clearance_evals += 1;
+        out.min_clearance = out.min_clearance.min(c);
+        let mut bad = c.is_nan() || c < 0.0;
+        if let Some((p, cp)) = prev
+            && p != q
+        {
+            let chord = Line { a: p, b: q };
+            if !certify_with_ends(space, &chord, [cp, c], floor, u32::MAX, &mut counters) {
+                out.unsafe_steps += 1;
+                bad = true;
+            }
+        }
+        if bad {
+            out.first_unsafe.get_or_insert(k);
+        }
+        prev = Some((q, c));
+    }
+    out.clearance_evals = counters.clearance_evals;
+    out
+}
+
 /// Checks the executed setpoints `executed` (µrad, as the wire carries
 /// them, in execution order) against `space` and against the setpoints
 /// `sent` (radians, the trajectory's stream in order).
@@ -106,40 +163,27 @@ pub fn check<S: Space<DOF> + ?Sized>(
     executed: &[[i32; DOF]],
 ) -> Report {
     let floor = floor(space);
-    let mut report = Report {
-        min_clearance: f32::INFINITY,
-        unsafe_steps: 0,
-        first_unsafe: None,
-        deviating: 0,
-        floor,
-        clearance_evals: 0,
+    let qs = || {
+        executed
+            .iter()
+            .map(|e| -> Joints { core::array::from_fn(|j| urad_to_rad(e[j])) })
     };
-    let mut counters = Counters::default();
-    let mut prev: Option<(Joints, f32)> = None;
-    for (k, e) in executed.iter().enumerate() {
-        let q: Joints = core::array::from_fn(|j| urad_to_rad(e[j]));
-        let c = space.clearance(&q);
-        counters.clearance_evals += 1;
-        report.min_clearance = report.min_clearance.min(c);
-        if let Some((p, cp)) = prev
-            && p != q
-        {
-            let chord = Line { a: p, b: q };
-            if !certify_with_ends(space, &chord, [cp, c], floor, u32::MAX, &mut counters) {
-                report.unsafe_steps += 1;
-                report.first_unsafe.get_or_insert(k);
-            }
-        }
-        prev = Some((q, c));
-        if sent
-            .get(k)
-            .is_none_or(|m| m.iter().zip(&q).any(|(x, y)| (x - y).abs() > DEVIATION_RAD))
-        {
-            report.deviating += 1;
-        }
+    let walk = chords(space, qs(), floor);
+    let deviating = qs()
+        .enumerate()
+        .filter(|(k, q)| {
+            sent.get(*k)
+                .is_none_or(|m| m.iter().zip(q).any(|(x, y)| (x - y).abs() > DEVIATION_RAD))
+        })
+        .count();
+    Report {
+        min_clearance: walk.min_clearance,
+        unsafe_steps: walk.unsafe_steps,
+        first_unsafe: walk.first_unsafe,
+        deviating,
+        floor,
+        clearance_evals: walk.clearance_evals,
     }
-    report.clearance_evals = counters.clearance_evals;
-    report
 }
 
 /// The setpoints as the wire carries them: each joint rounded to whole µrad

@@ -6,7 +6,7 @@
 
 use clap::{Args, Subcommand};
 use urplan_core::kinematics::{Joints, UR3};
-use urplan_core::space::{Counters, JointSpace, Space};
+use urplan_core::space::JointSpace;
 use urplan_driver::msg::{DOF, WireLimits};
 
 use crate::output::{CliError, CliResult, err};
@@ -113,35 +113,19 @@ impl Executed {
     }
 }
 
-/// Checks executed configurations with the project's one certifier:
-/// `clearance` of each and `JointSpace::motion_valid` of each consecutive
-/// pair (a pair that did not move is only its configuration).
-// merge: replace with crate::monitor
+/// Checks executed configurations (RTDE samples, or the simulator's
+/// executed periods) with the run monitor's walk, [`crate::monitor::chords`]:
+/// the clearance of each and the planner's certifier on each chord between
+/// consecutive ones, at the monitor's floor.
 pub fn check_executed(scene: &urplan_core::collision::Scene<MAX_BOXES>, qs: &[Joints]) -> Executed {
     let space = JointSpace::new(scene);
-    let mut counters = Counters::default();
-    let mut out = Executed {
-        configurations: qs.len(),
-        min_clearance: f32::INFINITY,
-        unsafe_steps: 0,
-        first_unsafe: None,
-    };
-    let mut prev: Option<(Joints, f32)> = None;
-    for (k, q) in qs.iter().enumerate() {
-        let c = space.clearance(q);
-        out.min_clearance = out.min_clearance.min(c);
-        let bad_state = c.is_nan() || c < 0.0;
-        let bad_step =
-            prev.is_some_and(|(p, cp)| p != *q && !space.motion_valid(&p, cp, q, c, &mut counters));
-        if bad_step {
-            out.unsafe_steps += 1;
-        }
-        if (bad_state || bad_step) && out.first_unsafe.is_none() {
-            out.first_unsafe = Some(k);
-        }
-        prev = Some((*q, c));
+    let walk = crate::monitor::chords(&space, qs.iter().copied(), crate::monitor::floor(&space));
+    Executed {
+        configurations: walk.configurations,
+        min_clearance: walk.min_clearance,
+        unsafe_steps: walk.unsafe_steps,
+        first_unsafe: walk.first_unsafe,
     }
-    out
 }
 
 /// Radians from `f64` to the planner's `f32`.
