@@ -95,7 +95,8 @@ pub enum Capacity {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Status {
-    /// A path was found; [`Planner::path`] holds it.
+    /// A path was found and every edge of it (raw and shortcut) passed a
+    /// final re-certification in path order; [`Planner::path`] holds it.
     Solved,
     /// The start is in collision, outside the bounds, or closer than
     /// [`MOTION_EPS`](crate::space::MOTION_EPS) to an obstacle (so no

@@ -35,7 +35,8 @@ pub enum Extend {
     Trapped,
     /// A node was added on the way to the target.
     Advanced(NodeId),
-    /// A node was added at the target itself.
+    /// The node returned is the target itself (just added, or already in
+    /// the tree).
     Reached(NodeId),
 }
 

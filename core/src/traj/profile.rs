@@ -49,9 +49,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     /// Repeated waypoints are dropped; a single distinct waypoint gives a
     /// one-setpoint trajectory at rest.
     ///
-    /// Cost: one clearance evaluation per waypoint plus the certified walks
-    /// (each segment once, each blend once per corner speed tried), and
-    /// about 21·`W` bytes of stack for the corner-speed work arrays.
+    /// Cost: one clearance evaluation per waypoint plus the certified checks
+    /// (each segment once; each blend and its two approaches once per corner
+    /// speed tried, two evaluations for each one's ends plus its interior),
+    /// and about 25·`W` bytes of stack for the corner-speed work arrays and
+    /// the waypoints' clearances.
     pub fn new<S: Space<DOF> + ?Sized>(
         path: &'p [Joints],
         limits: &JointLimits,
