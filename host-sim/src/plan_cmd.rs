@@ -270,8 +270,13 @@ impl Problem {
                 report.planning_time_s = t0.elapsed().as_secs_f64();
                 if let Status::InvalidStart { clearance, contact } = report.outcome.status {
                     report.start_error = Some(format!(
-                        "start configuration: {}",
-                        self.describe_contact(clearance, contact.part, contact.obstacle)
+                        "start configuration: {}{}",
+                        self.describe_contact(clearance, contact.part, contact.obstacle),
+                        if clearance >= 0.0 {
+                            " (below MOTION_EPS = 0.0001 m: no certified motion can start there)"
+                        } else {
+                            ""
+                        }
                     ));
                 }
                 report
@@ -488,7 +493,7 @@ pub fn plan(a: PlanArgs) -> CliResult {
         let why = r
             .goal_error
             .or(r.start_error)
-            .unwrap_or_else(|| format!("{:?}", r.outcome.status));
+            .unwrap_or_else(|| r.outcome.status.to_string());
         return Err(err(format!("plan: {}: {why}", r.outcome.status.name())));
     }
     Ok(())

@@ -96,7 +96,8 @@ pub enum Capacity {
 #[non_exhaustive]
 pub enum Status {
     /// A path was found and every edge of it (raw and shortcut) passed a
-    /// final re-certification in path order; [`Planner::path`] holds it.
+    /// final re-certification in path order; [`Planner::path`] holds it
+    /// (the path as found if the shortcut one did not pass).
     Solved,
     /// The start is in collision, outside the bounds, or closer than
     /// [`MOTION_EPS`](crate::space::MOTION_EPS) to an obstacle (so no
@@ -130,13 +131,11 @@ pub enum Status {
         /// What is wrong with it.
         reason: &'static str,
     },
-    /// The final guard found an edge of the path to return that does not
-    /// certify (a planner defect, never expected): the path is withheld.
+    /// The final guard found an edge of the path as found that does not
+    /// certify (a planner defect, never expected): no path is returned.
     Uncertified {
         /// 0-based index of the edge's first waypoint.
         edge: usize,
-        /// `true` in the shortcut path, `false` in the path as found.
-        shortcut: bool,
     },
 }
 
@@ -189,10 +188,9 @@ impl core::fmt::Display for Status {
             Status::InvalidSettings { field, reason } => {
                 write!(f, "invalid setting {field}: {reason}")
             }
-            Status::Uncertified { edge, shortcut } => write!(
+            Status::Uncertified { edge } => write!(
                 f,
-                "edge {edge} of the {} path failed its final certification (a planner defect); no path returned",
-                if shortcut { "shortcut" } else { "raw" }
+                "edge {edge} of the path failed its final certification (a planner defect); no path returned"
             ),
             _ => f.write_str(self.name()),
         }

@@ -119,7 +119,7 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         );
         let mut status = status;
         if status == Status::Solved {
-            status = recertify(space, &self.raw, false, &mut counters);
+            status = recertify(space, &self.raw, &mut counters);
         }
         if status == Status::Solved {
             stats.path_length_raw = path_length(&self.raw);
@@ -131,8 +131,12 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                 rng,
                 &mut counters,
             );
+            if recertify(space, &self.path, &mut counters) != Status::Solved {
+                // A piece of an old segment that a random shortcut kept does
+                // not certify as an edge: return the path as found (certified).
+                self.path.clone_from(&self.raw);
+            }
             stats.path_length = path_length(&self.path);
-            status = recertify(space, &self.path, true, &mut counters);
         }
         if status != Status::Solved {
             self.raw.clear();
@@ -414,14 +418,17 @@ fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Resul
 }
 
 /// The final guard: re-measures every waypoint of `path` and re-certifies
-/// every edge, in path order, exactly as the planner certified it. The
-/// planner certifies every edge it returns in this order, so this never
-/// fails unless the planner has a defect; if it does, the run reports
-/// [`Status::Uncertified`], never `Solved`.
+/// every edge, in path order, exactly as the planner certified it.
+///
+/// The path as found is made of tree edges, each certified in path order
+/// when it was added, so it never fails unless the planner has a defect
+/// (the run then reports [`Status::Uncertified`], never `Solved`). The
+/// shortcut path also holds pieces of old segments, which are certified
+/// here for the first time; if one fails, [`Planner::solve`] returns the
+/// path as found instead.
 pub(super) fn recertify<const D: usize, S: Space<D>>(
     space: &S,
     path: &[[f32; D]],
-    shortcut: bool,
     counters: &mut Counters,
 ) -> Status {
     let mut prev: Option<([f32; D], f32)> = None;
@@ -434,7 +441,6 @@ pub(super) fn recertify<const D: usize, S: Space<D>>(
         if !ok {
             return Status::Uncertified {
                 edge: k.saturating_sub(1),
-                shortcut,
             };
         }
         prev = Some((*q, c));

@@ -224,23 +224,13 @@ fn the_final_guard_rejects_an_edge_through_a_wall() {
     s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
     let mut c = Counters::default();
     let free = [[0.1, 0.1], [0.2, 0.9], [0.3, 0.5]];
-    assert_eq!(recertify(&s, &free, false, &mut c), Status::Solved);
+    assert_eq!(recertify(&s, &free, &mut c), Status::Solved);
     let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
     assert_eq!(
-        recertify(&s, &through, true, &mut c),
-        Status::Uncertified {
-            edge: 1,
-            shortcut: true
-        }
+        recertify(&s, &through, &mut c),
+        Status::Uncertified { edge: 1 }
     );
-    assert_eq!(
-        Status::Uncertified {
-            edge: 1,
-            shortcut: true
-        }
-        .name(),
-        "Uncertified"
-    );
+    assert_eq!(Status::Uncertified { edge: 1 }.name(), "Uncertified");
 }
 
 /// Settings that cannot work are refused before any sample, naming the field.
