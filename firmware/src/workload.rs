@@ -221,10 +221,9 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
 
     let tsettings = traj::Settings::default();
     urplan_profile_trajectory();
-    let (traj_insns, trajectory) =
-        counter.count(|| {
-            Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &JointSpace::new(&scene))
-        });
+    let (traj_insns, trajectory) = counter.count(|| {
+        Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &JointSpace::new(&scene))
+    });
     urplan_profile_end();
     report.traj_insns = traj_insns;
     let trajectory = match trajectory {
