@@ -82,7 +82,7 @@
 //! # Collision
 //!
 //! Everything is certified by the planner's own certifier,
-//! [`certify`](crate::space::certify) (one rule, one epsilon
+//! [`certify`](mod@crate::space::certify) (one rule, one epsilon
 //! [`MOTION_EPS`](crate::space::MOTION_EPS)), in the [`Space`](crate::space::Space)
 //! given to [`Trajectory::new`]. Each straight segment is certified at the
 //! planner's floor [`PLANNER_FLOOR`](crate::space::PLANNER_FLOOR) (unless [`Settings::check_segments`] is

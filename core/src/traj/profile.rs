@@ -43,7 +43,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     /// Parameterises `path` (waypoints in radians) under `limits` (velocity and
     /// acceleration scaled by `settings.speed` and its square), certifying the
     /// motion in `space` (normally a [`JointSpace`](crate::space::JointSpace))
-    /// with the one certifier, [`certify`]. See the [module docs](super) for
+    /// with the one certifier, [`certify`](mod@crate::space::certify). See the [module docs](super) for
     /// the method.
     ///
     /// Repeated waypoints are dropped; a single distinct waypoint gives a
