@@ -294,8 +294,13 @@ impl Problem {
                 report.planning_time_s = t0.elapsed().as_secs_f64();
                 if let Status::InvalidStart { clearance, contact } = report.outcome.status {
                     report.start_error = Some(format!(
-                        "start configuration: {}",
-                        self.describe_contact(clearance, contact.part, contact.obstacle)
+                        "start configuration: {}{}",
+                        self.describe_contact(clearance, contact.part, contact.obstacle),
+                        if clearance >= 0.0 {
+                            " (below MOTION_EPS = 0.0001 m: no certified motion can start there)"
+                        } else {
+                            ""
+                        }
                     ));
                 }
                 report
@@ -364,8 +369,16 @@ impl Problem {
                 self.describe_contact(clearance, c.part, c.obstacle)
             }
         };
+        let eps = urplan_core::space::MOTION_EPS;
         match r.outcome.status {
             Status::Solved => "solved".into(),
+            // Outside the margin but within MOTION_EPS of it: core's text says why
+            // that still cannot be planned from or to.
+            Status::InvalidStart { clearance, .. } | Status::InvalidGoal { clearance, .. }
+                if (0.0..eps).contains(&clearance) =>
+            {
+                r.outcome.status.to_string()
+            }
             Status::InvalidStart {
                 clearance,
                 contact: c,
@@ -391,7 +404,7 @@ impl Problem {
                     urplan_core::plan::Capacity::Goals => "goal slots",
                 }
             ),
-            other => other.name().into(),
+            other => other.to_string(),
         }
     }
 
