@@ -193,9 +193,12 @@ fn plan_as_the_cli(args: &[&str]) -> urplan_host_sim::plan_cmd::PlanReport {
     struct Cli {
         #[command(flatten)]
         problem: urplan_host_sim::plan_cmd::ProblemArgs,
+        #[command(flatten)]
+        space: urplan_host_sim::plan_cmd::SpaceChoice,
     }
-    let cli = Cli::try_parse_from(std::iter::once("plan").chain(args.iter().copied()))
+    let mut cli = Cli::try_parse_from(std::iter::once("plan").chain(args.iter().copied()))
         .unwrap_or_else(|e| panic!("{args:?}: {e}"));
+    cli.problem.space = cli.space.space;
     let problem = urplan_host_sim::plan_cmd::Problem::new(&cli.problem).unwrap();
     problem.run(1, &mut urplan_host_sim::plan_cmd::Planners::new())
 }
