@@ -37,6 +37,22 @@ pub fn num(x: f32) -> Value {
     serde_json::from_str(&s).unwrap_or(Value::Null)
 }
 
+/// The value at `path` (object keys, outermost first) in a report object.
+pub fn at<'a>(out: &'a serde_json::Map<String, Value>, path: &[&str]) -> Option<&'a Value> {
+    let (first, rest) = path.split_first()?;
+    rest.iter().try_fold(out.get(*first)?, |v, p| v.get(*p))
+}
+
+/// The value at `path` as report text: a string as it is, anything else as
+/// JSON, `-` where the report has none.
+pub fn text_at(out: &serde_json::Map<String, Value>, path: &[&str]) -> String {
+    match at(out, path) {
+        Some(Value::String(s)) => s.clone(),
+        Some(other) => other.to_string(),
+        None => "-".into(),
+    }
+}
+
 /// A slice of `f32` as a JSON array of [`num`]s.
 pub fn nums(xs: &[f32]) -> Value {
     Value::Array(xs.iter().map(|&x| num(x)).collect())

@@ -16,7 +16,7 @@ use crate::link_cmd::{
     DEFAULT_MAX_LOAD, LineArgs, STANDARD_BAUDS, line_load, setpoint_frame_bytes, stream_over_pty,
 };
 use crate::monitor;
-use crate::output::{CliResult, err, num, nums, print_json};
+use crate::output::{CliResult, at, err, num, nums, print_json, text_at};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self};
 
@@ -229,28 +229,15 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
         print_json(&Value::Object(out.clone()));
         return;
     }
-    let get = |path: &[&str]| -> String {
-        let mut v = out.get(path[0]);
-        for p in &path[1..] {
-            v = v.and_then(|x| x.get(*p));
-        }
-        match v {
-            Some(Value::String(s)) => s.clone(),
-            Some(other) => other.to_string(),
-            None => "-".into(),
-        }
-    };
+    let get = |path: &[&str]| text_at(out, path);
     println!(
         "urplan run: scene {}, seed {}",
         get(&["scene"]),
         get(&["seed"])
     );
     let f = |path: &[&str], digits: usize| -> String {
-        let mut v = out.get(path[0]);
-        for p in &path[1..] {
-            v = v.and_then(|x| x.get(*p));
-        }
-        v.and_then(Value::as_f64)
+        at(out, path)
+            .and_then(Value::as_f64)
             .map_or("-".into(), |x| format!("{x:.digits$}"))
     };
     println!(

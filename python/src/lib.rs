@@ -16,12 +16,11 @@ use pyo3::prelude::*;
 use urplan_core::kinematics::{IkOptions, Joints, Pose, UR3, forward, inverse, pose_from_parts};
 use urplan_core::scenes;
 use urplan_core::space::{Counters, JointSpace, Space};
-use urplan_core::traj::Trajectory;
 use urplan_host_sim::kin_cmd::{parse_finite, parse_joints, parse_rotation};
 use urplan_host_sim::output::CliError;
 use urplan_host_sim::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg, failure};
 use urplan_host_sim::scene_file::{self, LoadedScene};
-use urplan_host_sim::traj_cmd::{self, TRAJ_CAPACITY, TrajArgs};
+use urplan_host_sim::traj_cmd::{self, TrajArgs};
 
 create_exception!(
     urplan,

@@ -28,7 +28,7 @@ use urplan_driver::ur::{Emit, REVERSE_MSG_LEN, ServoStreamer, StreamerConfig};
 use super::rtde_client::{RtdeClient, resolve, state_json};
 use super::script::{self, ScriptParams};
 use super::{check_executed, parse_rate, period_us, to_joints, tracking_bound, wire_limits};
-use crate::output::{CliError, CliResult, err, num, nums, print_json};
+use crate::output::{CliError, CliResult, err, num, nums, print_json, text_at};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self};
 
@@ -716,17 +716,7 @@ fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)])
 }
 
 fn emit_text(out: &Map<String, Value>) {
-    let get = |path: &[&str]| -> String {
-        let mut v = out.get(path[0]);
-        for p in &path[1..] {
-            v = v.and_then(|x| x.get(*p));
-        }
-        match v {
-            Some(Value::String(s)) => s.clone(),
-            Some(other) => other.to_string(),
-            None => "-".into(),
-        }
-    };
+    let get = |path: &[&str]| text_at(out, path);
     println!(
         "urplan ur run: robot {}, controller {}, {} Hz, scene {}, seed {}",
         get(&["robot"]),
