@@ -156,7 +156,7 @@ def test_bad_input_raises_the_clis_message(cli, tmp_path):
     bad.write_text(json.dumps({"name": 3}))
     with pytest.raises(ValueError) as e:
         urplan.Scene.load(bad)
-    assert str(e.value) == cli.error("plan", "--scene", bad) == f"{bad}: name: expected a string"
+    assert str(e.value) == cli.error("plan", "--scene", bad) == f"{bad}: name: invalid type: integer `3`, expected a string at line 1 column 10"
     with pytest.raises(ValueError) as e:
         urplan.Scene.load(tmp_path / "missing.json")
     assert str(e.value) == cli.error("plan", "--scene", tmp_path / "missing.json")
