@@ -177,6 +177,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let mut planners = Planners::new();
     let bar = progress_bar(a.runs, "runs", a.json);
     let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
+    let mut evals = vec![];
     let mut failures: Vec<(u64, String, String)> = vec![];
     let mut bytes = 0;
     for seed in 0..a.runs {
@@ -187,6 +188,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             times.push(r.planning_time_s);
             raw_len.push(r.outcome.stats.path_length_raw as f64);
             short_len.push(r.outcome.stats.path_length as f64);
+            evals.push(r.outcome.stats.clearance_evals as f64);
         } else {
             failures.push((
                 seed,
@@ -206,6 +208,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let t = summary(&times);
     let rl = summary(&raw_len);
     let sl = summary(&short_len);
+    let ev = summary(&evals);
     let thesis = thesis_row(&problem.loaded.name, a.problem.algo);
     if a.json {
         let thesis_json = match thesis {
@@ -226,6 +229,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "iterations": {"mean": it.0, "median": it.1, "max": it.2, "min": it.3},
             "time_s": {"mean": t.0, "median": t.1, "p95": t.4, "max": t.2, "min": t.3},
             "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
+            "clearance_evals": {"mean": ev.0, "median": ev.1},
             "planner_bytes": bytes,
             "failures": failures.iter().map(|(s, w, why)| json!({"seed": s, "status": w, "why": why})).collect::<Vec<_>>(),
             "thesis": thesis_json,
@@ -287,6 +291,10 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         println!(
             "path length median: raw {:.4} {unit}, shortcut {:.4} {unit}",
             rl.1, sl.1
+        );
+        println!(
+            "clearance evaluations a solved run: mean {:.1}, median {:.1}",
+            ev.0, ev.1
         );
         for (seed, status, why) in failures.iter().take(10) {
             println!("seed {seed}: {status}: {why}");

@@ -310,3 +310,36 @@ fn run_text_report_shows_holds_and_executed_duration() {
         "{text}"
     );
 }
+
+#[test]
+fn bench_reports_the_clearance_evaluations_of_its_runs() {
+    // Seeds 0..3 of exp3: the bench's mean and median are those of the
+    // three plans' own counts.
+    let b = json_ok(&["bench", "--scene", "exp3", "--runs", "3", "--json"]);
+    assert_eq!(b["solved"], 3, "{b}");
+    let mut counts: Vec<f64> = (0..3)
+        .map(|seed| {
+            let p = json_ok(&[
+                "plan",
+                "--scene",
+                "exp3",
+                "--seed",
+                &seed.to_string(),
+                "--json",
+            ]);
+            p["clearance_evals"]
+                .as_f64()
+                .expect("plan reports clearance_evals")
+        })
+        .collect();
+    counts.sort_by(f64::total_cmp);
+    let mean = counts.iter().sum::<f64>() / 3.0;
+    assert_eq!(
+        b["clearance_evals"]["median"].as_f64(),
+        Some(counts[1]),
+        "{b}"
+    );
+    let m = b["clearance_evals"]["mean"].as_f64().unwrap();
+    assert!((m - mean).abs() < 1e-9, "{m} vs {mean}");
+    assert!(counts[0] > 0.0);
+}
