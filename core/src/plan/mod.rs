@@ -62,12 +62,30 @@ pub struct Settings {
     pub greedy_shortcut: bool,
     /// Randomized shortcut attempts after the greedy pass.
     pub shortcut_attempts: u32,
+    /// Random pairs drawn per shortcut attempt: the attempt tries only the
+    /// pair that would save the most path length (at least 1).
+    pub shortcut_candidates: u32,
+    /// A shortcut that would save less path length than this (space units)
+    /// is not tried, and costs no clearance evaluation.
+    pub shortcut_min_gain: f32,
 }
+
+/// Default [`Settings::shortcut_attempts`], [`Settings::shortcut_candidates`]
+/// and [`Settings::shortcut_min_gain`]: chosen on exp1-3 (150 seeds each,
+/// `urplan bench`) as the fewest clearance evaluations whose median
+/// shortcut path is no longer than that of the former 25 single-pair attempts
+/// with no minimum (exp1 2.9923 → 2.9907 rad, exp2 2.9233 → 2.9225 rad;
+/// clearance evaluations a run: exp1 mean 1869 → 1416, exp2 1675 → 1150).
+const ATTEMPTS: u32 = 16;
+/// See [`ATTEMPTS`].
+const CANDIDATES: u32 = 4;
+/// See [`ATTEMPTS`] (radians in the joint space).
+const MIN_GAIN: f32 = 3e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 20 000 samples,
-    /// greedy pass plus 25 random shortcuts.
+    /// tries the goal, 20 000 samples, greedy pass plus 16 random shortcut
+    /// attempts, each the best of 4 drawn pairs that saves at least 3 mrad.
     fn default() -> Self {
         Self {
             step: 0.5,
@@ -75,7 +93,9 @@ impl Default for Settings {
             goal_radius: f32::INFINITY,
             max_iterations: 20_000,
             greedy_shortcut: true,
-            shortcut_attempts: 25,
+            shortcut_attempts: ATTEMPTS,
+            shortcut_candidates: CANDIDATES,
+            shortcut_min_gain: MIN_GAIN,
         }
     }
 }

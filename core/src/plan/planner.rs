@@ -388,7 +388,9 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
 /// positive, or too small to move a state (the coordinate that changes most
 /// along a step of length `step` changes by at least `step/√D`, which must
 /// be at least one `f32` ulp of the largest coordinate of the bounds), a
-/// goal bias outside `[0, 1]`, a goal radius that is negative or NaN.
+/// goal bias outside `[0, 1]`, a goal radius that is negative or NaN, no
+/// shortcut candidates for the attempts, a minimum shortcut gain that is
+/// negative or NaN.
 fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Result<(), Status> {
     let bad = |field, reason| Err(Status::InvalidSettings { field, reason });
     if !(s.step > 0.0 && s.step.is_finite()) {
@@ -408,6 +410,18 @@ fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Resul
     }
     if !(s.goal_radius >= 0.0) {
         return bad("goal_radius", "must be >= 0");
+    }
+    if s.shortcut_attempts > 0 && s.shortcut_candidates == 0 {
+        return bad(
+            "shortcut_candidates",
+            "must be >= 1 when shortcut_attempts > 0",
+        );
+    }
+    if !(s.shortcut_min_gain >= 0.0) {
+        return bad(
+            "shortcut_min_gain",
+            "must be >= 0 (a length, or +inf to try none)",
+        );
     }
     Ok(())
 }

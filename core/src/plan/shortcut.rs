@@ -31,7 +31,7 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
         if path.len() < 3 {
             break;
         }
-        random_shortcut(space, path, clearance, rng, counters);
+        random_shortcut(space, path, clearance, settings, rng, counters);
     }
 }
 
@@ -66,12 +66,20 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
     clearance.truncate(kept);
 }
 
-/// One random shortcut: two random points on the path (by arc length) on
-/// different segments, joined straight when that motion is valid.
+/// One random shortcut: `settings.shortcut_candidates` random pairs of
+/// points on the path (by arc length) on different segments; the pair that
+/// would save the most length, if that saving is at least
+/// `settings.shortcut_min_gain`, is joined straight when that motion is valid.
+///
+/// Choosing among drawn pairs by their saving, and skipping small savings,
+/// decides only which motions are asked for: every edge that enters the path
+/// is certified exactly as before, so the result is as certified as ever, and
+/// it never gets longer (a skipped pair leaves the path as it is).
 fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
+    settings: &Settings,
     rng: &mut R,
     counters: &mut Counters,
 ) {
@@ -79,18 +87,31 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     if !(total > 0.0) {
         return;
     }
-    let (mut s1, mut s2) = (unit(rng) * total, unit(rng) * total);
-    if s1 > s2 {
-        core::mem::swap(&mut s1, &mut s2);
+    // The best pair drawn so far: (saving, (i, a), (j, b)).
+    type Pair<const D: usize> = (f32, (usize, [f32; D]), (usize, [f32; D]));
+    let mut best: Option<Pair<D>> = None;
+    for _ in 0..settings.shortcut_candidates {
+        let (mut s1, mut s2) = (unit(rng) * total, unit(rng) * total);
+        if s1 > s2 {
+            core::mem::swap(&mut s1, &mut s2);
+        }
+        let (i, t1) = locate(path, s1);
+        let (j, t2) = locate(path, s2);
+        // Same segment: a straight line already. Adjacent segments add a waypoint.
+        if j <= i || (j == i + 1 && path.len() >= P) {
+            continue;
+        }
+        let a = lerp(&path[i], &path[i + 1], t1);
+        let b = lerp(&path[j], &path[j + 1], t2);
+        let saving = saving(path, i, &a, j, &b);
+        // Written so that a NaN saving is never tried.
+        if saving >= settings.shortcut_min_gain && best.is_none_or(|(s, ..)| saving > s) {
+            best = Some((saving, (i, a), (j, b)));
+        }
     }
-    let (i, t1) = locate(path, s1);
-    let (j, t2) = locate(path, s2);
-    // Same segment: a straight line already. Adjacent segments add a waypoint.
-    if j <= i || (j == i + 1 && path.len() >= P) {
+    let Some((_, (i, a), (j, b))) = best else {
         return;
-    }
-    let a = lerp(&path[i], &path[i + 1], t1);
-    let b = lerp(&path[j], &path[j + 1], t2);
+    };
     let ca = space.check_state(&a, counters);
     let cb = space.check_state(&b, counters);
     // Every edge of the new path is certified as an edge, in path order:
@@ -136,6 +157,21 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     clearance.truncate(k);
 }
 
+/// The path length that joining `a` (on segment `i`) straight to `b` (on
+/// segment `j > i`) would save: the path's length from `a` to `b` minus
+/// `|a − b|`, in the space's units.
+fn saving<const D: usize>(
+    path: &[[f32; D]],
+    i: usize,
+    a: &[f32; D],
+    j: usize,
+    b: &[f32; D],
+) -> f32 {
+    let d = |p: &[f32; D], q: &[f32; D]| libm::sqrtf(crate::space::distance_squared(p, q));
+    let along = d(a, &path[i + 1]) + path_length(&path[i + 1..=j]) + d(&path[j], b);
+    along - d(a, b)
+}
+
 /// The segment index and the fraction along it at arc length `s`.
 fn locate<const D: usize>(path: &[[f32; D]], s: f32) -> (usize, f32) {
     let mut acc = 0.0;
@@ -147,4 +183,23 @@ fn locate<const D: usize>(path: &[[f32; D]], s: f32) -> (usize, f32) {
         acc += len;
     }
     (path.len() - 2, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saving_is_the_length_cut_off() {
+        let path = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0]];
+        // Around one corner: 0.5 + 0.5 along, √0.5 straight.
+        let s = saving(&path, 0, &[0.5, 0.0], 1, &[1.0, 0.5]);
+        assert!((s - (1.0 - 0.5f32.sqrt())).abs() < 1e-6, "{s}");
+        // Around two corners: 0.5 + 1 + 0.5 along, √(1² + 1²) straight.
+        let s = saving(&path, 0, &[0.5, 0.0], 2, &[1.5, 1.0]);
+        assert!((s - (2.0 - 2.0f32.sqrt())).abs() < 1e-6, "{s}");
+        // Along a straight stretch nothing is saved.
+        let line = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
+        assert!(saving(&line, 0, &[0.5, 0.0], 1, &[1.5, 0.0]).abs() < 1e-6);
+    }
 }

@@ -285,6 +285,27 @@ fn unusable_settings_name_the_field() {
             },
             "goal_radius",
         ),
+        (
+            Settings {
+                shortcut_candidates: 0,
+                ..Settings::default()
+            },
+            "shortcut_candidates",
+        ),
+        (
+            Settings {
+                shortcut_min_gain: -1e-3,
+                ..Settings::default()
+            },
+            "shortcut_min_gain",
+        ),
+        (
+            Settings {
+                shortcut_min_gain: f32::NAN,
+                ..Settings::default()
+            },
+            "shortcut_min_gain",
+        ),
     ];
     for (settings, name) in cases {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
@@ -322,4 +343,52 @@ fn unusable_settings_name_the_field() {
         !matches!(out.status, Status::InvalidSettings { .. } | Status::Solved),
         "{out:?}"
     );
+}
+
+/// A shortcut that would save less than `shortcut_min_gain` is not tried and
+/// costs nothing: with an infinite minimum the random attempts evaluate no
+/// clearance and leave the greedy path as it is; with the defaults they
+/// shorten it, and each attempt picks the best of its candidates.
+#[test]
+fn shortcuts_below_the_minimum_gain_cost_nothing() {
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let goals = space
+            .goal_configurations(&goal_pose(spec), &spec.start_q)
+            .unwrap();
+        let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+        let mut run = |settings: &Settings| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+            let out = planner.solve(
+                &space,
+                Algorithm::RrtConnect,
+                &spec.start_q,
+                &goals,
+                settings,
+                &mut rng,
+            );
+            assert_eq!(out.status, Status::Solved, "{}", spec.name);
+            (out.stats, planner.path().to_vec())
+        };
+        let (none, none_path) = run(&Settings {
+            shortcut_attempts: 0,
+            ..Settings::default()
+        });
+        let (inf, inf_path) = run(&Settings {
+            shortcut_min_gain: f32::INFINITY,
+            ..Settings::default()
+        });
+        assert_eq!(inf.clearance_evals, none.clearance_evals, "{}", spec.name);
+        assert_eq!(inf_path, none_path);
+        let (def, _) = run(&Settings::default());
+        assert!(def.path_length <= none.path_length, "{}", spec.name);
+        if none_path.len() >= 3 {
+            assert!(
+                def.path_length < none.path_length,
+                "{}: no shortcut paid",
+                spec.name
+            );
+        }
+    }
 }

@@ -35,6 +35,24 @@
 //! executed chords at a floor below that by exactly the wire's quantisation
 //! and this rejection band, so it accepts whatever the trajectory certified.
 //!
+//! # Order
+//!
+//! The bisection is depth first, and of the two halves of a split interval
+//! the one whose outer end is the less clear is examined first: a curve that
+//! meets an obstacle usually gets closer to it on that side, so a rejection
+//! comes after fewer evaluations (exp1-3, `urplan bench`: 6 % fewer
+//! evaluations a plan). The order changes nothing else. Whether an interval
+//! is split, and where, depends only on its two ends, so the intervals form
+//! one tree whatever the order; a curve is certified exactly when no point of
+//! that tree rejects and no guard below trips, and then every order measures
+//! every point of the tree, the same count (the budget is met or spent
+//! alike). A curve with a rejecting point in its tree is rejected in every
+//! order, only sooner or later. The stack holds at most one pending sibling
+//! per level in any depth-first order, so the 64 entries bound the depth
+//! alike. So the verdict of every check, and every plan, is the same as with
+//! the plain left-first order; only the count of evaluations of rejected
+//! curves differs.
+//!
 //! # Guards
 //!
 //! The pending intervals live on a fixed stack of 64; each level halves the
@@ -144,7 +162,15 @@ pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Si
             return false;
         }
         let rm = reach(c);
-        if stack.push([tm, rm, t1, r1]).is_err() || stack.push([t0, r0, tm, rm]).is_err() {
+        // The half whose outer end is the less clear is examined first (it
+        // is popped first): see "Order" in the module docs.
+        let (left, right) = ([t0, r0, tm, rm], [tm, rm, t1, r1]);
+        let (first, second) = if r0 <= r1 {
+            (left, right)
+        } else {
+            (right, left)
+        };
+        if stack.push(second).is_err() || stack.push(first).is_err() {
             return false;
         }
     }
@@ -202,6 +228,89 @@ mod tests {
         ));
         assert!(certify(&s, &line, -1.0, u32::MAX, &mut c));
         assert!(!certify(&s, &line, f32::NAN, u32::MAX, &mut c));
+    }
+
+    /// The certifier as it was before the less-clear-first order (left half
+    /// first, otherwise the same rule): the reference for the order's proof.
+    fn left_first<const D: usize, S: Space<D>, C: Curve<D>>(
+        space: &S,
+        curve: &C,
+        floor: f32,
+    ) -> (bool, u32) {
+        let reject_below = floor + 0.5 * MOTION_EPS;
+        let ends = [
+            space.clearance(&curve.at(0.0)),
+            space.clearance(&curve.at(1.0)),
+        ];
+        if !(ends[0] >= reject_below && ends[1] >= reject_below) {
+            return (false, 0);
+        }
+        let l = space.motion_bound(&[0.0; D], &curve.rate());
+        let reach = |c: f32| (c - floor) / l;
+        let mut evals = 0;
+        let mut stack = std::vec![[0.0, reach(ends[0]), 1.0, reach(ends[1])]];
+        while let Some([t0, r0, t1, r1]) = stack.pop() {
+            if r0 + r1 >= t1 - t0 {
+                continue;
+            }
+            let tm = 0.5 * (t0 + t1);
+            assert!(tm > t0 && tm < t1 && stack.len() < 63);
+            evals += 1;
+            let c = space.clearance(&curve.at(tm));
+            if !(c >= reject_below) {
+                return (false, evals);
+            }
+            stack.push([tm, reach(c), t1, r1]);
+            stack.push([t0, r0, tm, reach(c)]);
+        }
+        (true, evals)
+    }
+
+    /// The order proof, tested: over random lines among boxes (many of them
+    /// grazing a box within the band), the verdict is the plain order's, and
+    /// a certified line takes exactly as many evaluations.
+    #[test]
+    fn the_order_changes_no_verdict() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.01);
+        s.add_box([[0.3, 0.4], [0.2, 0.7]]).unwrap();
+        s.add_box([[0.6, 0.62], [0.5, 1.0]]).unwrap();
+        s.add_box([[0.7, 0.9], [0.1, 0.2]]).unwrap();
+        let mut u = || (rng.next_u32() >> 8) as f32 / 16_777_216.0;
+        let (mut valid, mut invalid, mut fewer) = (0, 0, 0i64);
+        for k in 0..20_000 {
+            let a = [u(), u()];
+            // Every fourth line ends on a box's face offset by the margin
+            // plus a few MOTION_EPS: the band decides.
+            let b = if k % 4 == 0 {
+                [0.3 - 0.01 - 3.0 * MOTION_EPS * u(), 0.2 + 0.5 * u()]
+            } else {
+                [u(), u()]
+            };
+            let line = Line { a, b };
+            let (want, want_evals) = left_first(&s, &line, PLANNER_FLOOR);
+            let mut c = Counters::default();
+            let got = certify(&s, &line, PLANNER_FLOOR, u32::MAX, &mut c);
+            assert_eq!(got, want, "{line:?}");
+            let evals = c.clearance_evals - 2;
+            if got {
+                valid += 1;
+                assert_eq!(evals, want_evals, "{line:?}");
+            } else {
+                invalid += 1;
+                fewer += i64::from(want_evals) - i64::from(evals);
+            }
+        }
+        assert!(
+            valid > 1000 && invalid > 1000,
+            "{valid} valid, {invalid} invalid"
+        );
+        assert!(
+            fewer >= 0,
+            "the less-clear half first took {} more evaluations",
+            -fewer
+        );
     }
 
     #[test]
