@@ -74,8 +74,10 @@ pub struct Settings {
 /// and [`Settings::shortcut_min_gain`]: chosen on exp1-3 (150 seeds each,
 /// `urplan bench`) as the fewest clearance evaluations whose median
 /// shortcut path is no longer than that of the former 25 single-pair attempts
-/// with no minimum (exp1 2.9923 → 2.9907 rad, exp2 2.9233 → 2.9225 rad;
-/// clearance evaluations a run: exp1 mean 1869 → 1416, exp2 1675 → 1150).
+/// with no minimum (RRT-Connect: exp1 2.9923 → 2.9907 rad, exp2 2.9233 →
+/// 2.9225 rad; RRT: exp1 3.0775 → 3.0381, exp2 2.9912 → 2.9547). Clearance
+/// evaluations a plan, mean, with the certifier's order: exp1 1753 → 1416,
+/// exp2 1577 → 1149 (RRT-Connect).
 const ATTEMPTS: u32 = 16;
 /// See [`ATTEMPTS`].
 const CANDIDATES: u32 = 4;

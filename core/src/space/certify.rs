@@ -40,18 +40,22 @@
 //! The bisection is depth first, and of the two halves of a split interval
 //! the one whose outer end is the less clear is examined first: a curve that
 //! meets an obstacle usually gets closer to it on that side, so a rejection
-//! comes after fewer evaluations (exp1-3, `urplan bench`: 6 % fewer
-//! evaluations a plan). The order changes nothing else. Whether an interval
-//! is split, and where, depends only on its two ends, so the intervals form
-//! one tree whatever the order; a curve is certified exactly when no point of
-//! that tree rejects and no guard below trips, and then every order measures
-//! every point of the tree, the same count (the budget is met or spent
-//! alike). A curve with a rejecting point in its tree is rejected in every
-//! order, only sooner or later. The stack holds at most one pending sibling
-//! per level in any depth-first order, so the 64 entries bound the depth
-//! alike. So the verdict of every check, and every plan, is the same as with
-//! the plain left-first order; only the count of evaluations of rejected
-//! curves differs.
+//! comes after fewer evaluations (`urplan bench`, 150 seeds: 6 % fewer
+//! evaluations a plan in exp1 and exp2, none in exp3).
+//!
+//! The order changes no verdict. Whether an interval is split, and where,
+//! depends only on its two ends, so the intervals form one tree whatever the
+//! order, a measured point that rejects being a leaf. If no point of that
+//! tree rejects and no guard trips, every order measures every point of it,
+//! the same count, so the budget is met or spent alike and the curve is
+//! certified; otherwise every order stops at a rejecting point or a guard
+//! and rejects, only sooner or later. The stack holds at most one pending
+//! sibling per level plus the two children just pushed, in any depth-first
+//! order, so it fills only for trees deeper than 62 levels, which the band
+//! excludes for `L` below 10⁸ (see Guards). So for every space in urplan the
+//! verdict of every check, and every plan, is that of the plain left-first
+//! order, and only the count of evaluations of rejected curves differs;
+//! beyond, a full stack still only ever rejects.
 //!
 //! # Guards
 //!
