@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::{env, fs, path::Path};
 
-use urplan_scene::{RobotFile, SceneFile};
+use urplan_scene::{BoxShape, RobotFile, SceneFile};
 
 /// The built-in scenes, in the order of `scenes::ALL`.
 const SCENES: [&str; 3] = ["exp1", "exp2", "exp3"];
@@ -101,19 +101,36 @@ fn scenes(data: &Path, out: &mut String) -> Result<()> {
             ));
         }
         let konst = name.to_uppercase();
-        let boxes: Vec<String> = s
-            .boxes
-            .iter()
-            .map(|b| {
-                format!(
+        let at = |field: &str, what: &str| format!("{}: {field}: {what}", path.display());
+        // The compiled-in form (`SceneSpec`) holds what the thesis scenes use:
+        // axis-aligned boxes, an unrotated base and a goal pose.
+        if s.robot_base_rotation != urplan_scene::IDENTITY {
+            return Err(at("robot_base_rotation", "built-in scenes have none"));
+        }
+        if !s.capsules.is_empty() || s.goal_q.is_some() {
+            return Err(at("capsules/goal_q", "built-in scenes have none"));
+        }
+        let mut boxes = Vec::new();
+        for (i, b) in s.boxes.iter().enumerate() {
+            match b.shape() {
+                Ok(BoxShape::Aligned { min, max }) => boxes.push(format!(
                     "BoxSpec {{ name: {:?}, min: {}, max: {} }}",
                     b.name,
-                    vec_lit(&b.min),
-                    vec_lit(&b.max)
-                )
-            })
-            .collect();
-        let rot: Vec<String> = s.goal_rotation.iter().map(|r| vec_lit(r)).collect();
+                    vec_lit(&min),
+                    vec_lit(&max)
+                )),
+                _ => {
+                    return Err(at(
+                        &format!("boxes[{i}]"),
+                        "built-in scenes hold axis-aligned boxes only",
+                    ));
+                }
+            }
+        }
+        let (Some(goal_position), Some(goal_rotation)) = (s.goal_position, s.goal_rotation) else {
+            return Err(at("goal_position", "built-in scenes need a goal pose"));
+        };
+        let rot: Vec<String> = goal_rotation.iter().map(|r| vec_lit(r)).collect();
         let cands: Vec<String> = s.goal_q_candidates.iter().map(|q| vec_lit(q)).collect();
         writeln!(
             out,
@@ -129,7 +146,7 @@ fn scenes(data: &Path, out: &mut String) -> Result<()> {
             f32_lit(s.margin),
             boxes.join(", "),
             vec_lit(&s.start_q),
-            vec_lit(&s.goal_position),
+            vec_lit(&goal_position),
             rot.join(", "),
             cands.join(", ")
         )

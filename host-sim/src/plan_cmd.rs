@@ -4,7 +4,7 @@
 use clap::{Args, ValueEnum};
 use serde_json::{Map, Value, json};
 use std::time::Instant;
-use urplan_core::kinematics::{Joints, UR3, forward, pose_from_parts};
+use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
 use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
 use urplan_core::space::{JointSpace, PointSpace};
 
@@ -184,6 +184,14 @@ impl Problem {
         };
         let goal_joints = match &args.goal_joints {
             Some(v) => Some(parse_joints("--goal-joints", v, false)?),
+            // The scene's goal_q, unless a goal pose is given on the command
+            // line or the space is a point space (which plans to the pose).
+            None if args.goal_position.is_none()
+                && args.goal_rotation.is_none()
+                && args.space == SpaceArg::Joint =>
+            {
+                loaded.goal_q
+            }
             None => None,
         };
         if let Some(b) = args.goal_bias
@@ -233,6 +241,12 @@ impl Problem {
         s
     }
 
+    /// The goal configuration planned to, if one is given (`--goal-joints`
+    /// or the scene's `goal_q`) instead of a pose.
+    pub fn goal_joints(&self) -> Option<Joints> {
+        self.goal_joints
+    }
+
     /// The goal flange position in the world, metres (the scene's or `--goal-position`).
     pub fn goal_point(&self) -> [f32; 3] {
         self.goal_position
@@ -240,9 +254,14 @@ impl Problem {
 
     /// The flange's start position in the world, metres.
     pub fn start_point(&self) -> [f32; 3] {
-        let p = forward(&UR3.dh, &self.loaded.start_q).translation.vector;
-        let b = self.loaded.scene.base().origin;
-        [p.x + b.x, p.y + b.y, p.z + b.z]
+        // FK in the world through the scene's base pose (translation and rotation).
+        urplan_core::collision::world_frames(
+            &UR3.dh,
+            self.loaded.scene.base(),
+            &self.loaded.start_q,
+        )[6]
+        .origin
+        .to_array()
     }
 
     /// Runs the planner once with `seed` into `planner` storage.
@@ -426,8 +445,10 @@ impl Problem {
     pub fn point3d(&self) -> PointSpace<3> {
         let scene = &self.loaded.scene;
         let mut s = PointSpace::new(self.point_bounds(), scene.margin());
+        // Oriented boxes and capsules enter as their world bounding boxes
+        // (conservative: the point spaces hold axis-aligned boxes only).
         for i in 0..scene.box_count() {
-            if let Some(b) = scene.box_at(i) {
+            if let Some(b) = scene.solid(i).map(|o| o.bounding_aabb()) {
                 let _ = s.add_box([[b.min.x, b.max.x], [b.min.y, b.max.y], [b.min.z, b.max.z]]);
             }
         }
@@ -445,7 +466,7 @@ impl Problem {
             (a.min(b), a.max(b))
         };
         for i in 0..scene.box_count() {
-            if let Some(b) = scene.box_at(i)
+            if let Some(b) = scene.solid(i).map(|o| o.bounding_aabb())
                 && b.max.z >= z0
                 && b.min.z <= z1
             {

@@ -5,9 +5,14 @@
 //!
 //! Files are read with a cap of [`urplan_scene::MAX_FILE_BYTES`] (1 MiB).
 //! On top of the format's own checks, this module checks what needs the
-//! robot: `start_q` within the UR3 limits, `goal_rotation` a rotation (by
-//! `urplan_core::kinematics::check_rotation`), the box capacity
-//! [`MAX_BOXES`] and name length.
+//! robot: `start_q` and `goal_q` within the UR3 limits, `goal_rotation`,
+//! `robot_base_rotation` and every oriented box's `rotation` rotations (by
+//! `urplan_core::kinematics::check_rotation`, the one check), the obstacle
+//! capacity [`MAX_BOXES`] (boxes and capsules together) and name length.
+//!
+//! The robot base is placed with its rotation (`robot_base_rotation`), so
+//! FK in the world, goal poses and the floor check follow it. A file with
+//! `goal_q` and no goal pose gets the pose by FK of `goal_q` in the world.
 //!
 //! The built-in names `exp1`, `exp2`, `exp3` resolve to the scenes compiled
 //! into `urplan_core::scenes` (the same files, without their `notes`).
@@ -15,15 +20,15 @@
 use std::path::Path;
 
 use serde_json::Value;
-use urplan_core::collision::Scene;
-use urplan_core::kinematics::{Joints, UR3, check_rotation};
+use urplan_core::collision::{NAME_LEN, Scene, world_frames};
+use urplan_core::kinematics::{Joints, UR3, check_rotation, pose_from_parts};
 use urplan_core::scenes::{self, SceneSpec};
-use urplan_scene::SceneFile;
+use urplan_scene::{BoxShape, SceneFile};
 
 use crate::output::{CliError, err};
 
-/// Most boxes a scene file may hold.
-pub const MAX_BOXES: usize = 16;
+/// Most obstacles (boxes and capsules together) a scene file may hold.
+pub const MAX_BOXES: usize = 32;
 
 /// A scene loaded from a file or a built-in name.
 #[derive(Clone, Debug)]
@@ -39,6 +44,8 @@ pub struct LoadedScene {
     /// Goal flange rotation in the world frame, row-major (a rotation within
     /// `urplan_core::kinematics::ROTATION_TOLERANCE`).
     pub goal_rotation: [[f32; 3]; 3],
+    /// The file's goal configuration (`goal_q`), if it gives one (within the UR3 limits).
+    pub goal_q: Option<Joints>,
     /// Goal configurations listed by the scene's author (may be empty).
     pub goal_q_candidates: Vec<Joints>,
     /// The file's `notes` object, if any (built-in scenes: `None`).
@@ -75,6 +82,7 @@ pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
         start_q: spec.start_q,
         goal_position: spec.goal_position,
         goal_rotation: spec.goal_rotation,
+        goal_q: None,
         goal_q_candidates: spec.goal_q_candidates.to_vec(),
         notes: None,
     })
@@ -92,21 +100,69 @@ pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, String> {
 pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, String> {
     let mut scene: Scene<MAX_BOXES> =
         Scene::new(file.robot_base, file.margin).map_err(|e| e.to_string())?;
-    for b in &file.boxes {
+    check_rotation(&file.robot_base_rotation).map_err(|e| format!("robot_base_rotation: {e}"))?;
+    if file.robot_base_rotation != urplan_scene::IDENTITY {
         scene
-            .add_box(&b.name, b.min, b.max)
-            .map_err(|e| format!("{e} ('{}')", b.name))?;
+            .set_base_pose(&pose_from_parts(file.robot_base, file.robot_base_rotation))
+            .map_err(|e| format!("robot_base_rotation: {e}"))?;
+    }
+    for (i, b) in file.boxes.iter().enumerate() {
+        // The format checked that the shape is one of the two (validate).
+        match b.shape().map_err(|e| format!("boxes[{i}]: {e}"))? {
+            BoxShape::Aligned { min, max } => scene.add_box(&b.name, min, max),
+            BoxShape::Oriented {
+                center,
+                size,
+                rotation,
+            } => {
+                check_rotation(&rotation)
+                    .map_err(|e| format!("boxes[{i}].rotation: {e} ('{}')", b.name))?;
+                scene.add_oriented_box(&b.name, center, size, &rotation)
+            }
+        }
+        .map_err(|e| format!("{e} ('{}')", b.name))?;
+    }
+    for (i, c) in file.capsules.iter().enumerate() {
+        if c.name.len() > NAME_LEN {
+            return Err(format!(
+                "capsules[{i}].name: {} bytes, at most {NAME_LEN} allowed",
+                c.name.len()
+            ));
+        }
+        scene
+            .add_capsule(&c.name, c.p, c.q, c.radius)
+            .map_err(|e| format!("capsules[{i}]: {e} ('{}')", c.name))?;
     }
     UR3.limits
         .check(&file.start_q)
         .map_err(|e| format!("start_q: {e}"))?;
-    check_rotation(&file.goal_rotation).map_err(|e| format!("goal_rotation: {e}"))?;
+    if let Some(q) = &file.goal_q {
+        UR3.limits.check(q).map_err(|e| format!("goal_q: {e}"))?;
+    }
+    let (goal_position, goal_rotation) = match (file.goal_position, file.goal_rotation, file.goal_q)
+    {
+        (Some(p), Some(r), _) => {
+            check_rotation(&r).map_err(|e| format!("goal_rotation: {e}"))?;
+            (p, r)
+        }
+        (_, _, Some(q)) => {
+            let f = world_frames(&UR3.dh, scene.base(), &q)[6];
+            let ax = [f.x, f.y, f.z];
+            (
+                f.origin.to_array(),
+                [0, 1, 2].map(|i| [0, 1, 2].map(|j| ax[j].get(i))),
+            )
+        }
+        // `SceneFile::validate` refuses a file with neither.
+        _ => return Err("no goal: give goal_position and goal_rotation, or goal_q".into()),
+    };
     Ok(LoadedScene {
         name: file.name.unwrap_or_else(|| default_name.to_string()),
         scene,
         start_q: file.start_q,
-        goal_position: file.goal_position,
-        goal_rotation: file.goal_rotation,
+        goal_position,
+        goal_rotation,
+        goal_q: file.goal_q,
         goal_q_candidates: file.goal_q_candidates,
         notes: file.notes,
     })
@@ -207,11 +263,9 @@ mod tests {
             r#"{"name":"b","min":[0.3,-0.1,0],"max":[0.4,0.1,0.5]}"#,
             &many.join(","),
         );
-        assert!(
-            parse(&text, "t")
-                .unwrap_err()
-                .contains("more than 16 boxes")
-        );
+        assert!(parse(&text, "t").unwrap_err().contains(
+            "more than 32 obstacles (boxes and capsules together), the scene's capacity"
+        ));
         let e = load("no-such-scene").unwrap_err().to_string();
         assert!(
             e.contains("unknown scene 'no-such-scene'") && e.contains("exp1, exp2, exp3"),

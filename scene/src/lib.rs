@@ -33,7 +33,7 @@ mod robot;
 mod scene;
 
 pub use robot::{CapsuleFile, DhFile, RobotFile};
-pub use scene::{BoxFile, SceneFile};
+pub use scene::{BoxFile, BoxShape, CapsuleObstacleFile, IDENTITY, SceneFile};
 
 /// The largest scene or robot file read, bytes (1 MiB). The built-in scenes
 /// are about 8 KiB each, notes included.

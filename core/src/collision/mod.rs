@@ -31,6 +31,6 @@ pub use robot::{
 };
 pub use scene::{
     Clearance, FLOOR_NAME, INVALID_JOINT_NAME, MAX_CAPSULES, NAME_LEN, Obstacle, Scene, SceneError,
-    TOOL_INDEX,
+    Solid, TOOL_INDEX,
 };
 pub use sweep::sweep_radii;

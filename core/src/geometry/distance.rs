@@ -3,7 +3,7 @@
 //! Segments are given by their endpoints; `a == b` is a valid (degenerate)
 //! segment, i.e. a point. All lengths are metres in a common frame.
 
-use super::shapes::{Aabb, Capsule};
+use super::shapes::{Aabb, Capsule, Obb};
 use super::vec3::{Vec3, fmax, fmin};
 
 /// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
@@ -252,6 +252,22 @@ pub fn segment_aabb_signed_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
     }
 }
 
+/// Signed distance from segment `a`–`b` to the oriented box `bx`, metres, as
+/// [`segment_aabb_signed_distance`]: the segment is put in the box's frame
+/// (a rigid motion, so distances are unchanged), then the axis-aligned query
+/// is exact there.
+pub fn segment_obb_signed_distance(a: Vec3, b: Vec3, bx: &Obb) -> f32 {
+    segment_aabb_signed_distance(bx.to_local(a), bx.to_local(b), &bx.local_box())
+}
+
+impl Obb {
+    /// Signed distance of a point (see [`Aabb::signed_distance_to_point`]).
+    #[inline]
+    pub fn signed_distance_to_point(&self, p: Vec3) -> f32 {
+        self.local_box().signed_distance_to_point(self.to_local(p))
+    }
+}
+
 impl Aabb {
     /// Signed distance of a point: Euclidean distance outside, minus the
     /// distance to the nearest face inside, metres.
@@ -281,6 +297,11 @@ impl Capsule {
     /// the deepest depth the segment reaches inside, minus the radius.
     pub fn signed_distance_to_aabb(&self, b: &Aabb) -> f32 {
         segment_aabb_signed_distance(self.a, self.b, b) - self.radius
+    }
+
+    /// Signed distance to an oriented box, metres (as [`Capsule::signed_distance_to_aabb`]).
+    pub fn signed_distance_to_obb(&self, b: &Obb) -> f32 {
+        segment_obb_signed_distance(self.a, self.b, b) - self.radius
     }
 
     /// Signed distance to another capsule, metres: the distance between the
@@ -381,6 +402,36 @@ mod tests {
             check(exact, brute_seg_seg(p1, q1, p2, q2), slack);
             // Symmetric in the two segments and in their directions.
             prop_assert!((exact - segment_segment_distance(q2, p2, p1, q1)).abs() < 1e-5);
+        }
+
+        /// Segment–oriented-box signed distance against brute force: the
+        /// segment sampled densely, each sample's signed distance computed
+        /// through nalgebra's rotation (Rᵀ(p − c), not `Obb::to_local`).
+        #[test]
+        fn seg_obb_matches_brute_force(a in point(), b in point(), c in point(), e in [0.0f32..0.8, 0.0f32..0.8, 0.0f32..0.8], axis in point(), angle in -3.2f32..3.2) {
+            let (a, b, c, e) = (v(a), v(b), v(c), v(e));
+            let ax = nalgebra::Vector3::new(axis[0], axis[1], axis[2] + 1e-3);
+            let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(ax), angle);
+            let m = rot.matrix();
+            let rows = [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]);
+            let obb = Obb::new(c, e, &rows);
+            let exact = segment_obb_signed_distance(a, b, &obb);
+            let local = Aabb::new(e * -0.5, e * 0.5);
+            let n = N * 20;
+            let mut brute = f32::INFINITY;
+            for i in 0..=n {
+                let p = a + (b - a) * (i as f32 / n as f32);
+                let d = nalgebra::Vector3::from(p - c);
+                let l: Vec3 = (rot.inverse() * d).into();
+                brute = brute.min(signed_point_box(l, &local));
+            }
+            check(exact, brute, (b - a).norm() / (2 * n) as f32 + 1e-5);
+            // The bounding box holds every corner, and the centre is inside.
+            let bb = obb.bounding_aabb();
+            for p in obb.corners() {
+                prop_assert!(bb.contains(p));
+            }
+            prop_assert!(obb.signed_distance_to_point(c) <= 0.0);
         }
 
         #[test]

@@ -1,4 +1,4 @@
-//! Geometric primitives and exact distances: capsules, axis-aligned boxes,
+//! Geometric primitives and exact distances: capsules, axis-aligned and oriented boxes,
 //! the floor plane; segment–box and segment–segment distance.
 //!
 //! Every distance here is computed in closed form (no sampling, no
@@ -16,8 +16,8 @@ mod vec3;
 pub use distance::{
     point_aabb_distance_squared, point_segment_distance_squared, segment_aabb_distance,
     segment_aabb_distance_squared, segment_aabb_signed_distance, segment_depth_in_aabb,
-    segment_segment_distance, segment_segment_distance_squared,
+    segment_obb_signed_distance, segment_segment_distance, segment_segment_distance_squared,
 };
-pub use shapes::{Aabb, Capsule};
+pub use shapes::{Aabb, Capsule, Obb};
 pub(crate) use vec3::fmin;
 pub use vec3::{Frame, Vec3};

@@ -65,6 +65,78 @@ impl Capsule {
     }
 }
 
+/// An oriented box: the axis-aligned box `[-half, half]` of its own frame,
+/// placed in the world by a rotation (box frame to world) and its centre,
+/// metres. Distances put the query in the box frame ([`Obb::to_local`]) and
+/// use the axis-aligned queries there, so they are exact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obb {
+    /// Centre, world frame.
+    pub center: Vec3,
+    /// The box's axes in the world: the columns of the rotation box → world.
+    pub axes: [Vec3; 3],
+    /// Half the edge lengths along `axes` (≥ 0).
+    pub half: Vec3,
+}
+
+impl Obb {
+    /// An oriented box from its centre, full edge lengths `size` and the
+    /// row-major rotation box → world (not checked: the scene checks it).
+    pub fn new(center: Vec3, size: Vec3, rotation: &[[f32; 3]; 3]) -> Self {
+        let r = rotation;
+        Self {
+            center,
+            axes: [
+                Vec3::new(r[0][0], r[1][0], r[2][0]),
+                Vec3::new(r[0][1], r[1][1], r[2][1]),
+                Vec3::new(r[0][2], r[1][2], r[2][2]),
+            ],
+            half: size * 0.5,
+        }
+    }
+
+    /// A world point in the box frame (centre at the origin).
+    #[inline]
+    pub fn to_local(&self, p: Vec3) -> Vec3 {
+        let d = p - self.center;
+        Vec3::new(
+            d.dot(self.axes[0]),
+            d.dot(self.axes[1]),
+            d.dot(self.axes[2]),
+        )
+    }
+
+    /// The box in its own frame: `[-half, half]`.
+    #[inline]
+    pub fn local_box(&self) -> Aabb {
+        Aabb::new(-self.half, self.half)
+    }
+
+    /// The eight corners, world frame.
+    pub fn corners(&self) -> [Vec3; 8] {
+        let mut out = [Vec3::ZERO; 8];
+        for (i, o) in out.iter_mut().enumerate() {
+            let s = |bit: usize, h: f32| if i & bit != 0 { h } else { -h };
+            *o = self.center
+                + self.axes[0] * s(1, self.half.x)
+                + self.axes[1] * s(2, self.half.y)
+                + self.axes[2] * s(4, self.half.z);
+        }
+        out
+    }
+
+    /// The smallest axis-aligned box (world frame) holding this box.
+    pub fn bounding_aabb(&self) -> Aabb {
+        let c = self.corners();
+        let (mut lo, mut hi) = (c[0], c[0]);
+        for p in &c[1..] {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        Aabb::new(lo, hi)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

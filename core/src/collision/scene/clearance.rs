@@ -201,9 +201,14 @@ impl<const B: usize> Scene<B> {
         for i in moving.clone() {
             let (ctr, r, h) = (p.center[i], p.caps[i].radius, self.half[i]);
             for (k, bx) in self.boxes.iter().enumerate() {
-                let sq = point_aabb_distance_squared(ctr, bx);
                 let t = fmin(upper, cut) + r + h + BOUND_SLACK;
-                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                // The axis-aligned fast path, as before oriented boxes and capsules.
+                if let Solid::Aabb(bx) = bx {
+                    let sq = point_aabb_distance_squared(ctr, bx);
+                    if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                        continue;
+                    }
+                } else if bx.point_at_least(ctr, t) {
                     continue;
                 }
                 let dc = bx.signed_distance_to_point(ctr) - r;
@@ -220,9 +225,10 @@ impl<const B: usize> Scene<B> {
         let exact = |i: usize, o: Obstacle| -> f32 {
             let c = &p.caps[i];
             match o {
-                Obstacle::Box(k) => {
-                    segment_aabb_signed_distance(c.a, c.b, &self.boxes[k]) - c.radius
-                }
+                Obstacle::Box(k) => match &self.boxes[k] {
+                    Solid::Aabb(bx) => segment_aabb_signed_distance(c.a, c.b, bx) - c.radius,
+                    other => other.segment_signed_distance(c.a, c.b) - c.radius,
+                },
                 Obstacle::Capsule(j) => {
                     let o = &p.caps[j];
                     segment_segment_distance(c.a, c.b, o.a, o.b) - c.radius - o.radius
@@ -302,7 +308,8 @@ mod tests {
         let mut best = f32::INFINITY;
         for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
             for k in 0..s.box_count() {
-                best = best.min(c.signed_distance_to_aabb(s.box_at(k).unwrap()));
+                let sol = s.solid(k).unwrap();
+                best = best.min(sol.segment_signed_distance(c.a, c.b) - c.radius);
             }
             best = best.min(c.signed_distance_to_floor());
             let _ = i;
@@ -319,7 +326,7 @@ mod tests {
         let caps = s.capsules(q).unwrap();
         let a = caps[c.capsule];
         let d = match c.obstacle {
-            Obstacle::Box(k) => a.signed_distance_to_aabb(s.box_at(k).unwrap()),
+            Obstacle::Box(k) => s.solid(k).unwrap().segment_signed_distance(a.a, a.b) - a.radius,
             Obstacle::Floor => a.signed_distance_to_floor(),
             Obstacle::Capsule(j) => a.signed_distance_to_capsule(&caps[j]),
             Obstacle::InvalidJoint(_) => f32::NEG_INFINITY,
@@ -334,6 +341,16 @@ mod tests {
         s.add_box("post", [-0.3, -0.05, 0.0], [-0.25, 0.05, 0.9])
             .unwrap();
         s.add_box("overhead", [-0.4, -0.4, 0.95], [0.4, 0.4, 1.0])
+            .unwrap();
+        let (c, sn) = (0.6f32.cos(), 0.6f32.sin());
+        s.add_oriented_box(
+            "tilted",
+            [-0.2, 0.3, 0.6],
+            [0.3, 0.05, 0.2],
+            &[[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]],
+        )
+        .unwrap();
+        s.add_capsule("pipe", [0.2, -0.4, 0.5], [-0.3, -0.2, 0.8], 0.03)
             .unwrap();
         s.set_tool(Some(Tool {
             length: 0.12,

@@ -1,4 +1,4 @@
-//! `Scene<B>`: boxes, the floor, the robot's base pose, a safety margin and
+//! `Scene<B>`: obstacles (axis-aligned boxes, oriented boxes, capsules), the floor, the robot's base pose, a safety margin and
 //! an optional tool. This file builds and describes a scene; the pruned
 //! clearance query of a joint configuration is in `clearance.rs`.
 
@@ -13,7 +13,8 @@ use super::sweep::sweep_radii;
 mod clearance;
 
 use crate::geometry::{
-    Aabb, Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
+    Aabb, Capsule, Frame, Obb, Vec3, fmin, point_aabb_distance_squared,
+    point_segment_distance_squared, segment_aabb_signed_distance, segment_obb_signed_distance,
     segment_segment_distance,
 };
 use crate::kinematics::{DOF, JointLimits, Joints, Pose, UR3, check_rotation};
@@ -41,7 +42,8 @@ const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Obstacle {
-    /// Box `i` of the scene, in insertion order.
+    /// Obstacle `i` of the scene, in insertion order: an axis-aligned box,
+    /// an oriented box or a capsule obstacle (see [`Scene::solid`]).
     Box(usize),
     /// The floor plane z = 0 of the world.
     Floor,
@@ -86,7 +88,20 @@ pub enum SceneError {
         /// Its length, bytes.
         len: usize,
     },
-    /// The scene already holds its capacity of boxes.
+    /// Oriented box `index` has a rotation that is not orthonormal with
+    /// determinant +1 (by [`check_rotation`](crate::kinematics::check_rotation)),
+    /// or a non-finite or negative size.
+    BoxNotRigid {
+        /// 0-based obstacle index.
+        index: usize,
+    },
+    /// Capsule obstacle `index` has a non-finite end or a radius that is
+    /// not a finite number `>= 0`.
+    BadCapsule {
+        /// 0-based obstacle index.
+        index: usize,
+    },
+    /// The scene already holds its capacity of obstacles (boxes and capsules together).
     TooManyBoxes {
         /// The capacity `B`.
         capacity: usize,
@@ -127,7 +142,18 @@ impl fmt::Display for SceneError {
                     "boxes[{index}].name: {len} bytes, at most {NAME_LEN} allowed"
                 )
             }
-            SceneError::TooManyBoxes { capacity } => write!(f, "boxes: more than {capacity} boxes"),
+            SceneError::BoxNotRigid { index } => write!(
+                f,
+                "obstacle {index}: rotation is not a proper rotation matrix or size is negative"
+            ),
+            SceneError::BadCapsule { index } => write!(
+                f,
+                "obstacle {index}: capsule ends or radius not finite, or radius negative"
+            ),
+            SceneError::TooManyBoxes { capacity } => write!(
+                f,
+                "more than {capacity} obstacles (boxes and capsules together), the scene's capacity"
+            ),
             SceneError::BadTool { field, value } => {
                 write!(f, "tool.{field}: {value} m is not a finite number >= 0")
             }
@@ -137,19 +163,90 @@ impl fmt::Display for SceneError {
 
 impl core::error::Error for SceneError {}
 
-/// A planning scene for the UR3: up to `B` named axis-aligned boxes, the
+/// One obstacle of a [`Scene`], world frame, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solid {
+    /// An axis-aligned box: the fast path (no change of frame).
+    Aabb(Aabb),
+    /// An oriented box: queries are put in its frame, then as [`Solid::Aabb`].
+    Obb(Obb),
+    /// A capsule obstacle (a post, pipe or cable bundle).
+    Capsule(Capsule),
+}
+
+impl Solid {
+    /// The smallest axis-aligned box holding the solid (world frame).
+    pub fn bounding_aabb(&self) -> Aabb {
+        match self {
+            Solid::Aabb(b) => *b,
+            Solid::Obb(b) => b.bounding_aabb(),
+            Solid::Capsule(c) => {
+                let r = Vec3::new(c.radius, c.radius, c.radius);
+                Aabb::new(c.a.min(c.b) - r, c.a.max(c.b) + r)
+            }
+        }
+    }
+
+    /// Signed distance of a point to the solid, metres (negative inside).
+    #[inline]
+    pub fn signed_distance_to_point(&self, p: Vec3) -> f32 {
+        match self {
+            Solid::Aabb(b) => b.signed_distance_to_point(p),
+            Solid::Obb(b) => b.signed_distance_to_point(p),
+            Solid::Capsule(c) => {
+                libm::sqrtf(point_segment_distance_squared(p, c.a, c.b)) - c.radius
+            }
+        }
+    }
+
+    /// Signed distance of segment `a`–`b` to the solid, metres: exact
+    /// (segment–box in the box's frame for boxes, segment–segment for capsules).
+    #[inline]
+    pub fn segment_signed_distance(&self, a: Vec3, b: Vec3) -> f32 {
+        match self {
+            Solid::Aabb(bx) => segment_aabb_signed_distance(a, b, bx),
+            Solid::Obb(bx) => segment_obb_signed_distance(a, b, bx),
+            Solid::Capsule(c) => segment_segment_distance(a, b, c.a, c.b) - c.radius,
+        }
+    }
+
+    /// `true` when `p`'s signed distance to the solid is at least `t`
+    /// (with `t` possibly `<= 0`), decided without a square root where possible.
+    #[inline]
+    fn point_at_least(&self, p: Vec3, t: f32) -> bool {
+        match self {
+            Solid::Aabb(bx) => {
+                let sq = point_aabb_distance_squared(p, bx);
+                sq > 0.0 && (t <= 0.0 || sq >= t * t)
+            }
+            Solid::Obb(bx) => {
+                let sq = point_aabb_distance_squared(bx.to_local(p), &bx.local_box());
+                sq > 0.0 && (t <= 0.0 || sq >= t * t)
+            }
+            Solid::Capsule(c) => {
+                let sq = point_segment_distance_squared(p, c.a, c.b);
+                let tt = t + c.radius;
+                tt <= 0.0 || sq >= tt * tt
+            }
+        }
+    }
+}
+
+/// A planning scene for the UR3: up to `B` named obstacles (axis-aligned
+/// boxes, oriented boxes and capsules, one capacity for all), the
 /// floor plane z = 0, the robot base pose in the world, a safety margin and
 /// an optional tool capsule on the flange.
 ///
 /// Capsules fixed to DH frame 0 (the static base, resting on its pedestal)
 /// are checked for self-collision only, never against boxes or the floor.
 ///
-/// Size: about `B · (24 + NAME_LEN + 8)` bytes for the boxes and their
+/// Size: about `B · (64 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
+/// 64 bytes: an oriented box's centre, axes and half sizes) and their
 /// names plus ~350 bytes of fixed data (`core::mem::size_of::<Scene<16>>()`
 /// is checked in the tests).
 #[derive(Clone, Debug)]
 pub struct Scene<const B: usize> {
-    boxes: heapless::Vec<Aabb, B>,
+    boxes: heapless::Vec<Solid, B>,
     names: heapless::Vec<heapless::String<NAME_LEN>, B>,
     base: Frame,
     margin: f32,
@@ -203,7 +300,8 @@ impl<const B: usize> Scene<B> {
         Ok(s)
     }
 
-    /// Adds a box with corners `min`, `max` (world frame, metres); returns its index.
+    /// Adds an axis-aligned box with corners `min`, `max` (world frame,
+    /// metres); returns its obstacle index.
     pub fn add_box(
         &mut self,
         name: &str,
@@ -218,6 +316,50 @@ impl<const B: usize> Scene<B> {
         if let Some(axis) = (0..3).find(|&k| min[k] > max[k]) {
             return Err(SceneError::BoxInverted { index, axis });
         }
+        self.push(name, Solid::Aabb(bx))
+    }
+
+    /// Adds an oriented box: centre (world, metres), full edge lengths
+    /// `size` (`>= 0`) and `rotation` box → world, row-major (checked by
+    /// [`check_rotation`]); returns its obstacle index.
+    pub fn add_oriented_box(
+        &mut self,
+        name: &str,
+        center: [f32; 3],
+        size: [f32; 3],
+        rotation: &[[f32; 3]; 3],
+    ) -> Result<usize, SceneError> {
+        let index = self.boxes.len();
+        let (c, sz) = (Vec3::from_array(center), Vec3::from_array(size));
+        if !(c.is_finite() && sz.is_finite()) {
+            return Err(SceneError::BoxNotFinite { index });
+        }
+        if size.iter().any(|&x| x < 0.0) || check_rotation(rotation).is_err() {
+            return Err(SceneError::BoxNotRigid { index });
+        }
+        self.push(name, Solid::Obb(Obb::new(c, sz, rotation)))
+    }
+
+    /// Adds a capsule obstacle: every point within `radius` (`>= 0`) of the
+    /// segment `p`–`q` (world, metres); returns its obstacle index.
+    pub fn add_capsule(
+        &mut self,
+        name: &str,
+        p: [f32; 3],
+        q: [f32; 3],
+        radius: f32,
+    ) -> Result<usize, SceneError> {
+        let index = self.boxes.len();
+        let c = Capsule::new(Vec3::from_array(p), Vec3::from_array(q), radius);
+        if !(c.a.is_finite() && c.b.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return Err(SceneError::BadCapsule { index });
+        }
+        self.push(name, Solid::Capsule(c))
+    }
+
+    fn push(&mut self, name: &str, solid: Solid) -> Result<usize, SceneError> {
+        let index = self.boxes.len();
+        let bx = solid;
         let mut n = heapless::String::new();
         n.push_str(name).map_err(|_| SceneError::BoxNameTooLong {
             index,
@@ -302,17 +444,26 @@ impl<const B: usize> Scene<B> {
         self.tool.as_ref()
     }
 
-    /// Number of boxes.
+    /// Number of obstacles (boxes of both kinds and capsules).
     pub fn box_count(&self) -> usize {
         self.boxes.len()
     }
 
-    /// Box `i` (world frame), if it exists.
+    /// Obstacle `i` if it is an axis-aligned box (world frame); `None` for
+    /// an oriented box, a capsule or an index that does not exist (see [`Scene::solid`]).
     pub fn box_at(&self, i: usize) -> Option<&Aabb> {
+        match self.boxes.get(i) {
+            Some(Solid::Aabb(b)) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Obstacle `i` of any kind, if it exists.
+    pub fn solid(&self, i: usize) -> Option<&Solid> {
         self.boxes.get(i)
     }
 
-    /// Name of box `i`, if it exists.
+    /// Name of obstacle `i`, if it exists.
     pub fn box_name(&self, i: usize) -> Option<&str> {
         self.names.get(i).map(|n| n.as_str())
     }
@@ -494,6 +645,6 @@ mod tests {
             "size_of::<Scene<16>>() = {}",
             core::mem::size_of::<Scene<16>>()
         );
-        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (24 + NAME_LEN + 8) + 350);
+        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (64 + NAME_LEN + 8) + 350);
     }
 }
