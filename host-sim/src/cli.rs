@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use crate::kin_cmd;
 use crate::plot;
 use crate::ur;
-use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run};
+use crate::{bench, clearance_cmd, model_cmd, plan_cmd, run, suite};
 use crate::{frame_cmd, link_cmd};
 
 /// urplan: whole-arm motion planning for the UR3.
@@ -46,6 +46,8 @@ pub enum Command {
     Plot(plot::PlotArgs),
     /// A GIF of the arm executing the timed motion, with the clearance of every frame.
     Animate(plot::AnimateArgs),
+    /// The MotionBenchMaker-style problem suite: `suite generate --out DIR`.
+    Suite(suite::SuiteArgs),
 }
 
 /// Runs the command line; errors are one line on stderr and a nonzero exit.
@@ -56,6 +58,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Plan(a) => plan_cmd::plan(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Suite(a) => suite::suite(a),
         Command::Ik(a) => kin_cmd::ik(a),
         Command::Model(a) => model_cmd::model(a),
         Command::Clearance(a) => clearance_cmd::clearance(a),

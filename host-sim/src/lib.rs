@@ -15,5 +15,6 @@ pub mod plan_cmd;
 pub mod plot;
 pub mod run;
 pub mod scene_file;
+pub mod suite;
 pub mod traj_cmd;
 pub mod ur;

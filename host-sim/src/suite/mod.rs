@@ -1,0 +1,239 @@
+//! `urplan suite generate`: the seven MotionBenchMaker families at UR3
+//! scale ([`families`]), written as scene files with `start_q` and `goal_q`.
+//!
+//! Problem `i` of family `f` depends only on `(seed, f, i)`: its own random
+//! stream, so `--per-family 10` writes the first 10 problems of
+//! `--per-family 100`, and the same seed always writes the same files.
+//!
+//! A problem is kept only if (checked on the file as written, read back by
+//! the one scene parser):
+//! - start and goal are valid with the scene's margin (clearance ≥ 0);
+//! - the straight joint motion between them is NOT valid by the one
+//!   certifier (`Space::motion_valid`), so no problem is trivial;
+//! - the goal is in the obstacle's pocket: the goal configuration's flange
+//!   point (FK in the world) lies inside the family's pocket box (between
+//!   the two shelf boards and the side walls, inside the bin's walls, inside
+//!   the cage, under the table top within its footprint, or up to 0.25 m
+//!   above the table top within its footprint), expressed in the family's
+//!   local frame.
+//!
+//! Whether urplan solves a problem plays no part.
+
+pub mod families;
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use serde_json::{Value, json};
+use urplan_core::collision::world_frames;
+use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
+use urplan_core::space::{Counters, JointSpace, Space};
+
+use crate::output::{CliError, err};
+use crate::scene_file::{self, LoadedScene};
+use families::{BASE, FAMILIES, Member, Rng, member};
+
+/// Margin of every suite scene, metres.
+pub const MARGIN: f64 = 0.01;
+
+/// Attempts per problem before generation gives up (an error, never a silent gap).
+const ATTEMPTS: usize = 2000;
+
+/// Arguments of `urplan suite generate`.
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Directory to write `FAMILY/FAMILY_NNN.json` into (created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Problems per family.
+    #[arg(long, default_value_t = 100)]
+    pub per_family: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `urplan suite ...`.
+#[derive(clap::Subcommand, Debug)]
+pub enum SuiteCommand {
+    /// Write the suite's problem files.
+    Generate(GenerateArgs),
+}
+
+/// Arguments of `urplan suite`.
+#[derive(Args, Debug)]
+pub struct SuiteArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: SuiteCommand,
+}
+
+/// Runs `urplan suite`.
+pub fn suite(a: SuiteArgs) -> Result<(), CliError> {
+    match a.command {
+        SuiteCommand::Generate(g) => {
+            let n = write_suite(&g.out, g.per_family, g.seed)?;
+            println!("wrote {n} problems to {}", g.out.display());
+            Ok(())
+        }
+    }
+}
+
+/// One problem: the file's JSON text and its name.
+pub struct Generated {
+    /// `FAMILY_NNN`.
+    pub name: String,
+    /// The scene file, pretty-printed JSON.
+    pub text: String,
+    /// Attempts it took.
+    pub attempts: usize,
+}
+
+fn scene_json(
+    name: &str,
+    family: &str,
+    m: &Member,
+    start: &Joints,
+    goal: &Joints,
+    seed: u64,
+) -> Value {
+    let q = |j: &Joints| j.map(|x| ((x as f64) * 1e6).round() / 1e6);
+    json!({
+        "name": name,
+        "description": format!("MotionBenchMaker family {family} at UR3 scale (urplan suite generate, seed {seed})"),
+        "robot_base": BASE,
+        "margin": MARGIN,
+        "boxes": m.boxes,
+        "capsules": m.capsules,
+        "start_q": q(start),
+        "goal_q": q(goal),
+        "notes": {
+            "family": family,
+            "grasp_position": m.grasp_position,
+            "pocket_local_min": m.pocket.min,
+            "pocket_local_max": m.pocket.max,
+            "pocket_origin": m.pocket.origin,
+            "pocket_yaw": m.pocket.yaw,
+        },
+    })
+}
+
+/// The scene of a member, for the checks (start and goal placeholders).
+fn load_member(m: &Member) -> Result<LoadedScene, String> {
+    let v = scene_json("m", "m", m, &[0.0; 6], &[0.0; 6], 0);
+    scene_file::parse(&v.to_string(), "m")
+}
+
+/// A collision-free IK solution of the member's grasp pose, chosen at random.
+fn grasp(m: &Member, scene: &LoadedScene, rng: &mut Rng) -> Option<Joints> {
+    let rot = m.grasp_rotation.map(|r| r.map(|x| x as f32));
+    let world = pose_from_parts(m.grasp_position.map(|x| x as f32), rot);
+    let space = JointSpace::new(&scene.scene);
+    let near = [0.0, -1.57, 0.0, -1.57, 0.0, 0.0];
+    let sols = space.goal_configurations(&world, &near).ok()?;
+    Some(sols[rng.below(sols.len())])
+}
+
+/// The filters of the module docs, on a scene as read back from its file.
+pub fn keep(loaded: &LoadedScene, pocket: &families::Pocket) -> Result<(), &'static str> {
+    let s = &loaded.scene;
+    let goal = loaded.goal_q.ok_or("no goal_q")?;
+    let (cs, cg) = (
+        s.clearance(&loaded.start_q).distance,
+        s.clearance(&goal).distance,
+    );
+    if cs < 0.0 {
+        return Err("start invalid");
+    }
+    if cg < 0.0 {
+        return Err("goal invalid");
+    }
+    let space = JointSpace::new(s);
+    if space.motion_valid(&loaded.start_q, cs, &goal, cg, &mut Counters::default()) {
+        return Err("trivial: the straight joint motion is valid");
+    }
+    let p = world_frames(&UR3.dh, s.base(), &goal)[6].origin.to_array();
+    if !pocket.contains(p.map(f64::from)) {
+        return Err("goal not in the pocket");
+    }
+    Ok(())
+}
+
+/// Problem `index` of `family` for `seed`.
+pub fn generate(family: usize, index: usize, seed: u64) -> Result<Generated, String> {
+    let fam = FAMILIES[family];
+    let mut rng =
+        Rng::new(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ ((family as u64) << 40) ^ index as u64);
+    let name = format!("{fam}_{index:03}");
+    let mut why: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    for attempt in 1..=ATTEMPTS {
+        let a = member(family, &mut rng);
+        let b = member(family, &mut rng);
+        let (Ok(sa), Ok(sb)) = (load_member(&a), load_member(&b)) else {
+            *why.entry("scene refused").or_default() += 1;
+            continue;
+        };
+        let Some(goal) = grasp(&a, &sa, &mut rng) else {
+            *why.entry("no valid IK solution of the grasp").or_default() += 1;
+            continue;
+        };
+        // The start: the grasp configuration of another member of the family.
+        let Some(start) = grasp(&b, &sb, &mut rng) else {
+            *why.entry("no valid IK solution of the other member's grasp")
+                .or_default() += 1;
+            continue;
+        };
+        let v = scene_json(&name, fam, &a, &start, &goal, seed);
+        let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
+        let loaded = scene_file::parse(&text, &name)?;
+        match keep(&loaded, &a.pocket) {
+            Ok(()) => {
+                return Ok(Generated {
+                    name,
+                    text,
+                    attempts: attempt,
+                });
+            }
+            Err(e) => *why.entry(e).or_default() += 1,
+        }
+    }
+    Err(format!(
+        "{name}: no problem passed the filters in {ATTEMPTS} attempts ({why:?})"
+    ))
+}
+
+/// Writes `per_family` problems of every family under `out`; returns how many.
+pub fn write_suite(out: &Path, per_family: usize, seed: u64) -> Result<usize, CliError> {
+    let mut n = 0;
+    for (f, fam) in FAMILIES.iter().enumerate() {
+        let dir = out.join(fam);
+        std::fs::create_dir_all(&dir).map_err(|e| err(format!("{}: {e}", dir.display())))?;
+        for i in 0..per_family {
+            let g = generate(f, i, seed).map_err(err)?;
+            let path = dir.join(format!("{}.json", g.name));
+            std::fs::write(&path, g.text + "\n")
+                .map_err(|e| err(format!("{}: {e}", path.display())))?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+/// The pocket of a suite file, from its `notes` (for the tests and the bench).
+pub fn pocket_of(loaded: &LoadedScene) -> Option<families::Pocket> {
+    let n = loaded.notes.as_ref()?;
+    let v3 = |k: &str| -> Option<[f64; 3]> {
+        let a = n.get(k)?.as_array()?;
+        Some([
+            a.first()?.as_f64()?,
+            a.get(1)?.as_f64()?,
+            a.get(2)?.as_f64()?,
+        ])
+    };
+    Some(families::Pocket {
+        origin: v3("pocket_origin")?,
+        yaw: n.get("pocket_yaw")?.as_f64()?,
+        min: v3("pocket_local_min")?,
+        max: v3("pocket_local_max")?,
+    })
+}
