@@ -237,3 +237,62 @@ pub fn pocket_of(loaded: &LoadedScene) -> Option<families::Pocket> {
         max: v3("pocket_local_max")?,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn committed() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/suite")
+    }
+
+    /// Every committed problem passes the filters again (valid start and
+    /// goal, straight motion not valid, goal flange in the pocket), and is
+    /// byte for byte what `generate` writes for seed 1: generation is
+    /// deterministic, across runs and builds.
+    #[test]
+    fn committed_problems_are_valid_non_trivial_and_regenerate_identically() {
+        let mut n = 0;
+        for (f, fam) in FAMILIES.iter().enumerate() {
+            for i in 0..10 {
+                let path = committed().join(fam).join(format!("{fam}_{i:03}.json"));
+                let text = std::fs::read_to_string(&path).unwrap();
+                let loaded = scene_file::parse(&text, "x").unwrap();
+                let pocket = pocket_of(&loaded).unwrap();
+                assert_eq!(keep(&loaded, &pocket), Ok(()), "{}", path.display());
+                let again = generate(f, i, 1).unwrap();
+                assert_eq!(
+                    again.text + "\n",
+                    text,
+                    "{} regenerated differently",
+                    path.display()
+                );
+                n += 1;
+            }
+        }
+        assert_eq!(n, 70);
+        // Another seed gives other problems.
+        assert_ne!(
+            generate(0, 0, 2).unwrap().text,
+            generate(0, 0, 1).unwrap().text
+        );
+    }
+
+    #[test]
+    fn the_filters_refuse_trivial_and_out_of_pocket_problems() {
+        let path = committed().join("box/box_000.json");
+        let loaded = scene_file::load(path.to_str().unwrap()).unwrap();
+        let pocket = pocket_of(&loaded).unwrap();
+        // Start = goal: the straight motion is valid, so it is trivial.
+        let mut same = loaded.clone();
+        same.start_q = loaded.goal_q.unwrap();
+        assert_eq!(
+            keep(&same, &pocket),
+            Err("trivial: the straight joint motion is valid")
+        );
+        // A pocket moved 1 m away no longer holds the goal.
+        let mut far = pocket;
+        far.origin[0] += 1.0;
+        assert_eq!(keep(&loaded, &far), Err("goal not in the pocket"));
+    }
+}
