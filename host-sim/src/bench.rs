@@ -21,6 +21,8 @@ pub enum BenchWhat {
     Kinematics,
     /// Bytes of every fixed-capacity structure at the capacities urplan uses.
     Memory,
+    /// RRT-Connect on the MotionBenchMaker-style suite, per family (see `urplan suite`).
+    Suite,
 }
 
 /// Arguments of `urplan bench`.
@@ -41,6 +43,9 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// The suite (for `suite`).
+    #[command(flatten)]
+    pub suite: crate::suite::bench::SuiteBenchArgs,
 }
 
 /// Most runs one `bench` takes (a joint-space run takes up to a few ms,
@@ -103,6 +108,7 @@ pub fn bench(mut a: BenchArgs) -> CliResult {
         BenchWhat::Plan => bench_plan(a),
         BenchWhat::Kinematics => bench_kinematics(&a.problem.scene, a.json),
         BenchWhat::Memory => bench_memory(a.json),
+        BenchWhat::Suite => crate::suite::bench::bench_suite(&a.suite, a.json),
     }
 }
 

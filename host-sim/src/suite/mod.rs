@@ -7,7 +7,8 @@
 //!
 //! A problem is kept only if (checked on the file as written, read back by
 //! the one scene parser):
-//! - start and goal are valid with the scene's margin (clearance ≥ 0);
+//! - start and goal are valid with the scene's margin, as the planner tests
+//!   them: clearance (margin subtracted) ≥ `MOTION_EPS` (0.1 mm);
 //! - the straight joint motion between them is NOT valid by the one
 //!   certifier (`Space::motion_valid`), so no problem is trivial;
 //! - the goal is in the obstacle's pocket: the goal configuration's flange
@@ -19,6 +20,7 @@
 //!
 //! Whether urplan solves a problem plays no part.
 
+pub mod bench;
 pub mod families;
 
 use std::path::{Path, PathBuf};
@@ -27,7 +29,7 @@ use clap::Args;
 use serde_json::{Value, json};
 use urplan_core::collision::world_frames;
 use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
-use urplan_core::space::{Counters, JointSpace, Space};
+use urplan_core::space::{Counters, JointSpace, MOTION_EPS, Space};
 
 use crate::output::{CliError, err};
 use crate::scene_file::{self, LoadedScene};
@@ -107,6 +109,8 @@ fn scene_json(
         "capsules": m.capsules,
         "start_q": q(start),
         "goal_q": q(goal),
+        "goal_position": m.grasp_position,
+        "goal_rotation": m.grasp_rotation.map(|r| r.map(|x| (x * 1e7).round() / 1e7)),
         "notes": {
             "family": family,
             "grasp_position": m.grasp_position,
@@ -142,10 +146,12 @@ pub fn keep(loaded: &LoadedScene, pocket: &families::Pocket) -> Result<(), &'sta
         s.clearance(&loaded.start_q).distance,
         s.clearance(&goal).distance,
     );
-    if cs < 0.0 {
+    // The planner's own test of a start or goal: clearance (margin
+    // included) of at least MOTION_EPS, where a certified motion can begin.
+    if cs < MOTION_EPS {
         return Err("start invalid");
     }
-    if cg < 0.0 {
+    if cg < MOTION_EPS {
         return Err("goal invalid");
     }
     let space = JointSpace::new(s);
@@ -294,5 +300,52 @@ mod tests {
         let mut far = pocket;
         far.origin[0] += 1.0;
         assert_eq!(keep(&loaded, &far), Err("goal not in the pocket"));
+    }
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::bench::{GoalKind, goals, run_one};
+    use super::*;
+    use urplan_core::plan::{Planner, Status};
+
+    /// Plans every committed problem and re-checks each solved path
+    /// densely with the scene's clearance (every 2 mrad of the largest joint
+    /// step), not with the planner's certifier; the path ends at one of the
+    /// goals it was given and starts at the start.
+    #[test]
+    fn committed_plans_pass_a_dense_check() {
+        let mut planner: Box<Planner<6, 4096, 128>> = Box::new(Planner::new());
+        let mut solved = 0;
+        for fam in FAMILIES {
+            for i in 0..10 {
+                let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("data/suite")
+                    .join(fam)
+                    .join(format!("{fam}_{i:03}.json"));
+                let loaded = scene_file::load(path.to_str().unwrap()).unwrap();
+                let g = goals(&loaded, GoalKind::Pose).unwrap();
+                let r = run_one(&mut planner, &loaded, &g, 0).unwrap();
+                if r.status != Status::Solved {
+                    continue;
+                }
+                solved += 1;
+                assert_eq!(r.path[0], loaded.start_q);
+                assert!(g.contains(r.path.last().unwrap()));
+                for w in r.path.windows(2) {
+                    let (a, b) = (w[0], w[1]);
+                    let len = (0..6).map(|k| (b[k] - a[k]).abs()).fold(0.0f32, f32::max);
+                    let n = (len / 0.002).ceil().max(1.0) as usize;
+                    for k in 0..=n {
+                        let s = k as f32 / n as f32;
+                        let q: Joints = [0, 1, 2, 3, 4, 5].map(|j| a[j] + (b[j] - a[j]) * s);
+                        let c = loaded.scene.clearance(&q).distance;
+                        assert!(c >= 0.0, "{fam}_{i:03}: {q:?} has clearance {c}");
+                    }
+                }
+            }
+        }
+        // Most are solved (the bench reports the rates); a dense check of none would prove nothing.
+        assert!(solved >= 50, "only {solved}/70 solved");
     }
 }
