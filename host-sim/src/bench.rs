@@ -108,7 +108,12 @@ pub fn bench(mut a: BenchArgs) -> CliResult {
         BenchWhat::Plan => bench_plan(a),
         BenchWhat::Kinematics => bench_kinematics(&a.problem.scene, a.json),
         BenchWhat::Memory => bench_memory(a.json),
-        BenchWhat::Suite => crate::suite::bench::bench_suite(&a.suite, a.json),
+        BenchWhat::Suite => crate::suite::bench::bench_suite(
+            &a.suite,
+            a.problem.step,
+            a.problem.max_iterations,
+            a.json,
+        ),
     }
 }
 

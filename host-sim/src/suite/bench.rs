@@ -102,6 +102,17 @@ pub fn run_one<const N: usize, const P: usize>(
     goals: &[Joints],
     seed: u64,
 ) -> Result<Run, String> {
+    run_with(planner, loaded, goals, seed, &Settings::default())
+}
+
+/// [`run_one`] with other settings.
+pub fn run_with<const N: usize, const P: usize>(
+    planner: &mut Planner<6, N, P>,
+    loaded: &LoadedScene,
+    goals: &[Joints],
+    seed: u64,
+    settings: &Settings,
+) -> Result<Run, String> {
     use rand_core::SeedableRng;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let space = JointSpace::new(&loaded.scene);
@@ -111,7 +122,7 @@ pub fn run_one<const N: usize, const P: usize>(
         Algorithm::RrtConnect,
         &loaded.start_q,
         goals,
-        &Settings::default(),
+        settings,
         &mut rng,
     );
     let time_s = t0.elapsed().as_secs_f64();
@@ -198,11 +209,18 @@ struct Acc {
     nodes: Vec<f64>,
     raw: Vec<f64>,
     short: Vec<f64>,
+    /// Clearance evaluations and iterations of every run, solved or not.
+    evals_all: Vec<f64>,
+    iters_all: Vec<f64>,
+    time_all: Vec<f64>,
 }
 
 impl Acc {
     fn add(&mut self, r: &Run) {
         self.runs += 1;
+        self.evals_all.push(r.stats.clearance_evals as f64);
+        self.iters_all.push(r.stats.iterations as f64);
+        self.time_all.push(r.time_s);
         if r.status == Status::Solved {
             self.solved += 1;
             self.time.push(r.time_s);
@@ -226,12 +244,27 @@ impl Acc {
             "tree_nodes_median": med(&self.nodes),
             "path_length_raw_median": med(&self.raw),
             "path_length_median": med(&self.short),
+            "all_runs": {
+                "clearance_evals": stats(&self.evals_all),
+                "iterations": stats(&self.iters_all),
+                "time_s": stats(&self.time_all),
+                "us_per_clearance_eval": 1e6 * self.time_all.iter().sum::<f64>()
+                    / self.evals_all.iter().sum::<f64>().max(1.0),
+            },
         })
     }
 }
 
 /// Runs `urplan bench suite`.
-pub fn bench_suite(a: &SuiteBenchArgs, json_out: bool) -> CliResult {
+///
+/// `step` and `max_iterations` are `bench`'s `--step` and
+/// `--max-iterations` (default: the planner's defaults).
+pub fn bench_suite(
+    a: &SuiteBenchArgs,
+    step: Option<f32>,
+    max_iterations: Option<u32>,
+    json_out: bool,
+) -> CliResult {
     if !(1..=1000).contains(&a.runs_per_problem) {
         return Err(err(format!(
             "--runs-per-problem: {} is outside 1..=1000",
@@ -239,6 +272,16 @@ pub fn bench_suite(a: &SuiteBenchArgs, json_out: bool) -> CliResult {
         )));
     }
     let problems = load_problems(a)?;
+    let mut settings = Settings::default();
+    if let Some(n) = max_iterations {
+        settings.max_iterations = n;
+    }
+    if let Some(s) = step {
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(err(format!("--step must be a positive number, got {s}")));
+        }
+        settings.step = s;
+    }
     let mut host: Box<Planner<6, HOST_NODES, HOST_PATH>> = Box::new(Planner::new());
     let mut fw: Box<Planner<6, FIRMWARE_NODES, FIRMWARE_PATH>> = Box::new(Planner::new());
     let mut all = Acc::default();
@@ -262,9 +305,9 @@ pub fn bench_suite(a: &SuiteBenchArgs, json_out: bool) -> CliResult {
             let g = goals(loaded, a.goal).map_err(|e| err(format!("{name}: {e}")))?;
             for seed in 0..a.runs_per_problem {
                 let r = if a.firmware_capacities {
-                    run_one(&mut fw, loaded, &g, seed)
+                    run_with(&mut fw, loaded, &g, seed, &settings)
                 } else {
-                    run_one(&mut host, loaded, &g, seed)
+                    run_with(&mut host, loaded, &g, seed, &settings)
                 }
                 .map_err(|e| err(format!("{name}: {e}")))?;
                 acc.add(&r);
