@@ -1,7 +1,7 @@
 //! The world in one panel: floor, obstacles, the arm as projected
 //! capsules, flange tracks, trees, axes. Shared by every figure.
 
-use urplan_core::collision::Scene;
+use urplan_core::collision::{Scene, Solid};
 use urplan_core::geometry::{Aabb, Vec3};
 use urplan_core::kinematics::{Joints, UR3};
 
@@ -114,7 +114,8 @@ pub fn content(scene: &Scene<MAX_BOXES>, poses: &[Joints], extra: &[Vec3]) -> Ve
         Vec3::new(o.x + REACH, o.y + REACH, o.z + REACH),
     );
     for i in 0..scene.box_count() {
-        if let Some(b) = scene.box_at(i) {
+        // Oriented boxes and capsule obstacles by their world bounding boxes.
+        if let Some(b) = scene.solid(i).map(|s| s.bounding_aabb()).as_ref() {
             let clipped = Aabb::new(b.min.max(reach.min), b.max.min(reach.max));
             if clipped.is_valid() {
                 pts.extend(corners(&clipped));
@@ -256,7 +257,8 @@ pub fn floor(c: &mut dyn Canvas, p: &Projector, around: &[Vec3]) {
 
 /// The boxes of the scene, farthest first: opaque rectangles in the
 /// orthographic views, the six faces (shaded by orientation, a little
-/// transparent) in the perspective view.
+/// transparent) in the perspective view; then the oriented boxes and
+/// capsule obstacles ([`solids`]).
 pub fn obstacles(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
     // Boxes lying on or under the floor (z ≤ 0: a floor slab) first, then
     // the rest farthest first (by their nearest corner in the orthographic
@@ -319,6 +321,60 @@ pub fn obstacles(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
             );
         }
     }
+    solids(c, p, scene);
+}
+
+/// The oriented boxes and capsule obstacles of the scene, farthest first
+/// (by their centre), after the axis-aligned boxes: an oriented box as the
+/// convex hull of its projected corners (its silhouette), a capsule as its
+/// projected stadium.
+pub fn solids(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
+    let mut items: Vec<(f32, Vec<(f32, f32)>)> = Vec::new();
+    for i in 0..scene.box_count() {
+        match scene.solid(i) {
+            Some(Solid::Obb(b)) => {
+                let d = p.project(b.center).map_or(f32::MAX, |q| q.depth);
+                let pts: Vec<(f32, f32)> = b.corners().iter().map(|&v| p.px(v)).collect();
+                items.push((d, hull(pts)));
+            }
+            Some(Solid::Capsule(cap)) => {
+                if let (Some(a), Some(b)) = (p.project(cap.a), p.project(cap.b)) {
+                    items.push((0.5 * (a.depth + b.depth), stadium(a, b, cap.radius, 10)));
+                }
+            }
+            _ => {}
+        }
+    }
+    items.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let edge = Some(Line::solid(OBSTACLE_EDGE, 1.0));
+    for (_, poly) in items {
+        c.polygon(&poly, OBSTACLE.alpha(215), edge);
+    }
+}
+
+/// Convex hull of points (Andrew's monotone chain), counter-clockwise.
+fn hull(mut pts: Vec<(f32, f32)>) -> Vec<(f32, f32)> {
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: (f32, f32), a: (f32, f32), b: (f32, f32)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut h: Vec<(f32, f32)> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Vec<(f32, f32)> = if pass == 0 {
+            pts.clone()
+        } else {
+            pts.iter().rev().copied().collect()
+        };
+        for q in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
 }
 
 fn nearest_depth(p: &Projector, b: &Aabb) -> f32 {
