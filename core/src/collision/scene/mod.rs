@@ -608,6 +608,40 @@ mod tests {
     }
 
     #[test]
+    fn oriented_boxes_and_capsules_share_the_capacity_and_are_checked() {
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut s: Scene<3> = Scene::new([0.0; 3], 0.0).unwrap();
+        assert_eq!(s.add_box("a", [0.0; 3], [1.0; 3]), Ok(0));
+        let skew = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert_eq!(
+            s.add_oriented_box("o", [0.0; 3], [0.1; 3], &skew),
+            Err(SceneError::BoxNotRigid { index: 1 })
+        );
+        assert_eq!(
+            s.add_oriented_box("o", [0.0; 3], [0.1, -0.1, 0.1], &id),
+            Err(SceneError::BoxNotRigid { index: 1 })
+        );
+        assert_eq!(s.add_oriented_box("o", [0.0; 3], [0.1; 3], &id), Ok(1));
+        assert_eq!(
+            s.add_capsule("c", [0.0; 3], [0.0, 0.0, 1.0], -0.01),
+            Err(SceneError::BadCapsule { index: 2 })
+        );
+        assert_eq!(s.add_capsule("c", [0.0; 3], [0.0, 0.0, 1.0], 0.01), Ok(2));
+        let e = s
+            .add_capsule("d", [0.0; 3], [0.0, 0.0, 1.0], 0.01)
+            .unwrap_err();
+        assert_eq!(e, SceneError::TooManyBoxes { capacity: 3 });
+        assert_eq!(
+            std::format!("{e}"),
+            "more than 3 obstacles (boxes and capsules together), the scene's capacity"
+        );
+        assert!(s.box_at(0).is_some() && s.box_at(1).is_none() && s.box_at(2).is_none());
+        assert!(matches!(s.solid(1), Some(Solid::Obb(_))));
+        assert!(matches!(s.solid(2), Some(Solid::Capsule(_))));
+        assert_eq!(s.box_name(2), Some("c"));
+    }
+
+    #[test]
     fn tool_adds_pairs_and_radii() {
         let mut s: Scene<4> = Scene::from_spec(&EXP1).unwrap();
         let before = s.sweep_radii();
