@@ -200,15 +200,28 @@ impl<const B: usize> Scene<B> {
         let mut box_lb = [[f32::INFINITY; B]; MAX_CAPSULES];
         for i in moving.clone() {
             let (ctr, r, h) = (p.center[i], p.caps[i].radius, self.half[i]);
-            for (k, bx) in self.boxes.iter().enumerate() {
+            // The axis-aligned boxes: the fast path, no match on the kind.
+            for &(ref bx, k) in self.aabbs.iter() {
+                let k = k as usize;
+                let sq = point_aabb_distance_squared(ctr, bx);
                 let t = fmin(upper, cut) + r + h + BOUND_SLACK;
-                // The axis-aligned fast path, as before oriented boxes and capsules.
-                if let Solid::Aabb(bx) = bx {
-                    let sq = point_aabb_distance_squared(ctr, bx);
-                    if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
-                        continue;
-                    }
-                } else if bx.point_at_least(ctr, t) {
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let dc = bx.signed_distance_to_point(ctr) - r;
+                upper = fmin(upper, dc);
+                box_lb[i][k] = dc - h;
+                if dc - h < seed_lb {
+                    seed_lb = dc - h;
+                    seed = (i, Obstacle::Box(k));
+                }
+            }
+            // Oriented boxes and capsule obstacles.
+            for &k in self.others.iter() {
+                let k = k as usize;
+                let bx = &self.boxes[k];
+                let t = fmin(upper, cut) + r + h + BOUND_SLACK;
+                if bx.point_at_least(ctr, t) {
                     continue;
                 }
                 let dc = bx.signed_distance_to_point(ctr) - r;

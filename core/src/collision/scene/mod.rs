@@ -240,13 +240,19 @@ impl Solid {
 /// Capsules fixed to DH frame 0 (the static base, resting on its pedestal)
 /// are checked for self-collision only, never against boxes or the floor.
 ///
-/// Size: about `B · (64 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
-/// 64 bytes: an oriented box's centre, axes and half sizes) and their
+/// Size: about `B · (94 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
+/// 64 bytes: an oriented box's centre, axes and half sizes; an axis-aligned box is
+/// also kept apart with its index, 30 bytes, for the fast path) and their
 /// names plus ~350 bytes of fixed data (`core::mem::size_of::<Scene<16>>()`
 /// is checked in the tests).
 #[derive(Clone, Debug)]
 pub struct Scene<const B: usize> {
     boxes: heapless::Vec<Solid, B>,
+    /// The axis-aligned boxes again, with their obstacle index: the
+    /// clearance query's fast path walks these without a match on the kind.
+    aabbs: heapless::Vec<(Aabb, u16), B>,
+    /// Obstacle indices of the oriented boxes and capsules.
+    others: heapless::Vec<u16, B>,
     names: heapless::Vec<heapless::String<NAME_LEN>, B>,
     base: Frame,
     margin: f32,
@@ -278,6 +284,8 @@ impl<const B: usize> Scene<B> {
         }
         let mut s = Scene {
             boxes: heapless::Vec::new(),
+            aabbs: heapless::Vec::new(),
+            others: heapless::Vec::new(),
             names: heapless::Vec::new(),
             base: Frame::translation(base),
             margin,
@@ -368,7 +376,20 @@ impl<const B: usize> Scene<B> {
         if self.boxes.is_full() {
             return Err(SceneError::TooManyBoxes { capacity: B });
         }
-        // Both have room: `boxes` and `names` always have the same length.
+        // All have room: `boxes` and `names` have the same length, and
+        // `aabbs` and `others` share it out (index < B ≤ u16::MAX in practice;
+        // a larger B is refused here rather than truncated).
+        let Ok(ix) = u16::try_from(index) else {
+            return Err(SceneError::TooManyBoxes { capacity: B });
+        };
+        match bx {
+            Solid::Aabb(b) => {
+                let _ = self.aabbs.push((b, ix));
+            }
+            _ => {
+                let _ = self.others.push(ix);
+            }
+        }
         let _ = self.boxes.push(bx);
         let _ = self.names.push(n);
         Ok(index)
@@ -679,6 +700,6 @@ mod tests {
             "size_of::<Scene<16>>() = {}",
             core::mem::size_of::<Scene<16>>()
         );
-        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (64 + NAME_LEN + 8) + 350);
+        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 350);
     }
 }
