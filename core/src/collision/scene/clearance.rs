@@ -27,6 +27,15 @@ struct Posed {
     center: [Vec3; MAX_CAPSULES],
 }
 
+/// The exact distance of an oriented box or capsule obstacle, kept out of
+/// line so that the axis-aligned path of the clearance query is compiled as
+/// before these kinds existed.
+#[cold]
+#[inline(never)]
+fn solid_distance(s: &Solid, a: Vec3, b: Vec3) -> f32 {
+    s.segment_signed_distance(a, b)
+}
+
 impl<const B: usize> Scene<B> {
     /// The arm's capsules in the world at configuration `q` (UR3 order, then
     /// the tool), or the first invalid joint (see [`Obstacle::InvalidJoint`]).
@@ -240,7 +249,7 @@ impl<const B: usize> Scene<B> {
             match o {
                 Obstacle::Box(k) => match &self.boxes[k] {
                     Solid::Aabb(bx) => segment_aabb_signed_distance(c.a, c.b, bx) - c.radius,
-                    other => other.segment_signed_distance(c.a, c.b) - c.radius,
+                    other => solid_distance(other, c.a, c.b) - c.radius,
                 },
                 Obstacle::Capsule(j) => {
                     let o = &p.caps[j];
