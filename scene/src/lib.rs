@@ -14,7 +14,8 @@
 //! Errors name the field down to the element: `boxes[2].min[1]: ...`.
 //!
 //! What this crate does not check, because it needs the robot: joint limits
-//! of `start_q`, whether `goal_rotation` is a rotation (one check, in
+//! of `start_q` and `goal_q`, whether `goal_rotation`, `robot_base_rotation`
+//! and each oriented box's `rotation` are rotations (one check, in
 //! `urplan_core::kinematics::check_rotation`), and scene capacities. The
 //! caller that turns a file into a core scene checks those.
 //!
