@@ -1,7 +1,7 @@
 //! The clearance query of a [`Scene`]: one FK chain, then bounding-sphere
 //! bounds that skip every exact distance that cannot be the minimum.
 
-use super::{MAX_CAPSULES, MAX_PAIRS, Obstacle, Scene, TOOL_INDEX};
+use super::{MAX_CAPSULES, MAX_PAIRS, Obstacle, Scene, Solid, TOOL_INDEX};
 use crate::collision::robot::{UR3_CAPSULES, UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain};
 use crate::geometry::{
     Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
@@ -31,6 +31,15 @@ const BOUND_SLACK: f32 = 1e-5;
 struct Posed {
     caps: [Capsule; MAX_CAPSULES],
     center: [Vec3; MAX_CAPSULES],
+}
+
+/// The exact distance of an oriented box or capsule obstacle, kept out of
+/// line so that the axis-aligned path of the clearance query is compiled as
+/// before these kinds existed.
+#[cold]
+#[inline(never)]
+fn solid_distance(s: &Solid, a: Vec3, b: Vec3) -> f32 {
+    s.segment_signed_distance(a, b)
 }
 
 impl<const B: usize> Scene<B> {
@@ -206,10 +215,28 @@ impl<const B: usize> Scene<B> {
         let mut box_lb = [[f32::INFINITY; B]; MAX_CAPSULES];
         for i in moving.clone() {
             let (ctr, r, h) = (p.center[i], p.caps[i].radius, self.half[i]);
-            for (k, bx) in self.boxes.iter().enumerate() {
+            // The axis-aligned boxes: the fast path, no match on the kind.
+            for &(ref bx, k) in self.aabbs.iter() {
+                let k = k as usize;
                 let sq = point_aabb_distance_squared(ctr, bx);
                 let t = fmin(upper, cut) + r + h + BOUND_SLACK;
                 if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let dc = bx.signed_distance_to_point(ctr) - r;
+                upper = fmin(upper, dc);
+                box_lb[i][k] = dc - h;
+                if dc - h < seed_lb {
+                    seed_lb = dc - h;
+                    seed = (i, Obstacle::Box(k));
+                }
+            }
+            // Oriented boxes and capsule obstacles.
+            for &k in self.others.iter() {
+                let k = k as usize;
+                let bx = &self.boxes[k];
+                let t = fmin(upper, cut) + r + h + BOUND_SLACK;
+                if bx.point_at_least(ctr, t) {
                     continue;
                 }
                 let dc = bx.signed_distance_to_point(ctr) - r;
@@ -226,9 +253,10 @@ impl<const B: usize> Scene<B> {
         let exact = |i: usize, o: Obstacle| -> f32 {
             let c = &p.caps[i];
             match o {
-                Obstacle::Box(k) => {
-                    segment_aabb_signed_distance(c.a, c.b, &self.boxes[k]) - c.radius
-                }
+                Obstacle::Box(k) => match &self.boxes[k] {
+                    Solid::Aabb(bx) => segment_aabb_signed_distance(c.a, c.b, bx) - c.radius,
+                    other => solid_distance(other, c.a, c.b) - c.radius,
+                },
                 Obstacle::Capsule(j) => {
                     let o = &p.caps[j];
                     segment_segment_distance(c.a, c.b, o.a, o.b) - c.radius - o.radius
@@ -308,7 +336,8 @@ mod tests {
         let mut best = f32::INFINITY;
         for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
             for k in 0..s.box_count() {
-                best = best.min(c.signed_distance_to_aabb(s.box_at(k).unwrap()));
+                let sol = s.solid(k).unwrap();
+                best = best.min(sol.segment_signed_distance(c.a, c.b) - c.radius);
             }
             best = best.min(c.signed_distance_to_floor());
             let _ = i;
@@ -325,7 +354,7 @@ mod tests {
         let caps = s.capsules(q).unwrap();
         let a = caps[c.capsule];
         let d = match c.obstacle {
-            Obstacle::Box(k) => a.signed_distance_to_aabb(s.box_at(k).unwrap()),
+            Obstacle::Box(k) => s.solid(k).unwrap().segment_signed_distance(a.a, a.b) - a.radius,
             Obstacle::Floor => a.signed_distance_to_floor(),
             Obstacle::Capsule(j) => a.signed_distance_to_capsule(&caps[j]),
             Obstacle::InvalidJoint(_) => f32::NEG_INFINITY,
@@ -340,6 +369,16 @@ mod tests {
         s.add_box("post", [-0.3, -0.05, 0.0], [-0.25, 0.05, 0.9])
             .unwrap();
         s.add_box("overhead", [-0.4, -0.4, 0.95], [0.4, 0.4, 1.0])
+            .unwrap();
+        let (c, sn) = (0.6f32.cos(), 0.6f32.sin());
+        s.add_oriented_box(
+            "tilted",
+            [-0.2, 0.3, 0.6],
+            [0.3, 0.05, 0.2],
+            &[[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]],
+        )
+        .unwrap();
+        s.add_capsule("pipe", [0.2, -0.4, 0.5], [-0.3, -0.2, 0.8], 0.03)
             .unwrap();
         s.set_tool(Some(Tool {
             length: 0.12,
