@@ -10,7 +10,7 @@ use urplan_core::traj::Setpoint;
 use urplan_driver::msg::MicroRad;
 use urplan_driver::ur::JOINT_NAMES;
 
-use super::parse_rate;
+use super::ServoArgs;
 use super::run::{HOLD_S, plan_motion, streamed_targets};
 use crate::output::{CliResult, err, print_json};
 use crate::plan_cmd::ProblemArgs;
@@ -42,15 +42,9 @@ pub struct ExportArgs {
     /// Fraction of the joint speed limits to use, 0 < S ≤ 1.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f32,
-    /// Controller rate, Hz: 125 (CB3) or 500 (e-Series).
-    #[arg(long, default_value = "125", value_parser = parse_rate)]
-    pub rate: u32,
-    /// servoj lookahead_time, seconds, in [0.03, 0.2].
-    #[arg(long, default_value_t = 0.03)]
-    pub lookahead: f64,
-    /// servoj gain, in [100, 2000].
-    #[arg(long, default_value_t = 2000.0)]
-    pub gain: f64,
+    /// The controller rate and servoj's parameters.
+    #[command(flatten)]
+    pub servo: ServoArgs,
     /// Write a standalone URScript program here.
     #[arg(long, value_name = "FILE")]
     pub urscript: Option<PathBuf>,
@@ -298,19 +292,25 @@ pub fn export(a: ExportArgs) -> CliResult {
     let params = super::script::ScriptParams {
         host: "localhost".into(),
         port: 1,
-        rate: a.rate,
-        lookahead: a.lookahead,
-        gain: a.gain,
+        rate: a.servo.rate,
+        lookahead: a.servo.lookahead,
+        gain: a.servo.gain,
     };
     params.validate()?;
     let mut out = Map::new();
-    let planned = plan_motion(&a.problem, a.seed, a.speed, a.rate, None, &mut out)?;
+    let planned = plan_motion(&a.problem, a.seed, a.speed, a.servo.rate, None, &mut out)?;
     let start = planned.problem.loaded.start_q;
     if let Some(path) = &a.urscript {
         let text = match a.mode {
             ExportMode::Servoj => {
-                let targets = streamed_targets(a.rate, 100, &planned.setpoints)?;
-                servoj_program(&targets, a.rate, a.lookahead, a.gain, &start)
+                let targets = streamed_targets(a.servo.rate, 100, &planned.setpoints)?;
+                servoj_program(
+                    &targets,
+                    a.servo.rate,
+                    a.servo.lookahead,
+                    a.servo.gain,
+                    &start,
+                )
             }
             ExportMode::Movej => movej_program(&planned.path, planned.settings.tolerance, a.speed),
         };
@@ -319,7 +319,7 @@ pub fn export(a: ExportArgs) -> CliResult {
         out.insert("urscript_lines".into(), text.lines().count().into());
     }
     if let Some(path) = &a.joint_trajectory {
-        let text = joint_trajectory_yaml(&planned.setpoints, 1.0 / f64::from(a.rate));
+        let text = joint_trajectory_yaml(&planned.setpoints, 1.0 / f64::from(a.servo.rate));
         std::fs::write(path, &text).map_err(|e| err(format!("{}: {e}", path.display())))?;
         out.insert(
             "joint_trajectory".into(),

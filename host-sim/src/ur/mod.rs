@@ -53,6 +53,21 @@ pub fn ur(a: UrArgs) -> CliResult {
     }
 }
 
+/// The controller rate and the `servoj` parameters, as `ur script`,
+/// `ur export` and `ur run` take them.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct ServoArgs {
+    /// Controller rate, Hz: 125 (CB3) or 500 (e-Series).
+    #[arg(long, default_value = "125", value_parser = parse_rate)]
+    pub rate: u32,
+    /// servoj lookahead_time, seconds, in [0.03, 0.2].
+    #[arg(long, default_value_t = 0.03)]
+    pub lookahead: f64,
+    /// servoj gain, in [100, 2000].
+    #[arg(long, default_value_t = 2000.0)]
+    pub gain: f64,
+}
+
 /// The controller rate, Hz, on the command line: 125 (CB3) or 500 (e-Series).
 pub fn parse_rate(s: &str) -> Result<u32, String> {
     match s {

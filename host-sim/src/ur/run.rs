@@ -27,7 +27,7 @@ use urplan_driver::ur::{Emit, REVERSE_MSG_LEN, ServoStreamer, StreamerConfig};
 
 use super::rtde_client::{RtdeClient, resolve, state_json};
 use super::script::{self, ScriptParams};
-use super::{check_executed, parse_rate, period_us, to_joints, tracking_bound, wire_limits};
+use super::{ServoArgs, check_executed, period_us, to_joints, tracking_bound, wire_limits};
 use crate::output::{CliError, CliResult, err, num, nums, print_json, text_at};
 use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
 use crate::traj_cmd::{self};
@@ -53,9 +53,9 @@ pub struct UrRunArgs {
     /// Fraction of the joint speed limits to use, 0 < S ≤ 1.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f32,
-    /// Controller rate, Hz: 125 (CB3) or 500 (e-Series).
-    #[arg(long, default_value = "125", value_parser = parse_rate)]
-    pub rate: u32,
+    /// The controller rate and servoj's parameters.
+    #[command(flatten)]
+    pub servo: ServoArgs,
     /// Port the PC serves the reverse interface on (0: any free port).
     #[arg(long, default_value_t = urplan_driver::ur::REVERSE_PORT)]
     pub reverse_port: u16,
@@ -68,12 +68,6 @@ pub struct UrRunArgs {
     /// The PC's address as the robot reaches it (default: this end of the RTDE connection).
     #[arg(long)]
     pub local_host: Option<IpAddr>,
-    /// servoj lookahead_time, seconds, in [0.03, 0.2].
-    #[arg(long, default_value_t = 0.03)]
-    pub lookahead: f64,
-    /// servoj gain, in [100, 2000].
-    #[arg(long, default_value_t = 2000.0)]
-    pub gain: f64,
     /// The robot's read timeout for each next message, ms, in [period, 200].
     #[arg(long, default_value_t = 100)]
     pub timeout_ms: i32,
@@ -266,9 +260,9 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     let params = ScriptParams {
         host: String::new(),
         port: 0,
-        rate: a.rate,
-        lookahead: a.lookahead,
-        gain: a.gain,
+        rate: a.servo.rate,
+        lookahead: a.servo.lookahead,
+        gain: a.servo.gain,
     };
     if !(a.speed > 0.0 && a.speed <= 1.0) {
         return Err(err(format!("--speed {}: must be in (0, 1]", a.speed)));
@@ -281,11 +275,11 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     // 1. The start: the robot's actual joints.
     let addr = resolve(&a.robot, a.rtde_port).map_err(err)?;
     let mut client =
-        RtdeClient::connect(addr, f64::from(a.rate), Duration::from_secs(2)).map_err(err)?;
+        RtdeClient::connect(addr, f64::from(a.servo.rate), Duration::from_secs(2)).map_err(err)?;
     let first = client.next_state().map_err(err)?;
     out.insert("robot".into(), json!(a.robot));
     out.insert("controller_version".into(), json!(client.controller));
-    out.insert("rate_hz".into(), json!(a.rate));
+    out.insert("rate_hz".into(), json!(a.servo.rate));
     if first.safety_mode != rtde::SAFETY_MODE_NORMAL {
         return Err(err(format!(
             "the robot is not ready: safety_mode {} (1 is NORMAL)",
@@ -294,23 +288,23 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     }
     let start = to_joints(&first.actual_q);
     // 2. Plan and time.
-    let planned = plan_motion(&a.problem, a.seed, a.speed, a.rate, Some(start), out)?;
+    let planned = plan_motion(&a.problem, a.seed, a.speed, a.servo.rate, Some(start), out)?;
     let scene = planned.problem.loaded.scene.clone();
     let targets: Vec<Joints> = planned.setpoints.iter().map(|s| s.q).collect();
     let goal = *targets.last().unwrap_or(&start);
-    let mut streamer = streamer(a.rate, a.timeout_ms, &start)?;
+    let mut streamer = streamer(a.servo.rate, a.timeout_ms, &start)?;
     // servoj lags its target and so cuts the corners of the certified
     // trajectory. Before anything moves, the simulator's tracking model
     // (stated in driver/UR.md) predicts the executed motion, and the one
     // certifier must accept it too. A model, not a certificate of UR's
     // controller: the RTDE samples are checked again after the motion.
-    let t = 1.0 / f64::from(a.rate);
+    let t = 1.0 / f64::from(a.servo.rate);
     let hold = (HOLD_S / t).ceil() as usize;
     let predicted: Vec<Joints> = super::sim::predict(
         first.actual_q,
         &targets,
         hold,
-        super::sim::servoj_alpha(t, a.lookahead, a.gain),
+        super::sim::servoj_alpha(t, a.servo.lookahead, a.servo.gain),
     )
     .iter()
     .map(to_joints)
@@ -330,7 +324,7 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
         return Err(err(format!(
             "refusing to move: servoj's lag would cut a corner out of the certified clearance at period {at} \
              (min clearance {:.5} m with lookahead {} s, gain {}); plan with another seed, a lower --speed or a larger margin",
-            pred.min_clearance, a.lookahead, a.gain
+            pred.min_clearance, a.servo.lookahead, a.servo.gain
         )));
     }
     // 3. The program, connecting back to us.
@@ -442,7 +436,7 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
     samples.clear();
 
     // 5. Stream and watch.
-    let bound = tracking_bound(a.lookahead, a.rate);
+    let bound = tracking_bound(a.servo.lookahead, a.servo.rate);
     let base = Instant::now();
     let mut sent: Vec<(Instant, [f64; DOF])> = Vec::new();
     let mut it = targets.iter().copied();
@@ -578,8 +572,8 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
             "setpoints": targets.len(),
             "bytes_per_message": REVERSE_MSG_LEN,
             "timeout_ms": a.timeout_ms,
-            "lookahead_s": a.lookahead,
-            "gain": a.gain,
+            "lookahead_s": a.servo.lookahead,
+            "gain": a.servo.gain,
             "reverse": format!("{local}:{reverse_port}"),
             "wall_s": stream_wall_s,
             "program_ended": program_ended,

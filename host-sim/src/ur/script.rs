@@ -11,7 +11,7 @@ use clap::Args;
 use std::fmt::Write as _;
 use urplan_core::kinematics::UR3;
 
-use super::parse_rate;
+use super::ServoArgs;
 use crate::output::{CliError, CliResult, err};
 
 /// The first line of urplan's program; the simulator looks for it.
@@ -30,15 +30,9 @@ pub struct ScriptArgs {
     /// The reverse-interface port the PC listens on.
     #[arg(long, default_value_t = urplan_driver::ur::REVERSE_PORT)]
     pub port: u16,
-    /// Controller rate, Hz: 125 (CB3) or 500 (e-Series).
-    #[arg(long, default_value = "125", value_parser = parse_rate)]
-    pub rate: u32,
-    /// servoj lookahead_time, seconds, in [0.03, 0.2].
-    #[arg(long, default_value_t = 0.03)]
-    pub lookahead: f64,
-    /// servoj gain, in [100, 2000].
-    #[arg(long, default_value_t = 2000.0)]
-    pub gain: f64,
+    /// The controller rate and servoj's parameters.
+    #[command(flatten)]
+    pub servo: ServoArgs,
 }
 
 /// The parameters of one program.
@@ -234,9 +228,9 @@ pub fn script(a: ScriptArgs) -> CliResult {
     let p = ScriptParams {
         host: a.host,
         port: a.port,
-        rate: a.rate,
-        lookahead: a.lookahead,
-        gain: a.gain,
+        rate: a.servo.rate,
+        lookahead: a.servo.lookahead,
+        gain: a.servo.gain,
     };
     p.validate()?;
     print!("{}", program(&p));
