@@ -288,7 +288,7 @@ fn emit(a: &RunArgs, out: &serde_json::Map<String, Value>) {
         );
         println!(
             "monitor     min clearance {} m over the executed motion, {} unsafe steps, {} deviating setpoints",
-            get(&["monitor", "min_clearance_m"]),
+            f(&["monitor", "min_clearance_m"], 6),
             get(&["monitor", "unsafe_steps"]),
             get(&["monitor", "deviating_setpoints"])
         );
