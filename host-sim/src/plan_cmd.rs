@@ -107,6 +107,25 @@ pub struct ProblemArgs {
     pub goal_bias: Option<f32>,
 }
 
+impl ProblemArgs {
+    /// `urplan plan --scene SCENE` with no other option: RRT-Connect in
+    /// joint space to the scene's goal, the CLI's defaults.
+    pub fn joint(scene: &str) -> Self {
+        Self {
+            scene: scene.to_string(),
+            algo: AlgoArg::Connect,
+            space: SpaceArg::Joint,
+            goal_position: None,
+            goal_rotation: None,
+            goal_joints: None,
+            no_shortcut: false,
+            step: None,
+            max_iterations: None,
+            goal_bias: None,
+        }
+    }
+}
+
 /// The `--space` option of `plan` and `bench`.
 #[derive(Args, Debug, Clone, Copy)]
 pub struct SpaceChoice {

@@ -5,7 +5,7 @@
 
 use serde_json::{Value, json};
 use urplan_core::kinematics::Joints;
-use urplan_host_sim::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg};
+use urplan_host_sim::plan_cmd::{Planners, Problem, ProblemArgs};
 use urplan_host_sim::scene_file::{self, LoadedScene};
 
 type M3 = [[f64; 3]; 3];
@@ -58,18 +58,7 @@ fn moved(name: &str, r: &M3, t: [f64; 3]) -> LoadedScene {
 }
 
 fn args(name: &str) -> ProblemArgs {
-    ProblemArgs {
-        scene: name.into(),
-        algo: AlgoArg::Connect,
-        space: SpaceArg::Joint,
-        goal_position: None,
-        goal_rotation: None,
-        goal_joints: None,
-        no_shortcut: false,
-        step: None,
-        max_iterations: None,
-        goal_bias: None,
-    }
+    ProblemArgs::joint(name)
 }
 
 /// Plans `loaded` and checks the path densely: every 2 mrad (largest joint

@@ -18,7 +18,7 @@ use urplan_core::scenes;
 use urplan_core::space::{Counters, JointSpace, Space};
 use urplan_host_sim::kin_cmd::{parse_finite, parse_joints, parse_rotation};
 use urplan_host_sim::output::CliError;
-use urplan_host_sim::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg, failure};
+use urplan_host_sim::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, failure};
 use urplan_host_sim::scene_file::{self, LoadedScene};
 use urplan_host_sim::traj_cmd::{self, TrajArgs};
 
@@ -88,22 +88,6 @@ fn joints_array<'py>(py: Python<'py>, q: &Joints) -> Bound<'py, PyArray1<f64>> {
         .map(|&x| f64::from(x))
         .collect::<Vec<_>>()
         .into_pyarray(py)
-}
-
-/// The CLI's defaults for a joint-space problem (`urplan plan` with no options).
-fn joint_args(scene: &str) -> ProblemArgs {
-    ProblemArgs {
-        scene: scene.to_string(),
-        algo: AlgoArg::Connect,
-        space: SpaceArg::Joint,
-        goal_position: None,
-        goal_rotation: None,
-        goal_joints: None,
-        no_shortcut: false,
-        step: None,
-        max_iterations: None,
-        goal_bias: None,
-    }
 }
 
 /// A planning scene: boxes, floor, robot base, safety margin, and the
@@ -250,7 +234,7 @@ impl Scene {
         let goals = py
             .detach(|| space.goal_configurations(&pose_from_parts(p, r), &near))
             .map_err(|e| {
-                let args = joint_args(&self.loaded.name);
+                let args = ProblemArgs::joint(&self.loaded.name);
                 let why = Problem::with_scene(self.loaded.clone(), &args)
                     .map(|pr| pr.describe_goal(e))
                     .unwrap_or_else(|_| e.to_string());
@@ -396,7 +380,7 @@ fn plan(
         step,
         max_iterations,
         goal_bias,
-        ..joint_args(&loaded.name)
+        ..ProblemArgs::joint(&loaded.name)
     };
     let problem = Problem::with_scene(loaded, &args).map_err(value_error)?;
     let r = py.detach(|| PLANNERS.with(|p| problem.run(seed, &mut p.borrow_mut())));
