@@ -243,7 +243,7 @@ mod tests {
 
     fn params() -> ScriptParams {
         ScriptParams {
-            host: "192.168.1.10".into(),
+            host: "127.0.0.2".into(),
             port: 50001,
             rate: 500,
             lookahead: 0.05,
