@@ -105,6 +105,10 @@ pub struct ProblemArgs {
     /// RRT: probability of sampling a goal, 0..1.
     #[arg(long)]
     pub goal_bias: Option<f32>,
+    /// RRT-Connect: the two trees take turns extending (Kuffner & LaValle,
+    /// as the thesis did) instead of the smaller tree extending.
+    #[arg(long)]
+    pub alternate_trees: bool,
 }
 
 impl ProblemArgs {
@@ -122,6 +126,7 @@ impl ProblemArgs {
             step: None,
             max_iterations: None,
             goal_bias: None,
+            alternate_trees: false,
         }
     }
 }
@@ -252,6 +257,9 @@ impl Problem {
         }
         if let Some(b) = self.args.goal_bias {
             s.goal_bias = b;
+        }
+        if self.args.alternate_trees {
+            s.balance_trees = false;
         }
         if self.args.no_shortcut {
             s.greedy_shortcut = false;

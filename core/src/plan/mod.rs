@@ -37,7 +37,8 @@ pub enum Algorithm {
     /// RRT (LaValle 1998) with goal bias.
     Rrt,
     /// RRT-Connect (Kuffner & LaValle 2000): two trees, EXTEND / CONNECT,
-    /// swapped every iteration; the goal tree is rooted at every goal.
+    /// the smaller extending towards each sample ([`Settings::balance_trees`]);
+    /// the goal tree is rooted at every goal.
     RrtConnect,
 }
 
@@ -58,6 +59,16 @@ pub struct Settings {
     pub goal_radius: f32,
     /// Samples drawn before giving up ([`Status::IterationLimit`]).
     pub max_iterations: u32,
+    /// RRT-Connect only: the tree with fewer nodes extends towards the next
+    /// sample (the start tree on a tie), LaValle's balanced bidirectional
+    /// search, instead of the two trees taking turns. When one end sits in
+    /// a narrow pocket (a grasp inside a cage), its tree is trapped on most
+    /// samples; taking turns lets the free tree fill its capacity meanwhile,
+    /// balancing gives the trapped tree the samples until it gets out.
+    /// Measured on the 700-problem suite (`urplan bench suite`, seed 0, one
+    /// run a problem): 668 → 675 solved, and no `CapacityExhausted` left
+    /// (25 before). `false`: the trees take turns, as in Kuffner & LaValle.
+    pub balance_trees: bool,
     /// Run the thesis's greedy shortcut pass on the solution.
     pub greedy_shortcut: bool,
     /// Randomized shortcut attempts after the greedy pass.
@@ -86,7 +97,7 @@ const MIN_GAIN: f32 = 3e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 20 000 samples, greedy pass plus 16 random shortcut
+    /// tries the goal, 20 000 samples, balanced RRT-Connect trees, greedy pass plus 16 random shortcut
     /// attempts, each the best of 4 drawn pairs that saves at least 3 mrad.
     fn default() -> Self {
         Self {
@@ -94,6 +105,7 @@ impl Default for Settings {
             goal_bias: 0.05,
             goal_radius: f32::INFINITY,
             max_iterations: 20_000,
+            balance_trees: true,
             greedy_shortcut: true,
             shortcut_attempts: ATTEMPTS,
             shortcut_candidates: CANDIDATES,

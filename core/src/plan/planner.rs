@@ -291,7 +291,16 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                     }
                 }
             }
-            a = b;
+            a = if settings.balance_trees {
+                // The smaller tree extends next (the start tree on a tie).
+                if self.trees[START].len() > self.trees[GOAL].len() {
+                    GOAL
+                } else {
+                    START
+                }
+            } else {
+                b
+            };
         }
         Status::IterationLimit
     }

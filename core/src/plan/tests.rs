@@ -348,7 +348,14 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
             .goal_configurations(&goal_pose(spec), &spec.start_q)
             .unwrap();
         let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+        // The trees take turns: with seed 3 that gives paths whose corners
+        // the default shortcuts cut (the balanced trees' exp1 path has none
+        // worth 3 mrad).
         let mut run = |settings: &Settings| {
+            let settings = &Settings {
+                balance_trees: false,
+                ..*settings
+            };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
             let out = planner.solve(
                 &space,
