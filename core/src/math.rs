@@ -1,10 +1,28 @@
-//! `f32` sine and cosine computed in `f32` only.
+//! `f32` elementary functions that are fast on a Cortex-M4F and the same
+//! bit for bit on every target: [`sqrt`] and [`sincos`].
+//!
+//! # Square root
+//!
+//! Every square root in core goes through [`sqrt`]. On Arm hard-float
+//! targets (the firmware's `thumbv7em-none-eabihf`) it is the VFP's
+//! `vsqrt.f32`, one instruction, from the `urplan-vsqrt` crate (which holds
+//! the one `asm!`, so that core stays free of `unsafe`); elsewhere it is
+//! `libm::sqrtf` (`sqrtss` on x86-64). Both are IEEE 754's correctly rounded
+//! square root, so they agree bit for bit on every input (NaN payloads
+//! aside), and a plan on the host equals the firmware's. `libm::sqrtf` alone
+//! runs in software on the M4F: about 15 % of an exp1 plan.
+//!
+//! Inverse kinematics keeps `libm::sqrtf` (the same bits): it is not hot (a
+//! goal's IK is ~1 % of a plan), and with the root inlined LLVM unrolled
+//! more of it, 3.7 KiB of flash for nothing measurable.
+//!
+//! # Sine and cosine
 //!
 //! `libm::sinf`/`cosf` evaluate their polynomials in `f64`, which a
 //! Cortex-M4F does in software: measured under QEMU, the six `sincosf` of
-//! one forward kinematics took about 64 % of a whole exp1 plan. These use
-//! single-precision arithmetic throughout (one FPU instruction each on the
-//! M4F) and are the same bit for bit on every IEEE-754 target, since Rust
+//! one forward kinematics took about 64 % of a whole exp1 plan. [`sincos`]
+//! uses single-precision arithmetic throughout (one FPU instruction each on
+//! the M4F) and is the same bit for bit on every IEEE-754 target, since Rust
 //! never fuses or reorders float operations.
 //!
 //! Method (Cephes `sinf`/`cosf`): reduce by the nearest multiple of π/2 with
@@ -12,6 +30,21 @@
 //! polynomials of degree 7 (sine) and 8 (cosine) on [−π/4, π/4]. Error: at
 //! most 2·10⁻⁷ absolute for |x| ≤ 100 (tested against `f64`); NaN and
 //! infinities give NaN.
+
+/// The square root of `x`, correctly rounded (IEEE 754 squareRoot): the
+/// same bits on the host and on the M4F, where it is one `vsqrt.f32`. See
+/// the [module docs](self).
+#[inline(always)]
+pub fn sqrt(x: f32) -> f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    {
+        urplan_vsqrt::sqrt(x)
+    }
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    {
+        libm::sqrtf(x)
+    }
+}
 
 /// π/2 in three parts (Cephes' π/4 split, doubled); the first two have so
 /// few significant bits that `k · part` is exact for the |k| this sees.
@@ -60,6 +93,27 @@ mod tests {
                 .max((f64::from(c) - c64).abs());
         }
         assert!(worst < 2e-7, "worst error {worst}");
+    }
+
+    #[test]
+    fn sqrt_is_correctly_rounded() {
+        // The f64 root of an f32 rounded once to f32 is the correctly rounded
+        // f32 root (f64 has more than 2·24 + 2 bits), so this is IEEE's answer.
+        let mut x = f32::from_bits(1); // the smallest subnormal
+        while x.is_finite() {
+            for y in [x, x.next_up(), 1.5 * x, x * 1.7320508] {
+                assert_eq!(
+                    sqrt(y).to_bits(),
+                    (f64::from(y).sqrt() as f32).to_bits(),
+                    "{y:e}"
+                );
+            }
+            x *= 2.0;
+        }
+        assert_eq!(sqrt(0.0).to_bits(), 0.0f32.to_bits());
+        assert_eq!(sqrt(-0.0).to_bits(), (-0.0f32).to_bits());
+        assert_eq!(sqrt(f32::INFINITY), f32::INFINITY);
+        assert!(sqrt(-1.0).is_nan() && sqrt(f32::NAN).is_nan() && sqrt(f32::NEG_INFINITY).is_nan());
     }
 
     #[test]

@@ -33,31 +33,92 @@ impl Write for Out {
     }
 }
 
-/// Instructions one `libm::sinf` + `libm::cosf` pair takes on average over `n` angles
-/// spread over [-π, π] (libm evaluates both in f64, i.e. in software on an M4F).
-fn sincos_cost(counter: &InsnCounter, n: u32) -> (u64, u64) {
-    let angle =
-        |i: u32| -core::f32::consts::PI + (i as f32) * (2.0 * core::f32::consts::PI / n as f32);
-    let (loop_only, acc0) = counter.count(|| {
-        let mut acc = 0.0f32;
-        for i in 0..n {
-            acc += core::hint::black_box(angle(i));
+/// What the boot check of `urplan_core::math::sqrt` (`vsqrt.f32` here) found.
+struct SqrtCheck {
+    /// Inputs compared.
+    checked: u32,
+    /// Inputs where its bits differ from `libm::sqrtf`'s (two NaNs count as equal).
+    mismatches: u32,
+    /// Instructions of one `math::sqrt` and of one `libm::sqrtf`, each called through a
+    /// function pointer in a loop.
+    core_insns: u64,
+    libm_insns: u64,
+}
+
+/// Compares `urplan_core::math::sqrt` with `libm::sqrtf` (the host's function: both
+/// must be IEEE's correctly rounded root) bit for bit on every power of two from the
+/// smallest subnormal up, three neighbours of each, signed zeros, infinities, a
+/// negative number, NaN, and 4096 positive finite floats drawn from all bit patterns;
+/// and times both on the drawn ones (net of the loop that draws them).
+#[inline(never)]
+fn sqrt_check(counter: &InsnCounter) -> SqrtCheck {
+    use core::hint::black_box;
+    let same = |x: f32| {
+        let (a, b) = (urplan_core::math::sqrt(black_box(x)), libm::sqrtf(x));
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    };
+    let (mut checked, mut mismatches) = (0u32, 0u32);
+    let mut check = |x: f32| {
+        checked += 1;
+        if !same(x) {
+            mismatches += 1;
         }
-        acc
-    });
-    let (with_trig, acc1) = counter.count(|| {
-        let mut acc = 0.0f32;
-        for i in 0..n {
-            let a = core::hint::black_box(angle(i));
-            acc += libm::sinf(a) + libm::cosf(a);
+    };
+    for x in [
+        0.0f32,
+        -0.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        -1.0,
+        f32::NAN,
+    ] {
+        check(x);
+    }
+    let mut x = f32::from_bits(1);
+    while x.is_finite() {
+        for y in [x, x.next_up(), x.next_down(), 1.732_050_8 * x] {
+            check(y);
         }
-        acc
-    });
-    core::hint::black_box((acc0, acc1));
-    (
-        with_trig.saturating_sub(loop_only) / u64::from(n),
-        loop_only / u64::from(n),
-    )
+        x *= 2.0;
+    }
+    // xorshift32 over the positive finite bit patterns (no buffer: the stack stays small).
+    const DRAWN: u32 = 4096;
+    let drawn = |i: u32| {
+        let mut state = 0x9e37_79b9u32 ^ i.wrapping_mul(0x85eb_ca6b);
+        for _ in 0..3 {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+        }
+        f32::from_bits(state % 0x7f80_0000)
+    };
+    for i in 0..DRAWN {
+        check(drawn(i));
+    }
+    let time = |f: &dyn Fn(f32) -> f32| {
+        let (loop_only, a) = counter.count(|| {
+            let mut acc = 0.0f32;
+            for i in 0..DRAWN {
+                acc += black_box(drawn(i));
+            }
+            acc
+        });
+        let (with_sqrt, b) = counter.count(|| {
+            let mut acc = 0.0f32;
+            for i in 0..DRAWN {
+                acc += f(black_box(drawn(i)));
+            }
+            acc
+        });
+        black_box((a, b));
+        with_sqrt.saturating_sub(loop_only) / u64::from(DRAWN)
+    };
+    SqrtCheck {
+        checked,
+        mismatches,
+        core_insns: time(&urplan_core::math::sqrt),
+        libm_insns: time(&libm::sqrtf),
+    }
 }
 
 /// Writes the path as `[[q1,...,q6],...]`, each `f32` in `{:?}` form (exact round trip).
@@ -120,6 +181,7 @@ fn main() -> ! {
     const CALIBRATION_LOOPS: u32 = 1_000_000;
     let calibration = measure::calibrate(&counter, CALIBRATION_LOOPS);
 
+    let sqrt = sqrt_check(&counter);
     let r = workload::run(&counter, &mut uart);
     let s = r.outcome.stats;
     let _ = write!(
@@ -136,7 +198,6 @@ fn main() -> ! {
         r.setpoints, r.frames_sent
     );
 
-    let (sincos, loop_overhead) = sincos_cost(&counter, 1000);
     let stack = measure::stack_high_water();
     let _ = writeln!(
         out,
@@ -144,9 +205,9 @@ fn main() -> ! {
          \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length\":{:?},\
          \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\"traj_clearance_evals\":{},\
          \"stream_insns\":{},\"stream_insns_per_setpoint\":{},\
-         \"clearance_eval_insns\":{},\"trig_per_eval_insns\":{},\"sincosf_per_eval_insns\":{},\"core_sincos_per_eval_insns\":{},\
+         \"clearance_eval_insns\":{},\"core_sincos_per_eval_insns\":{},\
          \"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
-         \"sinf_cosf_pair_insns\":{},\"bench_loop_insns\":{},\
+         \"sqrt_checked\":{},\"sqrt_mismatches\":{},\"sqrt_insns\":{},\"libm_sqrtf_insns\":{},\
          \"planner_bytes\":{},\"trajectory_bytes\":{},\"scene_bytes\":{},\
          \"sender_bytes\":{},\"receiver_bytes\":{},\"link_bytes\":{},\
          \"stack_bytes\":{},\"stack_high_water_bytes\":{}}}}}",
@@ -167,14 +228,14 @@ fn main() -> ! {
         r.stream_insns,
         r.stream_insns / (r.setpoints.max(1) as u64),
         r.clearance_eval_insns,
-        r.trig_per_eval_insns,
-        r.sincosf_per_eval_insns,
         r.core_sincos_per_eval_insns,
         2 * u64::from(CALIBRATION_LOOPS),
         calibration,
         measure::INSNS_PER_TICK,
-        sincos,
-        loop_overhead,
+        sqrt.checked,
+        sqrt.mismatches,
+        sqrt.core_insns,
+        sqrt.libm_insns,
         workload::PlannerT::BYTES,
         urplan_core::traj::Trajectory::<{ workload::PATH_POINTS }>::BYTES,
         core::mem::size_of::<urplan_core::collision::Scene<{ workload::SCENE_BOXES }>>(),
@@ -184,7 +245,7 @@ fn main() -> ! {
         stack.size,
         stack.high_water,
     );
-    let ok = r.error.is_none() && r.executed == r.setpoints as u64;
+    let ok = r.error.is_none() && r.executed == r.setpoints as u64 && sqrt.mismatches == 0;
     debug::exit(if ok {
         debug::EXIT_SUCCESS
     } else {

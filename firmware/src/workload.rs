@@ -130,10 +130,6 @@ pub struct Report<'a> {
     pub link_rounds: u64,
     /// Mean instructions of one `Scene::clearance` over the path's waypoints.
     pub clearance_eval_insns: u64,
-    /// Mean instructions of six `sinf` + six `cosf` at those configurations.
-    pub trig_per_eval_insns: u64,
-    /// Mean instructions of six `libm::sincosf` at those configurations.
-    pub sincosf_per_eval_insns: u64,
     /// Mean instructions of six `urplan_core::math::sincos` (f32 only) at those
     /// configurations: the trigonometry of one clearance evaluation (the collision
     /// model's forward kinematics calls it once per joint).
@@ -171,6 +167,7 @@ pub fn joint_setpoint(p: &traj::Setpoint, period_us: u32) -> JointSetpoint {
 }
 
 /// Plans, parameterises and streams; see the module docs.
+#[inline(never)]
 pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     let mut report = Report {
         outcome: Outcome {
@@ -190,8 +187,6 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         stream_insns: 0,
         link_rounds: 0,
         clearance_eval_insns: 0,
-        trig_per_eval_insns: 0,
-        sincosf_per_eval_insns: 0,
         core_sincos_per_eval_insns: 0,
     };
     let Some(planner) = take_planner() else {
@@ -263,8 +258,11 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
 }
 
 /// Measures, as means over the configurations `qs`: one clearance evaluation, and the
-/// trigonometry of one forward kinematics done three ways (twelve `libm::sinf`/`cosf`,
-/// six `libm::sincosf`, six f32-only `urplan_core::math::sincos`).
+/// trigonometry of one forward kinematics (six f32-only `urplan_core::math::sincos`).
+///
+/// `libm`'s `sinf`/`cosf`/`sincosf`, which evaluate in software `f64` here (about 12 900
+/// instructions for six `sincosf`, measured before core had `math::sincos`), are no longer
+/// measured: their 10 KiB of code were in the image for that comparison only.
 fn eval_costs(
     counter: &InsnCounter,
     scene: &Scene<SCENE_BOXES>,
@@ -272,29 +270,22 @@ fn eval_costs(
     report: &mut Report<'_>,
 ) {
     use core::hint::black_box;
-    let trig = |f: &dyn Fn(f32) -> (f32, f32), q: &Joints| {
-        counter
+    let (mut clearance, mut core_sincos) = (0u64, 0u64);
+    for q in qs {
+        clearance += counter.count(|| black_box(scene.clearance(black_box(q)))).0;
+        core_sincos += counter
             .count(|| {
                 let mut acc = 0.0f32;
                 for &x in q {
-                    let (s, c) = f(black_box(x));
+                    let (s, c) = urplan_core::math::sincos(black_box(x));
                     acc += s + c;
                 }
                 black_box(acc)
             })
-            .0
-    };
-    let (mut clearance, mut separate, mut sincosf, mut core_sincos) = (0u64, 0u64, 0u64, 0u64);
-    for q in qs {
-        clearance += counter.count(|| black_box(scene.clearance(black_box(q)))).0;
-        separate += trig(&|x| (libm::sinf(x), libm::cosf(x)), q);
-        sincosf += trig(&libm::sincosf, q);
-        core_sincos += trig(&urplan_core::math::sincos, q);
+            .0;
     }
     let n = qs.len().max(1) as u64;
     report.clearance_eval_insns = clearance / n;
-    report.trig_per_eval_insns = separate / n;
-    report.sincosf_per_eval_insns = sincosf / n;
     report.core_sincos_per_eval_insns = core_sincos / n;
 }
 

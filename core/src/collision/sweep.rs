@@ -53,7 +53,7 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
         }
         // Joint `frame` (index frame − 1): exact cylindrical coordinates.
         let v = link_fixed(dh, frame - 1, e);
-        let mut rho = libm::sqrtf(v.x * v.x + v.y * v.y);
+        let mut rho = crate::math::sqrt(v.x * v.x + v.y * v.y);
         let (mut lo, mut hi) = (v.z, v.z);
         let mut dist = v.norm();
         r[frame - 1] = r[frame - 1].max(rho + radius);
@@ -67,16 +67,17 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
                 // |(a + ρ cos φ, ∓h)|² ≤ (a + ρ)² + h², and also
                 // = a² + 2aρ cos φ + ρ² cos² φ + h² ≤ a² + 2aρ + dist².
                 let x = a + rho;
-                libm::sqrtf((x * x + hmax2).min(a * a + 2.0 * a * rho + dist * dist))
+                crate::math::sqrt((x * x + hmax2).min(a * a + 2.0 * a * rho + dist * dist))
             } else {
-                libm::sqrtf(a * a + sa * sa * hmax2) + rho
+                crate::math::sqrt(a * a + sa * sa * hmax2) + rho
             };
             // |B·P|² = |P|² + |t|² + 2 t·Rot(x, α)P with t = (a_j, 0, d_j):
             // t·Rot P = a ρ cos φ + d sin α ρ sin φ + d cos α h.
             let t2 = a * a + d * d;
-            let cross = rho * libm::sqrtf(a * a + d * d * sa * sa) + (d * ca * lo).max(d * ca * hi);
-            let next_dist =
-                libm::sqrtf((dist * dist + t2 + 2.0 * cross).max(0.0)).min(dist + libm::sqrtf(t2));
+            let cross =
+                rho * crate::math::sqrt(a * a + d * d * sa * sa) + (d * ca * lo).max(d * ca * hi);
+            let next_dist = crate::math::sqrt((dist * dist + t2 + 2.0 * cross).max(0.0))
+                .min(dist + crate::math::sqrt(t2));
             let (c0, c1) = (ca * lo, ca * hi);
             let spread = libm::fabsf(sa) * rho;
             lo = d + c0.min(c1) - spread;

@@ -90,7 +90,7 @@ fn clamp01(x: f32) -> f32 {
 /// [`segment_segment_distance_squared`]).
 #[inline]
 pub fn segment_segment_distance(p1: Vec3, q1: Vec3, p2: Vec3, q2: Vec3) -> f32 {
-    libm::sqrtf(segment_segment_distance_squared(p1, q1, p2, q2))
+    crate::math::sqrt(segment_segment_distance_squared(p1, q1, p2, q2))
 }
 
 /// Squared distance from point `p` to box `b` (0 inside).
@@ -166,7 +166,7 @@ pub fn segment_aabb_distance_squared(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
 
 /// Distance from segment `a`–`b` to box `bx` (see [`segment_aabb_distance_squared`]).
 pub fn segment_aabb_distance(a: Vec3, b: Vec3, bx: &Aabb) -> f32 {
-    libm::sqrtf(segment_aabb_distance_squared(a, b, bx))
+    crate::math::sqrt(segment_aabb_distance_squared(a, b, bx))
 }
 
 /// The parameter interval `[t0, t1] ⊆ [0, 1]` of segment `a + t·(b − a)`
@@ -276,7 +276,7 @@ impl Aabb {
         if self.contains(p) {
             -depth(self, p)
         } else {
-            libm::sqrtf(point_aabb_distance_squared(p, self))
+            crate::math::sqrt(point_aabb_distance_squared(p, self))
         }
     }
 }

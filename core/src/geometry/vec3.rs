@@ -87,10 +87,10 @@ impl Vec3 {
         self.dot(self)
     }
 
-    /// Euclidean length (`libm::sqrtf`).
+    /// Euclidean length ([`crate::math::sqrt`]).
     #[inline]
     pub fn norm(self) -> f32 {
-        libm::sqrtf(self.norm_squared())
+        crate::math::sqrt(self.norm_squared())
     }
 
     /// `true` when every component is finite.

@@ -88,7 +88,7 @@ pub trait Space<const D: usize> {
 
     /// Distance between configurations: Euclidean, in the space's units.
     fn distance(&self, a: &[f32; D], b: &[f32; D]) -> f32 {
-        libm::sqrtf(distance_squared(a, b))
+        crate::math::sqrt(distance_squared(a, b))
     }
 
     /// The point at most `step` from `from` on the way to `to`.

@@ -63,7 +63,7 @@ impl<const D: usize> Space<D> for PointSpace<D> {
                 inside = inside.min(-d);
             }
             let sd = if outside > 0.0 {
-                libm::sqrtf(outside)
+                crate::math::sqrt(outside)
             } else {
                 -inside
             };

@@ -92,6 +92,20 @@ pub(super) fn report(
             "the instruction counter is off: a loop of {expected} instructions counted {counted}"
         ));
     }
+    // The firmware's square root must be the host's, bit for bit (see urplan_core::math).
+    if get("sqrt_checked") == 0 || get("sqrt_mismatches") != 0 {
+        return Err(format!(
+            "the firmware's math::sqrt differs from libm::sqrtf on {} of {} inputs",
+            get("sqrt_mismatches"),
+            get("sqrt_checked")
+        ));
+    }
+    eprintln!(
+        "xtask: firmware: math::sqrt equals libm::sqrtf bit for bit on {} inputs; ~{} instructions a call through a pointer (libm::sqrtf ~{})",
+        get("sqrt_checked"),
+        get("sqrt_insns"),
+        get("libm_sqrtf_insns"),
+    );
     let (flash, statics, stack) = (
         figures.get("flash").copied().unwrap_or(0),
         figures.get("ram").copied().unwrap_or(0),
@@ -121,8 +135,7 @@ pub(super) fn report(
     );
     eprintln!(
         "xtask: firmware: exp1 plan {plan} instructions = {:.1} ms at 168 MHz, 1 instruction/cycle (goal < 100 ms); \
-         {evals} clearance evaluations of ~{} instructions, ~{} of them in six math::sincos (~{:.0} % of the plan; \
-         libm::sincosf would take ~{})",
+         {evals} clearance evaluations of ~{} instructions, ~{} of them in six math::sincos (~{:.0} % of the plan)",
         plan as f64 / 168_000.0,
         get("clearance_eval_insns"),
         get("core_sincos_per_eval_insns"),
@@ -131,7 +144,6 @@ pub(super) fn report(
         } else {
             0.0
         },
-        get("sincosf_per_eval_insns"),
     );
     Ok(())
 }

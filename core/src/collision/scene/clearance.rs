@@ -204,7 +204,7 @@ impl<const B: usize> Scene<B> {
             if t <= 0.0 || sq >= t * t {
                 continue;
             }
-            let dc = libm::sqrtf(sq) - ri;
+            let dc = crate::math::sqrt(sq) - ri;
             upper = fmin(upper, dc);
             self_lb[n] = dc - hi;
             if dc - hi < seed_lb {

@@ -192,7 +192,7 @@ impl Solid {
             Solid::Aabb(b) => b.signed_distance_to_point(p),
             Solid::Obb(b) => b.signed_distance_to_point(p),
             Solid::Capsule(c) => {
-                libm::sqrtf(point_segment_distance_squared(p, c.a, c.b)) - c.radius
+                crate::math::sqrt(point_segment_distance_squared(p, c.a, c.b)) - c.radius
             }
         }
     }
