@@ -1,5 +1,7 @@
 //! The trajectory's curves for the one certifier ([`crate::space::certify`]):
-//! blends and straight stretches, evaluated in `f64`, handed over in `f32`.
+//! blends and straight stretches. Straight stretches are evaluated in `f64`
+//! and handed over in `f32`; blends are certified as a [`Blend`], evaluated
+//! in `f32` with a proven error allowance (a Cortex-M4F has no `f64` unit).
 
 use crate::kinematics::{DOF, Joints};
 use crate::space::Curve;
@@ -18,7 +20,13 @@ pub(super) struct Segment {
 }
 
 impl Curve<DOF> for Segment {
+    /// `a + t·(b − a)` in `f64`, rounded to `f32`; exactly `a` and `b` (rounded)
+    /// at the two ends, so that an end shared with a [`Blend`] is the same
+    /// configuration, bit for bit, and its clearance is measured once.
     fn at(&self, t: f32) -> Joints {
+        if t == 1.0 {
+            return self.b.map(|x| x as f32);
+        }
         let t = f64::from(t);
         core::array::from_fn(|j| (self.a[j] + t * (self.b[j] - self.a[j])) as f32)
     }
@@ -49,5 +57,83 @@ impl Curve<DOF> for Bezier {
                     .abs()
                     .max((self.c[j] - self.b[j]).abs()))
         })
+    }
+}
+
+/// A blend for the certifier: the quadratic Bézier `a, b, c` of a [`Bezier`]
+/// as `q(u) = b + (1−u)²·A + u²·C` (`A = a − b`, `C = c − b`), evaluated in
+/// `f32` only.
+///
+/// # Error
+///
+/// With `ε = 2⁻²⁴`, take `da = fl(A)`, `dc = fl(C)` (stored), `v = fl(1 − u)`,
+/// `w0 = fl(v·v)`, `w2 = fl(u·u)`, `s = fl(fl(w0·da) + fl(w2·dc))` and
+/// `at(u) = fl(b + s)`, `b` exact (a waypoint). Each of `da`, `v`, `w0` and
+/// the product carries a relative error of at most `ε` (`A` itself is one
+/// `f64` difference, relative error `2⁻⁵³`), so `fl(w0·da) = (1−u)²A(1+θ)`
+/// with `|θ| ≤ 5.0001ε`; likewise `fl(w2·dc) = u²C(1+θ')`, `|θ'| ≤ 3.0001ε`;
+/// the sum adds `ε` of itself. Since `(1−u)² + u² ≤ 1`,
+///
+/// ```text
+/// |s − ((1−u)²A + u²C)| ≤ 6.001ε·max(|A|, |C|) + 3·2⁻¹⁴⁹   (underflow, absolute)
+///                       ≤ 3.001ε·rate + 2⁻¹⁴⁷,   rate = up(2·max(|A|, |C|))
+/// ```
+///
+/// per joint, where `rate` is [`Bezier::rate`] (this curve's too). The last
+/// rounding, `fl(b + s)`, is the rounding of the configuration to `f32`
+/// that every certified curve has (the f64 evaluation rounds once too).
+/// [`Blend::allowance`] returns `2⁻²¹·rate + 2⁻¹²⁶ ≥ 2.6·` that bound per
+/// joint; its motion bound in metres, added to the floor (rounded up), makes
+/// a clearance measured at `at(u)` at least the floor's worth at the exact
+/// point of the Bézier, since clearance is 1-Lipschitz in the motion. The
+/// margin of 2.6 absorbs the rounding of the motion bound's sum (relative
+/// `6ε`). At `u = 0` and `u = 1`, `at` returns `fl(a)` and `fl(c)`, the
+/// ends rounded once, as [`Bezier::at`] does, so that the straight
+/// approaches share them bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Blend {
+    a: Joints,
+    b: Joints,
+    c: Joints,
+    da: Joints,
+    dc: Joints,
+    rate: [f32; DOF],
+}
+
+impl Blend {
+    /// The `f32` form of `bz`, whose middle control point is a waypoint (an `f32`).
+    pub(super) fn new(bz: &Bezier) -> Self {
+        Blend {
+            a: bz.a.map(|x| x as f32),
+            b: bz.b.map(|x| x as f32),
+            c: bz.c.map(|x| x as f32),
+            da: core::array::from_fn(|j| (bz.a[j] - bz.b[j]) as f32),
+            dc: core::array::from_fn(|j| (bz.c[j] - bz.b[j]) as f32),
+            rate: bz.rate(),
+        }
+    }
+
+    /// Per joint, a bound on how far `at(u)` may stray from the exact Bézier
+    /// beyond its final rounding to `f32`, radians (see [`Blend`]).
+    pub(super) fn allowance(&self) -> [f32; DOF] {
+        const K: f32 = 1.0 / 2_097_152.0; // 2⁻²¹, exact
+        self.rate.map(|r| (r * K + f32::MIN_POSITIVE).next_up())
+    }
+}
+
+impl Curve<DOF> for Blend {
+    fn at(&self, t: f32) -> Joints {
+        if t == 0.0 {
+            return self.a;
+        }
+        if t == 1.0 {
+            return self.c;
+        }
+        let v = 1.0 - t;
+        let (w0, w2) = (v * v, t * t);
+        core::array::from_fn(|j| self.b[j] + (w0 * self.da[j] + w2 * self.dc[j]))
+    }
+    fn rate(&self) -> [f32; DOF] {
+        self.rate
     }
 }

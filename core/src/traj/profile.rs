@@ -1,10 +1,11 @@
 //! Building a [`Trajectory`]: validation, corner speeds, blend certification.
 
+use super::curves::Blend;
 use super::piece::MAX_PARTS;
 use super::table::{Corner, EMPTY, TrajStats, Trajectory};
 use super::{Settings, TrajError};
 use crate::kinematics::{DOF, JointLimits, Joints, LimitError};
-use crate::space::{Counters, Line, PLANNER_FLOOR, Space, certify, certify_with_ends};
+use crate::space::{Counters, Curve, Line, PLANNER_FLOOR, Space, certify_with_ends};
 
 /// The limits used inside are `(1 − LIMIT_MARGIN)·limit`, so that storing the
 /// table in `f32` (relative error 6·10⁻⁸) can never push a joint past a limit.
@@ -51,7 +52,8 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     ///
     /// Cost: one clearance evaluation per waypoint plus the certified checks
     /// (each segment once; each blend and its two approaches once per corner
-    /// speed tried, two evaluations for each one's ends plus its interior),
+    /// speed tried: four evaluations for their ends, which the blend shares
+    /// with its approaches, plus their interiors),
     /// and about 25·`W` bytes of stack for the corner-speed work arrays and
     /// the waypoints' clearances.
     pub fn new<S: Space<DOF> + ?Sized>(
@@ -265,11 +267,8 @@ impl<'p, const W: usize> Trajectory<'p, W> {
                 if lambda == 0.0 || t.corners[i].tau_hat == 0.0 || lambda == certified[i] {
                     continue;
                 }
-                let c = &mut counters;
-                let ok = certify(space, &t.blend(i), blend_floor, budget, c)
-                    && t.blend_approaches(i, h + tf / 2.0)
-                        .iter()
-                        .all(|seg| certify(space, seg, blend_floor, budget, c));
+                let ok =
+                    t.certify_blend(i, space, blend_floor, h + tf / 2.0, budget, &mut counters);
                 if ok {
                     certified[i] = lambda;
                 } else {
@@ -327,6 +326,62 @@ impl<'p, const W: usize> Trajectory<'p, W> {
             .sum::<f64>()
             + tf * n.saturating_sub(1) as f64;
         Ok(t)
+    }
+
+    /// Certifies blend `i` and the straight stretches within `reach` seconds
+    /// before and after it at `floor`. The blend is evaluated in `f32`
+    /// ([`Blend`]), so its floor is raised by the motion bound of its
+    /// evaluation error; each clearance at an end the blend shares with an
+    /// approach (the same configuration, bit for bit) is measured once.
+    fn certify_blend<S: Space<DOF> + ?Sized>(
+        &self,
+        i: usize,
+        space: &S,
+        floor: f32,
+        reach: f64,
+        budget: u32,
+        counters: &mut Counters,
+    ) -> bool {
+        let blend = Blend::new(&self.blend(i));
+        let allowance = space.motion_bound(&[0.0; DOF], &blend.allowance());
+        let bezier_floor = (floor + allowance).next_up();
+        let (qa, qc) = (blend.at(0.0), blend.at(1.0));
+        let (ca, cc) = (space.clearance(&qa), space.clearance(&qc));
+        counters.clearance_evals += 2;
+        if !certify_with_ends(space, &blend, [ca, cc], bezier_floor, budget, counters) {
+            return false;
+        }
+        let [before, after] = self.blend_approaches(i, reach);
+        let bits = |q: &Joints| q.map(f32::to_bits);
+        // The approach before ends where the blend starts (`Segment::at(1)`
+        // is its end rounded, as `Blend::at(0)` is); the one after starts
+        // where it ends.
+        let mut shared = |q: &Joints, known: &Joints, c: f32| {
+            if bits(q) == bits(known) {
+                c
+            } else {
+                counters.clearance_evals += 1;
+                space.clearance(q)
+            }
+        };
+        let before_end = shared(&before.at(1.0), &qa, ca);
+        let after_start = shared(&after.at(0.0), &qc, cc);
+        let before_start = space.clearance(&before.at(0.0));
+        counters.clearance_evals += 1;
+        let ends = [before_start, before_end];
+        if !certify_with_ends(space, &before, ends, floor, budget, counters) {
+            return false;
+        }
+        let after_end = space.clearance(&after.at(1.0));
+        counters.clearance_evals += 1;
+        certify_with_ends(
+            space,
+            &after,
+            [after_start, after_end],
+            floor,
+            budget,
+            counters,
+        )
     }
 
     /// Sets every corner's `λ`: its cap (halved per shrink, 0 past

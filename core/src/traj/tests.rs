@@ -722,3 +722,53 @@ fn jerk_filter_bounds_the_jerk() {
     );
     assert_eq!(e.unwrap_err(), TrajError::InvalidJerk { jerk: -1.0 });
 }
+
+/// The `f32` blend stays within its final rounding plus its allowance of the
+/// exact (`f64`) Bézier, and shares its ends with the `f64` one bit for bit.
+#[test]
+fn f32_blend_error_is_within_its_allowance() {
+    use super::curves::{Bezier, Blend};
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut worst = 0.0f64;
+    for _ in 0..2000 {
+        let b: Joints = core::array::from_fn(|_| 6.0 * (crate::space::unit(&mut rng) - 0.5));
+        let scale = [1.0f64, 1e-3, 1e-7][(rng.next_u32() % 3) as usize];
+        let leg = |rng: &mut Xoshiro256PlusPlus| -> [f64; 6] {
+            core::array::from_fn(|_| scale * (f64::from(crate::space::unit(rng)) - 0.5))
+        };
+        let (la, lc) = (leg(&mut rng), leg(&mut rng));
+        let bz = Bezier {
+            a: core::array::from_fn(|j| f64::from(b[j]) + la[j]),
+            b: b.map(f64::from),
+            c: core::array::from_fn(|j| f64::from(b[j]) + lc[j]),
+        };
+        let blend = Blend::new(&bz);
+        let allowance = blend.allowance();
+        assert_eq!(blend.at(0.0), bz.at(0.0));
+        assert_eq!(blend.at(1.0), bz.at(1.0));
+        assert_eq!(blend.rate(), bz.rate());
+        for k in 0..=64 {
+            let u = k as f32 / 64.0 + if k % 2 == 1 { 1e-3 } else { 0.0 };
+            let u = u.min(1.0);
+            let q = blend.at(u);
+            let uu = f64::from(u);
+            for j in 0..6 {
+                let exact = (1.0 - uu) * (1.0 - uu) * bz.a[j]
+                    + 2.0 * uu * (1.0 - uu) * bz.b[j]
+                    + uu * uu * bz.c[j];
+                let half_ulp = f64::from(ulp(exact as f32)) / 2.0;
+                let err = (f64::from(q[j]) - exact).abs() - half_ulp;
+                assert!(
+                    err <= f64::from(allowance[j]),
+                    "u {u} joint {j}: error {err:e} beyond half an ulp, allowance {:e}",
+                    allowance[j]
+                );
+                worst = worst.max(err / f64::from(allowance[j]));
+            }
+        }
+    }
+    assert!(
+        worst > 0.0 && worst < 1.0,
+        "worst error / allowance {worst}"
+    );
+}
