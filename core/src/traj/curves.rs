@@ -75,15 +75,19 @@ impl Curve<DOF> for Bezier {
 /// the sum adds `ε` of itself. Since `(1−u)² + u² ≤ 1`,
 ///
 /// ```text
-/// |s − ((1−u)²A + u²C)| ≤ 6.001ε·max(|A|, |C|) + 3·2⁻¹⁴⁹   (underflow, absolute)
-///                       ≤ 3.001ε·rate + 2⁻¹⁴⁷,   rate = up(2·max(|A|, |C|))
+/// |s − ((1−u)²A + u²C)| ≤ 6.001ε·max(|A|, |C|) + 2⁻¹⁴⁰
+///                       ≤ 3.001ε·rate + 2⁻¹⁴⁰,   rate = up(2·max(|A|, |C|))
 /// ```
+///
+/// (the absolute term covers underflow: each of the four products and the
+/// sum is off by at most 2⁻¹⁵⁰ when subnormal, `u²` by that times `|C|`,
+/// and legs are far below 2⁸ rad)
 ///
 /// per joint, where `rate` is [`Bezier::rate`] (this curve's too). The last
 /// rounding, `fl(b + s)`, is the rounding of the configuration to `f32`
 /// that every certified curve has (the f64 evaluation rounds once too).
-/// [`Blend::allowance`] returns `2⁻²¹·rate + 2⁻¹²⁶ ≥ 2.6·` that bound per
-/// joint; its motion bound in metres, added to the floor (rounded up), makes
+/// [`Blend::allowance`] returns `2⁻²¹·rate + 2⁻¹²⁶` (rounded up), at least
+/// 2.6 times that bound, per joint; its motion bound in metres, added to the floor (rounded up), makes
 /// a clearance measured at `at(u)` at least the floor's worth at the exact
 /// point of the Bézier, since clearance is 1-Lipschitz in the motion. The
 /// margin of 2.6 absorbs the rounding of the motion bound's sum (relative
