@@ -1,7 +1,8 @@
 //! The trajectory's curves for the one certifier ([`crate::space::certify`]):
-//! blends and straight stretches. Straight stretches are evaluated in `f64`
-//! and handed over in `f32`; blends are certified as a [`Blend`], evaluated
-//! in `f32` with a proven error allowance (a Cortex-M4F has no `f64` unit).
+//! blends ([`Bezier`]) and straight stretches ([`Segment`]), defined in
+//! `f64` and certified in their `f32` forms [`Blend`] and [`Approach`],
+//! each with a proven allowance for its evaluation error (a Cortex-M4F has
+//! no `f64` unit).
 
 use crate::kinematics::{DOF, Joints};
 use crate::space::Curve;
@@ -20,9 +21,8 @@ pub(super) struct Segment {
 }
 
 impl Curve<DOF> for Segment {
-    /// `a + t·(b − a)` in `f64`, rounded to `f32`; exactly `a` and `b` (rounded)
-    /// at the two ends, so that an end shared with a [`Blend`] is the same
-    /// configuration, bit for bit, and its clearance is measured once.
+    /// `a + t·(b − a)` in `f64`, rounded to `f32`; exactly `a` and `b`
+    /// (rounded) at the two ends, as [`Approach::at`] gives them.
     fn at(&self, t: f32) -> Joints {
         if t == 1.0 {
             return self.b.map(|x| x as f32);
@@ -136,6 +136,69 @@ impl Curve<DOF> for Blend {
         let v = 1.0 - t;
         let (w0, w2) = (v * v, t * t);
         core::array::from_fn(|j| self.b[j] + (w0 * self.da[j] + w2 * self.dc[j]))
+    }
+    fn rate(&self) -> [f32; DOF] {
+        self.rate
+    }
+}
+
+/// A straight stretch for the certifier: the [`Segment`] `a → b` as
+/// `q(t) = a + t·D` (`D = b − a`), evaluated in `f32` only.
+///
+/// # Error
+///
+/// With `ε = 2⁻²⁴`, take `a' = fl(a)`, `d = fl(D)` (stored; `D` is one `f64`
+/// difference) and `at(t) = fl(a' + fl(t·d))`. Then `|a' − a| ≤ ε|a|`, and
+/// `fl(t·d) = tD(1+θ)` with `|θ| ≤ 2.0001ε`, so per joint
+///
+/// ```text
+/// |a' + fl(t·d) − (a + tD)| ≤ ε|a| + 2.0001ε|D| + 2⁻¹⁴⁸   (underflow, absolute)
+/// ```
+///
+/// beyond the final rounding to `f32`, which every certified curve has.
+/// [`Approach::allowance`] returns `2⁻²²·(|a'| + rate) + 2⁻¹²⁶` (rounded
+/// up, `rate = up(|D|) ≥ |D|`), at least 1.99 times that bound, per joint;
+/// as for [`Blend`], its motion bound added to the floor makes the measured
+/// clearances certify the exact stretch. The ends are `fl(a)` and `fl(b)`
+/// exactly, as [`Segment::at`] gives them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Approach {
+    a: Joints,
+    b: Joints,
+    d: Joints,
+    rate: [f32; DOF],
+}
+
+impl Approach {
+    /// The `f32` form of `seg`.
+    pub(super) fn new(seg: &Segment) -> Self {
+        Approach {
+            a: seg.a.map(|x| x as f32),
+            b: seg.b.map(|x| x as f32),
+            d: core::array::from_fn(|j| (seg.b[j] - seg.a[j]) as f32),
+            rate: seg.rate(),
+        }
+    }
+
+    /// Per joint, a bound on how far `at(t)` may stray from the exact
+    /// stretch beyond its final rounding to `f32`, radians (see [`Approach`]).
+    pub(super) fn allowance(&self) -> [f32; DOF] {
+        const K: f32 = 1.0 / 4_194_304.0; // 2⁻²², exact
+        core::array::from_fn(|j| {
+            ((self.a[j].abs() + self.rate[j]) * K + f32::MIN_POSITIVE).next_up()
+        })
+    }
+}
+
+impl Curve<DOF> for Approach {
+    fn at(&self, t: f32) -> Joints {
+        if t == 0.0 {
+            return self.a;
+        }
+        if t == 1.0 {
+            return self.b;
+        }
+        core::array::from_fn(|j| self.a[j] + t * self.d[j])
     }
     fn rate(&self) -> [f32; DOF] {
         self.rate

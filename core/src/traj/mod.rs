@@ -104,11 +104,12 @@
 //! ```
 //!
 //! (7·10⁻⁵ m above the planner's floor for the UR3 at 125 Hz without a jerk
-//! limit). The blend itself is evaluated in `f32` (no `f64` unit on a
-//! Cortex-M4F), so its floor is higher still by the motion bound of that
-//! evaluation's proven error, `2⁻²¹` of its joint rate per joint (about
-//! 10⁻⁷ m; the proof is on `curves::Blend`); the straight approaches stay
-//! in `f64` and share their ends with the blend, measured once. Hence every chord between consecutive (exact, unrounded)
+//! limit). The blend and its approaches are evaluated in `f32` (no `f64`
+//! unit on a Cortex-M4F), so each one's floor is higher still by the motion
+//! bound of its evaluation's proven error (about 10⁻⁷ m for a blend and
+//! 10⁻⁶ m for an approach; the proofs are on `curves::Blend` and
+//! `curves::Approach`); a blend and its approaches share their ends,
+//! measured once. Hence every chord between consecutive (exact, unrounded)
 //! setpoints keeps a clearance of at least `PLANNER_FLOOR`, the planner's
 //! own guarantee. Interior stops are aligned to the setpoint grid (a dwell
 //! of less than one period), so that no chord cuts a stopped corner. A blend

@@ -101,6 +101,24 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         }
     }
 
+    /// The durations of segment `k`'s pieces: its blend (or rest) and its
+    /// accelerate, cruise and decelerate parts; exactly the `dur` of
+    /// [`piece`](Self::piece) `4k` to `4k + 3`, without their positions and
+    /// velocities (software `f64` on a Cortex-M4F) and with one ramp for all
+    /// three parts.
+    pub(super) fn segment_durations(&self, k: usize) -> [f64; MAX_PARTS] {
+        let c = &self.corners[k];
+        let first = if k == 0 || c.lambda == 0.0 {
+            f64::from(c.dwell)
+        } else {
+            // `blend_parts`'s τ, and `piece`'s duration for it.
+            let tau = f64::from(c.lambda) * f64::from(c.tau_hat);
+            if tau <= 0.0 { 0.0 } else { 2.0 * tau }
+        };
+        let pr = self.ramp(k);
+        [first, pr.t_acc, pr.t_cruise, pr.t_dec]
+    }
+
     /// Piece number `p` of the motion (`p < piece_count()`).
     pub(super) fn piece(&self, p: usize) -> Piece {
         let (k, part) = (p / MAX_PARTS, p % MAX_PARTS);

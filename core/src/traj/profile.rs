@@ -1,7 +1,6 @@
 //! Building a [`Trajectory`]: validation, corner speeds, blend certification.
 
-use super::curves::Blend;
-use super::piece::MAX_PARTS;
+use super::curves::{Approach, Blend};
 use super::table::{Corner, EMPTY, TrajStats, Trajectory};
 use super::{Settings, TrajError};
 use crate::kinematics::{DOF, JointLimits, Joints, LimitError};
@@ -294,16 +293,18 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         // average mixes the segments before and after it) and up to the next
         // setpoint time (so that no chord between setpoints cuts the corner).
         let mut duration = 0.0f64;
-        for p in 0..t.piece_count() {
-            let k = p / MAX_PARTS;
-            if p % MAX_PARTS == 0 && k > 0 && t.corners[k].lambda == 0.0 {
+        for k in 0..n.saturating_sub(1) {
+            if k > 0 && t.corners[k].lambda == 0.0 {
                 let settled = duration + tf;
                 let dwell = (tf + libm::ceil(settled / h) * h - settled).max(0.0);
                 // Rounded up, so that the setpoint falls inside the rest.
                 let d = dwell as f32;
                 t.corners[k].dwell = if f64::from(d) < dwell { d.next_up() } else { d };
             }
-            duration += t.piece(p).dur;
+            // In piece order, so the sum is that of every `piece(p).dur`.
+            for dur in t.segment_durations(k) {
+                duration += dur;
+            }
         }
         duration += tf;
         let steps = libm::ceil(duration / h);
@@ -329,10 +330,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     }
 
     /// Certifies blend `i` and the straight stretches within `reach` seconds
-    /// before and after it at `floor`. The blend is evaluated in `f32`
-    /// ([`Blend`]), so its floor is raised by the motion bound of its
-    /// evaluation error; each clearance at an end the blend shares with an
-    /// approach (the same configuration, bit for bit) is measured once.
+    /// before and after it at `floor`. The curves are evaluated in `f32`
+    /// ([`Blend`], [`Approach`]), so each one's floor is raised by the
+    /// motion bound of its evaluation error; each clearance at an end the
+    /// blend shares with an approach (the same configuration, bit for bit)
+    /// is measured once.
     fn certify_blend<S: Space<DOF> + ?Sized>(
         &self,
         i: usize,
@@ -342,20 +344,25 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         budget: u32,
         counters: &mut Counters,
     ) -> bool {
-        let blend = Blend::new(&self.blend(i));
-        let allowance = space.motion_bound(&[0.0; DOF], &blend.allowance());
-        let bezier_floor = (floor + allowance).next_up();
+        let bz = self.blend(i);
+        let blend = Blend::new(&bz);
+        // Each curve's floor, raised by the motion bound of its f32
+        // evaluation's error and rounded up.
+        let raised =
+            |allowance: &[f32; DOF]| (floor + space.motion_bound(&[0.0; DOF], allowance)).next_up();
         let (qa, qc) = (blend.at(0.0), blend.at(1.0));
         let (ca, cc) = (space.clearance(&qa), space.clearance(&qc));
         counters.clearance_evals += 2;
-        if !certify_with_ends(space, &blend, [ca, cc], bezier_floor, budget, counters) {
+        let blend_floor = raised(&blend.allowance());
+        if !certify_with_ends(space, &blend, [ca, cc], blend_floor, budget, counters) {
             return false;
         }
-        let [before, after] = self.blend_approaches(i, reach);
+        let [before, after] = self
+            .blend_approaches(i, &bz, reach)
+            .map(|s| Approach::new(&s));
         let bits = |q: &Joints| q.map(f32::to_bits);
-        // The approach before ends where the blend starts (`Segment::at(1)`
-        // is its end rounded, as `Blend::at(0)` is); the one after starts
-        // where it ends.
+        // The approach before ends where the blend starts (both are that
+        // point rounded once); the one after starts where it ends.
         let mut shared = |q: &Joints, known: &Joints, c: f32| {
             if bits(q) == bits(known) {
                 c
@@ -369,16 +376,24 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         let before_start = space.clearance(&before.at(0.0));
         counters.clearance_evals += 1;
         let ends = [before_start, before_end];
-        if !certify_with_ends(space, &before, ends, floor, budget, counters) {
+        if !certify_with_ends(
+            space,
+            &before,
+            ends,
+            raised(&before.allowance()),
+            budget,
+            counters,
+        ) {
             return false;
         }
         let after_end = space.clearance(&after.at(1.0));
         counters.clearance_evals += 1;
+        let ends = [after_start, after_end];
         certify_with_ends(
             space,
             &after,
-            [after_start, after_end],
-            floor,
+            ends,
+            raised(&after.allowance()),
             budget,
             counters,
         )

@@ -111,9 +111,9 @@ impl<'p, const W: usize> Trajectory<'p, W> {
     }
 
     /// The straight stretches the arm covers within one period `h` before
-    /// blend `i` starts and after it ends (clipped to their segments).
-    pub(super) fn blend_approaches(&self, i: usize, h: f64) -> [Segment; 2] {
-        let bz = self.blend(i);
+    /// blend `i` (`bz`, its [`blend`](Self::blend)) starts and after it ends
+    /// (clipped to their segments).
+    pub(super) fn blend_approaches(&self, i: usize, bz: &Bezier, h: f64) -> [Segment; 2] {
         let (d0, d1) = (self.delta(i - 1), self.delta(i));
         let (s0, s1) = (
             f64::from(self.corners[i - 1].sigma),

@@ -772,3 +772,72 @@ fn f32_blend_error_is_within_its_allowance() {
         "worst error / allowance {worst}"
     );
 }
+
+/// `segment_durations`, which `Trajectory::new` sums, is exactly the pieces'
+/// durations that the stream plays.
+#[test]
+fn segment_durations_are_the_pieces_durations() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let space = free();
+    for n in [2usize, 3, 5, 9] {
+        for tolerance in [0.0f32, 0.05] {
+            let path = random_path(&mut rng, n, 0.4);
+            let settings = Settings {
+                tolerance,
+                ..Settings::default()
+            };
+            let tr: Trajectory<16> =
+                Trajectory::new(&path, &UR3.limits, &settings, &space).unwrap();
+            for k in 0..tr.n - 1 {
+                let d = tr.segment_durations(k);
+                for part in 0..4 {
+                    assert_eq!(d[part].to_bits(), tr.piece(4 * k + part).dur.to_bits());
+                }
+            }
+        }
+    }
+}
+
+/// The `f32` approach stays within its final rounding plus its allowance of
+/// the exact (`f64`) stretch, and has the `f64` one's ends bit for bit.
+#[test]
+fn f32_approach_error_is_within_its_allowance() {
+    use super::curves::{Approach, Segment};
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);
+    let mut worst = 0.0f64;
+    for _ in 0..2000 {
+        let scale = [1.0f64, 1e-3, 1e-7][(rng.next_u32() % 3) as usize];
+        let a: [f64; 6] =
+            core::array::from_fn(|_| 6.0 * f64::from(crate::space::unit(&mut rng) - 0.5) + 1e-9);
+        let seg = Segment {
+            a,
+            b: core::array::from_fn(|j| {
+                a[j] + scale * f64::from(crate::space::unit(&mut rng) - 0.5)
+            }),
+        };
+        let ap = Approach::new(&seg);
+        let allowance = ap.allowance();
+        assert_eq!(ap.at(0.0), seg.at(0.0));
+        assert_eq!(ap.at(1.0), seg.at(1.0));
+        assert_eq!(ap.rate(), seg.rate());
+        for k in 0..=64 {
+            let t = (k as f32 / 64.0 + if k % 2 == 1 { 1e-3 } else { 0.0 }).min(1.0);
+            let q = ap.at(t);
+            for j in 0..6 {
+                let exact = seg.a[j] + f64::from(t) * (seg.b[j] - seg.a[j]);
+                let half_ulp = f64::from(ulp(exact as f32)) / 2.0;
+                let err = (f64::from(q[j]) - exact).abs() - half_ulp;
+                assert!(
+                    err <= f64::from(allowance[j]),
+                    "t {t} joint {j}: error {err:e} beyond half an ulp, allowance {:e}",
+                    allowance[j]
+                );
+                worst = worst.max(err / f64::from(allowance[j]));
+            }
+        }
+    }
+    assert!(
+        worst > 0.0 && worst < 1.0,
+        "worst error / allowance {worst}"
+    );
+}
