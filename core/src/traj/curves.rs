@@ -79,21 +79,21 @@ impl Curve<DOF> for Bezier {
 ///                       ≤ 3.001ε·rate + 2⁻¹⁴⁰,   rate = up(2·max(|A|, |C|))
 /// ```
 ///
-/// (the absolute term covers underflow: each of the four products and the
-/// sum is off by at most 2⁻¹⁵⁰ when subnormal, `u²` by that times `|C|`,
-/// and legs are far below 2⁸ rad)
+/// per joint, where `rate` is [`Bezier::rate`] (this curve's too); the
+/// absolute term covers underflow (each of the four products and the sum is
+/// off by at most 2⁻¹⁵⁰ when subnormal, `u²` by that times `|C|`, and legs
+/// are far below 2⁸ rad). The last rounding, `fl(b + s)`, is the rounding of
+/// the configuration to `f32` that every certified curve has (the `f64`
+/// evaluation rounds once too).
 ///
-/// per joint, where `rate` is [`Bezier::rate`] (this curve's too). The last
-/// rounding, `fl(b + s)`, is the rounding of the configuration to `f32`
-/// that every certified curve has (the f64 evaluation rounds once too).
 /// [`Blend::allowance`] returns `2⁻²¹·rate + 2⁻¹²⁶` (rounded up), at least
-/// 2.6 times that bound, per joint; its motion bound in metres, added to the floor (rounded up), makes
-/// a clearance measured at `at(u)` at least the floor's worth at the exact
-/// point of the Bézier, since clearance is 1-Lipschitz in the motion. The
-/// margin of 2.6 absorbs the rounding of the motion bound's sum (relative
-/// `6ε`). At `u = 0` and `u = 1`, `at` returns `fl(a)` and `fl(c)`, the
-/// ends rounded once, as [`Bezier::at`] does, so that the straight
-/// approaches share them bit for bit.
+/// 2.6 times that bound, per joint. Its motion bound in metres, added to the
+/// floor (rounded up), makes a clearance measured at `at(u)` worth at least
+/// the floor at the exact point of the Bézier, since clearance is
+/// 1-Lipschitz in the motion; the margin of 2.6 absorbs the rounding of the
+/// motion bound's sum (relative `6ε`). At `u = 0` and `u = 1`, `at` returns
+/// `fl(a)` and `fl(c)`, the ends rounded once, as [`Bezier::at`] does, so
+/// that the straight approaches share them bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Blend {
     a: Joints,
