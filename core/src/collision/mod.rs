@@ -33,4 +33,4 @@ pub use scene::{
     Clearance, FLOOR_NAME, INVALID_JOINT_NAME, MAX_CAPSULES, NAME_LEN, Obstacle, Scene, SceneError,
     Solid, TOOL_INDEX,
 };
-pub use sweep::sweep_radii;
+pub use sweep::{sweep_radii, sweep_radii_by_frame};

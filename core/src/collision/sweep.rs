@@ -46,9 +46,42 @@ use crate::kinematics::{DOF, DhParams};
 /// `D'² ≤ D² + a_j² + d_j² + 2ρ·√(a_j² + d_j² sin²α_j) + 2·max(d_j cos α_j·h)`
 /// (the maximum over `φ` of `|B_j P|²`), or `D + |(a_j, d_j)|` if smaller.
 pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>) -> [f32; DOF] {
+    let by_frame = sweep_radii_by_frame(dh, capsules, tool);
     let mut r = [0.0f32; DOF];
+    for row in &by_frame {
+        for (ri, &x) in r.iter_mut().zip(row.iter()) {
+            *ri = ri.max(x);
+        }
+    }
+    r
+}
+
+/// [`sweep_radii`] per DH frame: `R[f][i]` bounds the distance from joint
+/// `i`'s axis (0-based) to every point of the capsules fixed to frame `f`
+/// (the tool counts as frame 6), in every configuration; 0 where joint `i`
+/// does not move frame `f` (`i ≥ f`) or no capsule is on `f`.
+/// [`sweep_radii`] is the maximum over the frames, so `R[f][i] ≤ R[i]`.
+///
+/// The same bound as [`sweep_radii`] (see there), restricted to one
+/// frame's capsules: the walk inwards from an endpoint on frame `f` bounds
+/// that endpoint's distance from each axis `i < f` on its own, and a
+/// capsule on frame `f` is moved only by joints `1..=f`. It serves the
+/// finer certificates of [`crate::space::certify`](mod@crate::space::certify): a capsule on frame `f`
+/// moves, along a joint step `Δq`, by at most `Σ_{i<f} R[f][i]·|Δqᵢ|`, and
+/// relative to a capsule on frame `e < f` (a self-collision pair) by at most
+/// `Σ_{e≤i<f} R[f][i]·|Δqᵢ|` (in frame `e`'s coordinates only the joints
+/// between the two frames turn it).
+pub fn sweep_radii_by_frame(
+    dh: &DhParams,
+    capsules: &[CapsuleSpec],
+    tool: Option<&Tool>,
+) -> [[f32; DOF]; DOF + 1] {
+    let mut by_frame = [[0.0f32; DOF]; DOF + 1];
     let mut visit = |frame: usize, e: Vec3, radius: f32| {
-        if frame == 0 || frame > DOF {
+        let Some(r) = by_frame.get_mut(frame) else {
+            return;
+        };
+        if frame == 0 {
             return;
         }
         // Joint `frame` (index frame − 1): exact cylindrical coordinates.
@@ -96,7 +129,7 @@ pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>)
         visit(DOF, Vec3::from_array(p), t.radius);
         visit(DOF, Vec3::from_array(q), t.radius);
     }
-    r
+    by_frame
 }
 
 /// `B_i·e = Trans(z, d_i)·Trans(x, a_i)·Rot(x, α_i)·e`: a point of frame
@@ -267,6 +300,50 @@ mod tests {
                     bound[i],
                     climbed[i]
                 );
+            }
+        }
+    }
+
+    /// The per-frame bound holds for each frame's own capsules, sampled and
+    /// climbed, and its maximum over the frames is `sweep_radii`.
+    #[test]
+    fn per_frame_bound_holds_and_sweep_radii_is_its_maximum() {
+        let tool = Tool {
+            length: 0.15,
+            radius: 0.03,
+        };
+        for tool in [None, Some(&tool)] {
+            let by_frame = sweep_radii_by_frame(&UR3.dh, &UR3_CAPSULES, tool);
+            let whole = sweep_radii(&UR3.dh, &UR3_CAPSULES, tool);
+            for i in 0..DOF {
+                let m = (0..=DOF).map(|f| by_frame[f][i]).fold(0.0f32, f32::max);
+                assert_eq!(m, whole[i], "joint {}", i + 1);
+            }
+            for (f, bound) in by_frame.iter().enumerate() {
+                let caps: Vec<CapsuleSpec> = UR3_CAPSULES
+                    .iter()
+                    .filter(|c| c.frame as usize == f)
+                    .copied()
+                    .collect();
+                let t = if f == DOF { tool } else { None };
+                let seen = sampled_max(&UR3.dh, &caps, t, 5_000);
+                for i in 0..DOF {
+                    if i >= f {
+                        assert_eq!(bound[i], 0.0, "joint {} moves frame {f}?", i + 1);
+                    }
+                    let climbed = if caps.is_empty() && t.is_none() {
+                        0.0
+                    } else {
+                        climbed_max(&UR3.dh, &caps, t, i)
+                    };
+                    assert!(
+                        seen[i].max(climbed) <= bound[i] + 1e-5,
+                        "frame {f} joint {}: found {} > bound {}",
+                        i + 1,
+                        seen[i].max(climbed),
+                        bound[i]
+                    );
+                }
             }
         }
     }

@@ -35,13 +35,57 @@
 //! executed chords at a floor below that by exactly the wire's quantisation
 //! and this rejection band, so it accepts whatever the trajectory certified.
 //!
+//! # Groups
+//!
+//! The rule above with one clearance and one `L` is the case of one group.
+//! A space may share its distances out into groups ([`Space::groups`],
+//! at most [`MAX_GROUPS`]): group `g` has its own clearance `c_g`
+//! ([`Space::group_clearances`]) and its own bound `L_g`
+//! ([`Space::group_bounds`]), and the clearance is `min_g c_g`. In the
+//! UR3's joint space a group is, for instance, the wrist's capsules against
+//! the obstacles, moved by all six joints, or the forearm–wrist pairs, moved
+//! only by joints 4–6 (see [`crate::collision::Scene::group_radii`]). Each
+//! `c_g` is 1-Lipschitz in its own motion, so a point measured with `c_g`
+//! keeps group `g` above `floor` for `|t' − t| ≤ (c_g − floor)/L_g`. An
+//! interval is done when, for every group, its two ends' stretches overlap:
+//! then every `t'` in it has every `c_g(t') ≥ floor`, so its clearance
+//! (their minimum) too. The rejection band is unchanged (a measured group
+//! below `floor + MOTION_EPS/2` rejects), so a point that does not reject
+//! certifies at least `MOTION_EPS/(2·L_g) ≥ MOTION_EPS/(2L)` of every group
+//! on each side, `L_g ≤ L`: the work stays bounded as before, and an
+//! interval shorter than `MOTION_EPS/max_g L_g` is always done. A curve's
+//! ends given as one clearance ([`certify_with_ends`]: the planner keeps
+//! one per node) stand for every group's (the minimum is at most each).
+//!
+//! # Caps
+//!
+//! The midpoint `tm` of an interval `[t0, t1]` is only ever an end of its
+//! two halves (the bisection never uses it again once both are done). For
+//! group `g` both halves are done as soon as its reach is at least
+//! `need_g = max(tm − t0 − r0_g, t1 − tm − r1_g)`, and more changes no
+//! decision. So the certifier asks the space for `c_g` only up to the cap
+//! `floor + L_g·(need_g + len/1024)` (never below the rejection band): the
+//! space may return the cap itself for any group at least that clear, and
+//! may stop at the first group it finds below the band. A returned value is
+//! never above the group's clearance, so soundness holds whatever the
+//! space returns; and since a capped value certifies both halves (the
+//! `len/1024` covers the rounding of the reach computed back from it) and an
+//! uncapped value is exact, the intervals split, and so the evaluations and
+//! the verdict, are those of the exact query. A cap is what makes the
+//! question cheap: the scene skips every pair whose bounding-sphere bound is
+//! above it, and where both halves are already done, the cap is the band and
+//! the question is only "is every group above the band?". (The two ends of
+//! [`certify`] are capped at what certifies all of `[0, 1]`.)
+//!
 //! # Order
 //!
-//! The bisection is depth first, and of the two halves of a split interval
-//! the one whose outer end is the less clear is examined first: a curve that
-//! meets an obstacle usually gets closer to it on that side, so a rejection
-//! comes after fewer evaluations (`urplan bench`, 150 seeds: 6 % fewer
-//! evaluations a plan in exp1 and exp2, none in exp3).
+//! The bisection is depth first from the less clear end of the curve: the
+//! curve is certified from that end on, one interval after the other, and
+//! of the two halves of a split interval the one nearer that end is
+//! examined first. A curve that meets an obstacle usually gets closer to it
+//! on the side of its less clear end, so a rejection comes after fewer
+//! evaluations. Only the points between the certified part and the far end
+//! are kept, each once: a stack of at most one point per level.
 //!
 //! The order changes no verdict. Whether an interval is split, and where,
 //! depends only on its two ends, so the intervals form one tree whatever the
@@ -49,26 +93,28 @@
 //! tree rejects and no guard trips, every order measures every point of it,
 //! the same count, so the budget is met or spent alike and the curve is
 //! certified; otherwise every order stops at a rejecting point or a guard
-//! and rejects, only sooner or later. The stack holds at most one pending
-//! sibling per level plus the two children just pushed, in any depth-first
-//! order, so it fills only for trees deeper than 62 levels, which the band
-//! excludes for `L` below 10⁸ (see Guards). So for every space in urplan the
-//! verdict of every check, and every plan, is that of the plain left-first
-//! order, and only the count of evaluations of rejected curves differs;
-//! beyond, a full stack still only ever rejects.
+//! and rejects, only sooner or later. The stack holds the points ahead of
+//! the current interval, one per level above it, so it fills only for
+//! trees deeper than 30 levels, which the band excludes for `L` below 10⁵
+//! (see Guards). So for every space in urplan the verdict of every check,
+//! and every plan, is that of the plain left-first order, and only the
+//! count of evaluations of rejected curves differs; beyond, a full stack
+//! still only ever rejects.
 //!
 //! # Guards
 //!
-//! The pending intervals live on a fixed stack of 64; each level halves the
-//! interval and the band stops it once shorter than `MOTION_EPS/L`, so the
-//! stack cannot fill for `L` below 10⁸ space units. When the midpoint of an
+//! The points ahead live on a fixed stack of 32 (of `4 + 4·MAX_GROUPS`
+//! bytes each); each level halves the interval and the band stops it once
+//! shorter than `MOTION_EPS/L`, so the stack cannot fill for `L` below 10⁵
+//! space units (`2³⁰·MOTION_EPS`; in the UR3's joint space `L ≤ 4π·Σᵢ Rᵢ`,
+//! tens of metres). When the midpoint of an
 //! interval rounds to one of its ends (`t0` and `t1` adjacent `f32`s: `L`
 //! so large, for instance coordinates in millimetres, that `MOTION_EPS/L` is
 //! below the resolution of `t`), the curve is rejected. A full stack, a
 //! spent `budget`, an infinite or NaN `L`, a NaN floor or clearance: all
 //! reject. The check is never wrongly valid; it may be wrongly invalid.
 
-use super::{Counters, MOTION_EPS, Space, lerp};
+use super::{Counters, MAX_GROUPS, MOTION_EPS, Space, lerp};
 
 /// The floor at which the planner certifies its edges, metres: every point
 /// of a planned path keeps at least this clearance, and a measured clearance
@@ -116,16 +162,25 @@ pub fn certify<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
-    let ca = space.clearance(&curve.at(0.0));
-    let cb = space.clearance(&curve.at(1.0));
+    let Some(b) = Bounds::new(space, curve, floor) else {
+        return false;
+    };
+    // An end certifies at most the whole of [0, 1]: beyond the cap its
+    // value changes no decision (see "Caps").
+    let mut cap = [f32::INFINITY; MAX_GROUPS];
+    for (g, c) in cap.iter_mut().enumerate().take(b.n) {
+        *c = b.cap_group(g, 1.0 + CAP_SLACK);
+    }
+    let va = space.group_clearances(&curve.at(0.0), &cap, b.reject_below);
+    let vb = space.group_clearances(&curve.at(1.0), &cap, b.reject_below);
     counters.clearance_evals += 2;
-    certify_with_ends(space, curve, [ca, cb], floor, budget, counters)
+    bisect(space, curve, &b, [va, vb], budget, counters)
 }
 
 /// [`certify`] with the clearances of the curve's two ends already measured
 /// (`ends[0]` at `t = 0`, `ends[1]` at `t = 1`); the caller vouches that
 /// they are the clearances of the configurations the curve starts and ends
-/// at.
+/// at (each is then at most every group's clearance there).
 pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
     space: &S,
     curve: &C,
@@ -134,24 +189,132 @@ pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Si
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
-    let reject_below = floor + 0.5 * MOTION_EPS;
-    if !(ends[0] >= reject_below && ends[1] >= reject_below) {
+    let Some(b) = Bounds::new(space, curve, floor) else {
+        return false;
+    };
+    bisect(
+        space,
+        curve,
+        &b,
+        [[ends[0]; MAX_GROUPS], [ends[1]; MAX_GROUPS]],
+        budget,
+        counters,
+    )
+}
+
+/// Relative allowance of a cap over what a point must certify (see
+/// "Caps" in the module docs): it covers the rounding of the reach
+/// computed back from a capped value.
+const CAP_SLACK: f32 = 1.0 / 1024.0;
+
+/// Depth of the bisection's stack of points (see "Guards").
+const STACK: usize = 32;
+
+/// The per-curve constants of the bisection.
+struct Bounds {
+    floor: f32,
+    reject_below: f32,
+    /// The number of groups, `1..=MAX_GROUPS`.
+    n: usize,
+    /// Each group's bound, metres per unit `t`.
+    l: [f32; MAX_GROUPS],
+}
+
+impl Bounds {
+    /// `None` when the curve cannot be certified (an infinite or NaN bound).
+    fn new<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
+        space: &S,
+        curve: &C,
+        floor: f32,
+    ) -> Option<Self> {
+        let n = space.groups().clamp(1, MAX_GROUPS);
+        let l = space.group_bounds(&curve.rate());
+        if !l[..n].iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        Some(Self {
+            floor,
+            reject_below: floor + 0.5 * MOTION_EPS,
+            n,
+            l,
+        })
+    }
+
+    /// Per group, the span of `t` a clearance `v` certifies on each side.
+    fn reach(&self, v: &[f32; MAX_GROUPS]) -> [f32; MAX_GROUPS] {
+        let mut r = [f32::INFINITY; MAX_GROUPS];
+        for g in 0..self.n {
+            if self.l[g] > 0.0 {
+                r[g] = (v[g] - self.floor) / self.l[g];
+            }
+        }
+        r
+    }
+
+    /// The clearance for group `g` beyond which a point certifies `span`,
+    /// never below the rejection band (a capped value must not reject).
+    fn cap_group(&self, g: usize, span: f32) -> f32 {
+        let c = self.floor + self.l[g] * span;
+        if c > self.reject_below {
+            c
+        } else {
+            self.reject_below
+        }
+    }
+}
+
+/// A measured point of the bisection: its `t` and, per group, its reach.
+#[derive(Clone, Copy)]
+struct Point {
+    t: f32,
+    r: [f32; MAX_GROUPS],
+}
+
+/// The bisection of [`certify`] from the two ends' group values.
+fn bisect<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
+    space: &S,
+    curve: &C,
+    b: &Bounds,
+    ends: [[f32; MAX_GROUPS]; 2],
+    budget: u32,
+    counters: &mut Counters,
+) -> bool {
+    let n = b.n;
+    if !(ends[0][..n].iter().all(|&v| v >= b.reject_below)
+        && ends[1][..n].iter().all(|&v| v >= b.reject_below))
+    {
         return false;
     }
-    let l = space.motion_bound(&[0.0; D], &curve.rate());
-    if !l.is_finite() {
-        return false;
-    }
-    if l <= 0.0 {
+    if b.l[..n].iter().all(|&x| x <= 0.0) {
         return true;
     }
-    let reach = |c: f32| (c - floor) / l;
+    let least = |v: &[f32; MAX_GROUPS]| v[..n].iter().copied().fold(f32::INFINITY, f32::min);
+    let a = Point {
+        t: 0.0,
+        r: b.reach(&ends[0]),
+    };
+    let z = Point {
+        t: 1.0,
+        r: b.reach(&ends[1]),
+    };
+    // From the less clear end (see "Order"): `near` is the point up to
+    // which the curve is certified, the stack holds the points still ahead
+    // of it, the nearest on top.
+    let forward = least(&ends[0]) <= least(&ends[1]);
+    let (mut near, far) = if forward { (a, z) } else { (z, a) };
+    let mut stack: heapless::Vec<Point, STACK> = heapless::Vec::new();
+    let _ = stack.push(far);
     let mut spent = 0u32;
-    // (t0, reach at t0, t1, reach at t1)
-    let mut stack: heapless::Vec<[f32; 4], 64> = heapless::Vec::new();
-    let _ = stack.push([0.0, reach(ends[0]), 1.0, reach(ends[1])]);
-    while let Some([t0, r0, t1, r1]) = stack.pop() {
-        if r0 + r1 >= t1 - t0 {
+    while let Some(&ahead) = stack.last() {
+        let (t0, t1) = if forward {
+            (near.t, ahead.t)
+        } else {
+            (ahead.t, near.t)
+        };
+        let len = t1 - t0;
+        if (0..n).all(|g| near.r[g] + ahead.r[g] >= len) {
+            near = ahead;
+            stack.pop();
             continue;
         }
         let tm = 0.5 * (t0 + t1);
@@ -160,21 +323,29 @@ pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Si
             return false;
         }
         spent += 1;
-        let c = space.clearance(&curve.at(tm));
+        // Per group, the clearance at which the midpoint certifies both
+        // halves at once; beyond it, its value changes no decision.
+        let (to_near, to_ahead) = if forward {
+            (tm - t0, t1 - tm)
+        } else {
+            (t1 - tm, tm - t0)
+        };
+        let slack = CAP_SLACK * len;
+        let mut cap = [f32::INFINITY; MAX_GROUPS];
+        for (g, c) in cap.iter_mut().enumerate().take(n) {
+            let need = (to_near - near.r[g]).max(to_ahead - ahead.r[g]);
+            *c = b.cap_group(g, need + slack);
+        }
+        let v = space.group_clearances(&curve.at(tm), &cap, b.reject_below);
         counters.clearance_evals += 1;
-        if !(c >= reject_below) {
+        if !v[..n].iter().all(|&x| x >= b.reject_below) {
             return false;
         }
-        let rm = reach(c);
-        // The half whose outer end is the less clear is examined first (it
-        // is popped first): see "Order" in the module docs.
-        let (left, right) = ([t0, r0, tm, rm], [tm, rm, t1, r1]);
-        let (first, second) = if r0 <= r1 {
-            (left, right)
-        } else {
-            (right, left)
+        let mid = Point {
+            t: tm,
+            r: b.reach(&v),
         };
-        if stack.push(second).is_err() || stack.push(first).is_err() {
+        if stack.push(mid).is_err() {
             return false;
         }
     }
@@ -315,6 +486,63 @@ mod tests {
             "the less-clear half first took {} more evaluations",
             -fewer
         );
+    }
+
+    /// The joint space's groups against its whole-arm certificate: on
+    /// random lines in exp1, every line the whole-arm rule certifies the
+    /// finer one certifies too, usually with fewer evaluations, and no line
+    /// the finer rule certifies comes closer than the floor at any of 2 000
+    /// points along it.
+    #[test]
+    fn groups_certify_what_the_whole_arm_does_and_stay_clear() {
+        use crate::collision::Scene;
+        use crate::scenes::EXP1;
+        use crate::space::JointSpace;
+        use rand_core::SeedableRng;
+        let scene: Scene<8> = Scene::from_spec(&EXP1).unwrap();
+        let space = JointSpace::new(&scene);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (mut both, mut finer_only, mut whole_only) = (0, 0, 0);
+        let (mut evals_whole, mut evals_finer) = (0u64, 0u64);
+        let mut k = 0;
+        while both + finer_only < 300 && k < 20_000 {
+            k += 1;
+            let a = space.sample(&mut rng);
+            let b = space.steer(&a, &space.sample(&mut rng), 0.5 + (k % 4) as f32);
+            let (ca, cb) = (space.clearance(&a), space.clearance(&b));
+            if !(ca >= MOTION_EPS && cb >= MOTION_EPS) {
+                continue;
+            }
+            let line = Line { a, b };
+            let (whole, we) = left_first(&space, &line, PLANNER_FLOOR);
+            let mut c = Counters::default();
+            let finer = certify_with_ends(&space, &line, [ca, cb], PLANNER_FLOOR, u32::MAX, &mut c);
+            match (whole, finer) {
+                (true, true) => {
+                    both += 1;
+                    evals_whole += u64::from(we);
+                    evals_finer += u64::from(c.clearance_evals);
+                }
+                (false, true) => finer_only += 1,
+                (true, false) => whole_only += 1,
+                _ => {}
+            }
+            if finer {
+                for i in 0..=2000 {
+                    let q = line.at(i as f32 / 2000.0);
+                    assert!(
+                        space.clearance(&q) >= PLANNER_FLOOR - 1e-6,
+                        "{line:?} at {i}/2000"
+                    );
+                }
+            }
+        }
+        std::println!(
+            "both {both}, finer only {finer_only}, whole only {whole_only}; evals {evals_whole} -> {evals_finer}"
+        );
+        assert!(both > 100, "{both} lines certified by both");
+        assert_eq!(whole_only, 0);
+        assert!(evals_finer < evals_whole);
     }
 
     #[test]

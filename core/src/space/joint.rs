@@ -1,6 +1,6 @@
 //! The UR3's joint space in a scene.
 
-use super::Space;
+use super::{MAX_GROUPS, Space};
 use crate::collision::{Clearance, Scene};
 use crate::kinematics::{DOF, IkError, IkOptions, Joints, Pose, UR3, inverse};
 use core::fmt;
@@ -133,6 +133,32 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
             part: Some(c.capsule),
             obstacle: Some(c.obstacle),
         }
+    }
+
+    fn groups(&self) -> usize {
+        self.scene.group_radii().len()
+    }
+
+    /// `Σᵢ Rg[i]·rateᵢ` with the scene's [`group_radii`](Scene::group_radii)
+    /// (a seminorm of the rates, each `Rg ≤` the sweep radii).
+    fn group_bounds(&self, rate: &Joints) -> [f32; MAX_GROUPS] {
+        let mut l = [0.0; MAX_GROUPS];
+        for (lg, rg) in l.iter_mut().zip(self.scene.group_radii()) {
+            for i in 0..DOF {
+                *lg += rg[i] * rate[i];
+            }
+        }
+        l
+    }
+
+    /// [`Scene::group_clearances`].
+    fn group_clearances(
+        &self,
+        q: &Joints,
+        cap: &[f32; MAX_GROUPS],
+        stop: f32,
+    ) -> [f32; MAX_GROUPS] {
+        self.scene.group_clearances(q, cap, stop)
     }
 
     fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {

@@ -28,6 +28,11 @@ use rand_core::Rng;
 /// cannot be the end of any certified motion.
 pub const MOTION_EPS: f32 = 1e-4;
 
+/// Most clearance groups a [`Space`] reports ([`Space::groups`]): the
+/// UR3's joint space has eight (five moving frames against the world and
+/// three kinds of self pair, see [`crate::collision::Scene::group_radii`]).
+pub const MAX_GROUPS: usize = 8;
+
 /// Counts of the work a planner asked of its space.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -70,6 +75,47 @@ pub trait Space<const D: usize> {
     /// per unit parameter, which is how [`certify`](mod@certify) turns a
     /// [`Curve::rate`] into metres.
     fn motion_bound(&self, a: &[f32; D], b: &[f32; D]) -> f32;
+
+    /// How many clearance groups the space reports (`1..=`[`MAX_GROUPS`]):
+    /// see [`group_clearances`](Self::group_clearances). One by default.
+    fn groups(&self) -> usize {
+        1
+    }
+
+    /// Per clearance group `g < groups()`, a bound, metres per unit `t`, on
+    /// how fast any distance of that group changes along a curve whose
+    /// coordinates move at most `rate[i]` per unit `t`; with the same
+    /// properties as [`motion_bound`](Self::motion_bound) (depends only on
+    /// the rates, non-decreasing in each, a seminorm), and at most
+    /// `motion_bound(0, rate)`. By default one group: `motion_bound(0, rate)`.
+    fn group_bounds(&self, rate: &[f32; D]) -> [f32; MAX_GROUPS] {
+        let mut l = [0.0; MAX_GROUPS];
+        l[0] = self.motion_bound(&[0.0; D], rate);
+        l
+    }
+
+    /// The clearance of `q` split into groups, for the finer certificates of
+    /// [`certify`](mod@certify): the space shares its distances (robot part
+    /// against obstacle) out into `groups()` groups, each moving with its own
+    /// [`group_bounds`](Self::group_bounds); a group's clearance is its
+    /// smallest distance minus the margin, and the smallest over the groups
+    /// is [`clearance`](Self::clearance). Returned, for each `g < groups()`:
+    ///
+    /// - a value `v[g]` at most the group's clearance, equal to it when
+    ///   `v[g] < cap[g]` (a cap lets the space skip the distances that
+    ///   cannot bring the group below it);
+    /// - or, when the space finds a group below `stop`, any values of which
+    ///   at least one is below `stop`.
+    ///
+    /// The default is the one group, `clearance(q)` exactly.
+    fn group_clearances(
+        &self,
+        q: &[f32; D],
+        _cap: &[f32; MAX_GROUPS],
+        _stop: f32,
+    ) -> [f32; MAX_GROUPS] {
+        [self.clearance(q); MAX_GROUPS]
+    }
 
     /// Which part of the robot is closest to which obstacle at `q` (for
     /// reporting an invalid start or goal; not on the planning path).

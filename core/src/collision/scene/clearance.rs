@@ -1,7 +1,7 @@
 //! The clearance query of a [`Scene`]: one FK chain, then bounding-sphere
 //! bounds that skip every exact distance that cannot be the minimum.
 
-use super::{MAX_CAPSULES, MAX_PAIRS, Obstacle, Scene, Solid, TOOL_INDEX};
+use super::{MAX_CAPSULES, MAX_GROUPS, MAX_PAIRS, Obstacle, Scene, Solid, TOOL_INDEX};
 use crate::collision::robot::{UR3_CAPSULES, UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain};
 use crate::geometry::{
     Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
@@ -77,6 +77,110 @@ impl<const B: usize> Scene<B> {
     /// every pair whose lower bound is above it: the cheap test for state validity.
     pub fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
         self.evaluate(q, Some(threshold)).distance >= threshold
+    }
+
+    /// The clearance of `q` per group (see [`group_radii`](Self::group_radii)),
+    /// each capped: for each group `g < n`, metres (minus the margin, like
+    /// [`clearance`](Self::clearance)), a value `v[g]` with
+    ///
+    /// - `v[g] ≤` the group's clearance, and `v[g]` equal to it (the same
+    ///   `f32`) when `v[g] < cap[g]`; so the minimum over the groups of
+    ///   `v` with every cap `+∞` is `clearance(q).distance` bit for bit
+    ///   (the same exact distances, and `x ↦ x − margin` is monotone);
+    /// - or, as soon as some group is found below `stop`, every `v[g]`
+    ///   below `stop` (the query stops there);
+    /// - `-∞` everywhere for an invalid configuration (as `clearance`).
+    ///
+    /// Entries from `n` on are unspecified. A pair whose bounding-sphere
+    /// lower bound is at least its group's `min(cap, smallest so far)` (with
+    /// `BOUND_SLACK` for rounding) is not computed exactly: it cannot make
+    /// the group's value smaller than `v[g] = min(smallest, cap)`. So low
+    /// caps make the query cheap: that is what the certifier asks of it.
+    pub fn group_clearances(
+        &self,
+        q: &Joints,
+        cap: &[f32; MAX_GROUPS],
+        stop: f32,
+    ) -> [f32; MAX_GROUPS] {
+        if self.check_joints(q).is_err() {
+            return [f32::NEG_INFINITY; MAX_GROUPS];
+        }
+        let m = self.margin;
+        let n = self.groups as usize;
+        // Raw distances (before the margin) below `lim[g]` are wanted exactly.
+        let mut lim = [f32::INFINITY; MAX_GROUPS];
+        for g in 0..n {
+            lim[g] = cap[g] + m;
+        }
+        let mut best = [f32::INFINITY; MAX_GROUPS];
+        let p = self.pose(q);
+        let moving = UR3_STATIC_CAPSULES..self.capsule_count();
+        let stopped = |d: f32| -> [f32; MAX_GROUPS] { [d - m; MAX_GROUPS] };
+        for i in moving.clone() {
+            let g = self.env_group[i] as usize;
+            let d = p.caps[i].signed_distance_to_floor();
+            if d - m < stop {
+                return stopped(d);
+            }
+            best[g] = fmin(d, best[g]);
+        }
+        for (n, &(i, j)) in self.pairs.iter().enumerate() {
+            let g = self.pair_group[n] as usize;
+            let (i, j) = (i as usize, j as usize);
+            let sq = (p.center[i] - p.center[j]).norm_squared();
+            let (ci, cj) = (&p.caps[i], &p.caps[j]);
+            let t = fmin(best[g], lim[g])
+                + ci.radius
+                + cj.radius
+                + self.half[i]
+                + self.half[j]
+                + BOUND_SLACK;
+            if t <= 0.0 || sq >= t * t {
+                continue;
+            }
+            let d = segment_segment_distance(ci.a, ci.b, cj.a, cj.b) - ci.radius - cj.radius;
+            if d - m < stop {
+                return stopped(d);
+            }
+            best[g] = fmin(d, best[g]);
+        }
+        for i in moving {
+            let g = self.env_group[i] as usize;
+            let c = &p.caps[i];
+            let (ctr, r, h) = (p.center[i], c.radius, self.half[i]);
+            for (bx, _) in self.aabbs.iter() {
+                let sq = point_aabb_distance_squared(ctr, bx);
+                let t = fmin(best[g], lim[g]) + r + h + BOUND_SLACK;
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let d = segment_aabb_signed_distance(c.a, c.b, bx) - r;
+                if d - m < stop {
+                    return stopped(d);
+                }
+                best[g] = fmin(d, best[g]);
+            }
+            for &k in self.others.iter() {
+                let bx = &self.boxes[k as usize];
+                let t = fmin(best[g], lim[g]) + r + h + BOUND_SLACK;
+                if bx.point_at_least(ctr, t) {
+                    continue;
+                }
+                let d = solid_distance(bx, c.a, c.b) - r;
+                if d - m < stop {
+                    return stopped(d);
+                }
+                best[g] = fmin(d, best[g]);
+            }
+        }
+        let mut v = [f32::INFINITY; MAX_GROUPS];
+        for g in 0..n {
+            // A capped group reports its cap itself (not `lim − m`, which
+            // may round below it); every skipped pair is at least that far.
+            let d = best[g] - m;
+            v[g] = if d < cap[g] { d } else { cap[g] };
+        }
+        v
     }
 
     /// `clearance(q).distance >= 0`: collision-free with the margin, and within the limits.
@@ -415,6 +519,91 @@ mod tests {
             prop_assert_eq!(s.clearance_at_least(&q, c.distance), true);
             prop_assert_eq!(s.is_valid(&q), c.distance >= 0.0);
         }
+    }
+
+    /// Every group's exact clearance, no pruning, from the scene's own
+    /// group tables: the reference for `group_clearances`.
+    fn brute_groups<const B: usize>(s: &Scene<B>, q: &Joints) -> [f32; MAX_GROUPS] {
+        let caps = s.capsules(q).unwrap();
+        let mut best = [f32::INFINITY; MAX_GROUPS];
+        for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
+            let g = s.env_group[i] as usize;
+            for k in 0..s.box_count() {
+                let sol = s.solid(k).unwrap();
+                best[g] = best[g].min(sol.segment_signed_distance(c.a, c.b) - c.radius);
+            }
+            best[g] = best[g].min(c.signed_distance_to_floor());
+        }
+        for (n, &(i, j)) in s.self_pairs().iter().enumerate() {
+            let g = s.pair_group[n] as usize;
+            let (a, b) = (caps[i as usize], caps[j as usize]);
+            best[g] =
+                best[g].min(segment_segment_distance(a.a, a.b, b.a, b.b) - a.radius - b.radius);
+        }
+        best.map(|b| b - s.margin())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        #[test]
+        fn group_clearances_are_the_groups_minima(q in joints(), caps in proptest::array::uniform8(-0.05f32..0.3), stop in -0.2f32..0.05) {
+            for s in [Scene::<16>::from_spec(&EXP1).unwrap(), cluttered()] {
+                let n = s.group_radii().len();
+                let want = brute_groups(&s, &q);
+                let open = s.group_clearances(&q, &[f32::INFINITY; MAX_GROUPS], f32::NEG_INFINITY);
+                let least = open[..n].iter().copied().fold(f32::INFINITY, f32::min);
+                prop_assert_eq!(least.to_bits(), s.clearance(&q).distance.to_bits());
+                for g in 0..n {
+                    prop_assert!((open[g] - want[g]).abs() < 1e-6, "group {}: {} vs brute {}", g, open[g], want[g]);
+                }
+                let capped = s.group_clearances(&q, &caps, f32::NEG_INFINITY);
+                for g in 0..n {
+                    prop_assert!(capped[g] <= open[g], "group {} above its clearance", g);
+                    if capped[g] < caps[g] {
+                        prop_assert_eq!(capped[g].to_bits(), open[g].to_bits(), "group {} below its cap but not exact", g);
+                    } else {
+                        prop_assert!(open[g] >= caps[g] - 1e-6);
+                    }
+                }
+                let stopped = s.group_clearances(&q, &caps, stop);
+                let below = open[..n].iter().any(|&v| v < stop);
+                let reported = stopped[..n].iter().any(|&v| v < stop);
+                // A cap below `stop` may report a group below it too.
+                prop_assert!(reported || !below, "stop {}", stop);
+                if !below {
+                    prop_assert_eq!(stopped, capped);
+                }
+            }
+        }
+    }
+
+    /// The groups of the UR3 model: five moving frames against the world,
+    /// three inner frames of self pairs; each group's radii within the sweep
+    /// radii and zero for the joints that do not move it.
+    #[test]
+    fn the_ur3_has_eight_groups() {
+        let s: Scene<4> = Scene::from_spec(&EXP1).unwrap();
+        let r = s.group_radii();
+        assert_eq!(r.len(), 8);
+        let sweep = s.sweep_radii();
+        for g in r {
+            for i in 0..DOF {
+                assert!(g[i] <= sweep[i]);
+            }
+        }
+        // The forearm–wrist3 pair (the start's worst) moves with joints 4–6 only.
+        let n = s
+            .self_pairs()
+            .iter()
+            .position(|&(i, j)| {
+                s.capsule_name(i as usize) == Some("forearm")
+                    && s.capsule_name(j as usize) == Some("wrist3")
+            })
+            .unwrap();
+        let g = r[s.pair_group[n] as usize];
+        assert_eq!(&g[..3], &[0.0; 3]);
+        assert!(g[3] > 0.0 && g[3] < 0.5 * sweep[0]);
     }
 
     #[test]

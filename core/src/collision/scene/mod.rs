@@ -8,7 +8,7 @@ use super::robot::{
     TOOL_NAME, Tool, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
     spec_points,
 };
-use super::sweep::sweep_radii;
+use super::sweep::sweep_radii_by_frame;
 mod clearance;
 
 use crate::geometry::{
@@ -35,6 +35,8 @@ pub const FLOOR_NAME: &str = "floor_plane";
 pub const INVALID_JOINT_NAME: &str = "joint_limits";
 
 const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
+
+use crate::space::MAX_GROUPS;
 
 /// What a capsule's clearance was measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -241,7 +243,8 @@ impl Solid {
 /// Size: about `B · (94 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
 /// 64 bytes: an oriented box's centre, axes and half sizes; an axis-aligned box is
 /// also kept apart with its index, 30 bytes, for the fast path) and their
-/// names plus ~350 bytes of fixed data (`core::mem::size_of::<Scene<16>>()`
+/// names plus ~600 bytes of fixed data, ~250 of them the clearance groups'
+/// tables (`core::mem::size_of::<Scene<16>>()`
 /// is checked in the tests).
 #[derive(Clone, Debug)]
 pub struct Scene<const B: usize> {
@@ -261,6 +264,13 @@ pub struct Scene<const B: usize> {
     /// Half the segment length of each capsule (for the bounding-sphere bounds).
     half: [f32; MAX_CAPSULES],
     sweep: [f32; DOF],
+    /// The clearance groups (see [`Scene::group_radii`]): how many, the
+    /// group of each capsule's obstacle pairs and floor, of each self pair
+    /// (index into `pairs`), and each group's per-joint radii.
+    groups: u8,
+    env_group: [u8; MAX_CAPSULES],
+    pair_group: [u8; MAX_PAIRS],
+    group_radii: [[f32; DOF]; MAX_GROUPS],
 }
 
 impl<const B: usize> Scene<B> {
@@ -292,6 +302,10 @@ impl<const B: usize> Scene<B> {
             pairs: heapless::Vec::new(),
             half,
             sweep: [0.0; DOF],
+            groups: 0,
+            env_group: [0; MAX_CAPSULES],
+            pair_group: [0; MAX_PAIRS],
+            group_radii: [[0.0; DOF]; MAX_GROUPS],
         };
         s.set_tool(None)?;
         Ok(s)
@@ -417,8 +431,66 @@ impl<const B: usize> Scene<B> {
             }
             self.half[TOOL_INDEX] = 0.5 * t.length;
         }
-        self.sweep = sweep_radii(&UR3.dh, &UR3_CAPSULES, self.tool.as_ref());
+        let by_frame = sweep_radii_by_frame(&UR3.dh, &UR3_CAPSULES, self.tool.as_ref());
+        self.sweep = [0.0; DOF];
+        for row in &by_frame {
+            for (r, &x) in self.sweep.iter_mut().zip(row.iter()) {
+                *r = r.max(x);
+            }
+        }
+        self.assign_groups(&by_frame);
         Ok(())
+    }
+
+    /// Shares the obstacle pairs out into clearance groups (see
+    /// [`Scene::group_radii`]): one per moving DH frame for its capsules
+    /// against the obstacles and the floor, joined by its self pairs with a
+    /// frame-0 capsule (the same joints move them); one per inner frame
+    /// `e ≥ 1` for the self pairs between frame `e` and an outer frame.
+    /// Groups beyond [`MAX_GROUPS`] share the last one.
+    fn assign_groups(&mut self, by_frame: &[[f32; DOF]; DOF + 1]) {
+        // Key: frame f for "frame f against the world", DOF + 1 + e for
+        // "self pairs whose inner frame is e".
+        let mut keys: heapless::Vec<u8, MAX_GROUPS> = heapless::Vec::new();
+        let mut radii = [[0.0f32; DOF]; MAX_GROUPS];
+        let mut join = |key: u8, inner: usize, outer: usize| -> u8 {
+            let g = match keys.iter().position(|&k| k == key) {
+                Some(g) => g,
+                None if keys.push(key).is_ok() => keys.len() - 1,
+                None => MAX_GROUPS - 1,
+            };
+            // Joints inner+1..=outer (0-based inner..outer) move the outer
+            // frame relative to the inner one, each by its frame radius.
+            for k in inner..outer.min(DOF) {
+                radii[g][k] = radii[g][k].max(by_frame[outer][k]);
+            }
+            g as u8
+        };
+        let frame = |c: usize| -> usize {
+            if c == TOOL_INDEX {
+                DOF
+            } else {
+                UR3_CAPSULES[c].frame as usize
+            }
+        };
+        let mut env_group = [0u8; MAX_CAPSULES];
+        for (c, g) in env_group.iter_mut().enumerate().take(self.capsule_count()) {
+            let f = frame(c);
+            if f != 0 {
+                *g = join(f as u8, 0, f);
+            }
+        }
+        let mut pair_group = [0u8; MAX_PAIRS];
+        for (n, &(i, j)) in self.pairs.iter().enumerate() {
+            let (a, b) = (frame(i as usize), frame(j as usize));
+            let (e, f) = (a.min(b), a.max(b));
+            let key = if e == 0 { f } else { DOF + 1 + e };
+            pair_group[n] = join(key as u8, e, f);
+        }
+        self.groups = keys.len() as u8;
+        self.env_group = env_group;
+        self.pair_group = pair_group;
+        self.group_radii = radii;
     }
 
     /// Places the robot base (DH frame 0) at `pose` in the world: a rotation
@@ -520,6 +592,25 @@ impl<const B: usize> Scene<B> {
     /// (computed for the UR3 capsules and this scene's tool).
     pub fn sweep_radii(&self) -> [f32; DOF] {
         self.sweep
+    }
+
+    /// The clearance groups of [`Scene::group_clearances`]: each group's
+    /// per-joint radii `Rg[i]`, metres, for the groups `0..n` (`n ≤`
+    /// [`MAX_GROUPS`], the slice's length).
+    ///
+    /// A group is a set of obstacle pairs (capsule–obstacle, capsule–floor,
+    /// capsule–capsule); its clearance is their smallest distance minus the
+    /// margin, and the minimum over the groups is
+    /// [`clearance`](Self::clearance). Along a joint step `Δq` no distance
+    /// of group `g` changes by more than `Σᵢ Rg[i]·|Δqᵢ|`: for a capsule on
+    /// frame `f` against the world, only joints `1..=f` move it, joint `i`
+    /// by at most [`sweep_radii_by_frame`](crate::collision::sweep_radii_by_frame)
+    /// `R[f][i]·|Δqᵢ|`; for a self pair on frames `e < f`, in frame `e` only
+    /// joints `e+1..=f` move the outer capsule, each by at most
+    /// `R[f][i]·|Δqᵢ|`. `Rg` is the componentwise maximum of these over the
+    /// group's pairs, so it bounds each of them. `Rg ≤` [`sweep_radii`](Self::sweep_radii).
+    pub fn group_radii(&self) -> &[[f32; DOF]] {
+        &self.group_radii[..self.groups as usize]
     }
 }
 
@@ -698,6 +789,6 @@ mod tests {
             "size_of::<Scene<16>>() = {}",
             core::mem::size_of::<Scene<16>>()
         );
-        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 350);
+        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600);
     }
 }
