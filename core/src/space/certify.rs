@@ -174,7 +174,7 @@ pub fn certify<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
     let va = space.group_clearances(&curve.at(0.0), &cap, b.reject_below);
     let vb = space.group_clearances(&curve.at(1.0), &cap, b.reject_below);
     counters.clearance_evals += 2;
-    bisect(space, curve, &b, [va, vb], budget, counters)
+    bisect(space, &|t| curve.at(t), &b, [va, vb], budget, counters)
 }
 
 /// [`certify`] with the clearances of the curve's two ends already measured
@@ -194,7 +194,7 @@ pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Si
     };
     bisect(
         space,
-        curve,
+        &|t| curve.at(t),
         &b,
         [[ends[0]; MAX_GROUPS], [ends[1]; MAX_GROUPS]],
         budget,
@@ -240,7 +240,33 @@ impl Bounds {
         })
     }
 
+    /// Whether every group's stretches of `a` and `b` cover `len`.
+    #[inline(never)]
+    fn done(&self, a: &Point, b: &Point, len: f32) -> bool {
+        (0..self.n).all(|g| a.r[g] + b.r[g] >= len)
+    }
+
+    /// Whether every group of `v` is above the rejection band.
+    #[inline(never)]
+    fn clear(&self, v: &[f32; MAX_GROUPS]) -> bool {
+        v[..self.n].iter().all(|&x| x >= self.reject_below)
+    }
+
+    /// The caps of the midpoint between `near` and `ahead`, `spans` from
+    /// each, of an interval `len` long (see "Caps").
+    #[inline(never)]
+    fn caps(&self, near: &Point, ahead: &Point, spans: [f32; 2], len: f32) -> [f32; MAX_GROUPS] {
+        let slack = CAP_SLACK * len;
+        let mut cap = [f32::INFINITY; MAX_GROUPS];
+        for (g, c) in cap.iter_mut().enumerate().take(self.n) {
+            let need = (spans[0] - near.r[g]).max(spans[1] - ahead.r[g]);
+            *c = self.cap_group(g, need + slack);
+        }
+        cap
+    }
+
     /// Per group, the span of `t` a clearance `v` certifies on each side.
+    #[inline(never)]
     fn reach(&self, v: &[f32; MAX_GROUPS]) -> [f32; MAX_GROUPS] {
         let mut r = [f32::INFINITY; MAX_GROUPS];
         for g in 0..self.n {
@@ -270,19 +296,20 @@ struct Point {
     r: [f32; MAX_GROUPS],
 }
 
-/// The bisection of [`certify`] from the two ends' group values.
-fn bisect<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
+/// The bisection of [`certify`] from the two ends' group values, the
+/// curve given by its `at` (out of line and not generic over the curve: one
+/// copy per space, which keeps the firmware's flash small).
+#[inline(never)]
+fn bisect<const D: usize, S: Space<D> + ?Sized>(
     space: &S,
-    curve: &C,
+    at: &dyn Fn(f32) -> [f32; D],
     b: &Bounds,
     ends: [[f32; MAX_GROUPS]; 2],
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
     let n = b.n;
-    if !(ends[0][..n].iter().all(|&v| v >= b.reject_below)
-        && ends[1][..n].iter().all(|&v| v >= b.reject_below))
-    {
+    if !(b.clear(&ends[0]) && b.clear(&ends[1])) {
         return false;
     }
     if b.l[..n].iter().all(|&x| x <= 0.0) {
@@ -312,7 +339,7 @@ fn bisect<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
             (ahead.t, near.t)
         };
         let len = t1 - t0;
-        if (0..n).all(|g| near.r[g] + ahead.r[g] >= len) {
+        if b.done(&near, &ahead, len) {
             near = ahead;
             stack.pop();
             continue;
@@ -330,15 +357,10 @@ fn bisect<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
         } else {
             (t1 - tm, tm - t0)
         };
-        let slack = CAP_SLACK * len;
-        let mut cap = [f32::INFINITY; MAX_GROUPS];
-        for (g, c) in cap.iter_mut().enumerate().take(n) {
-            let need = (to_near - near.r[g]).max(to_ahead - ahead.r[g]);
-            *c = b.cap_group(g, need + slack);
-        }
-        let v = space.group_clearances(&curve.at(tm), &cap, b.reject_below);
+        let cap = b.caps(&near, &ahead, [to_near, to_ahead], len);
+        let v = space.group_clearances(&at(tm), &cap, b.reject_below);
         counters.clearance_evals += 1;
-        if !v[..n].iter().all(|&x| x >= b.reject_below) {
+        if !b.clear(&v) {
             return false;
         }
         let mid = Point {

@@ -96,6 +96,7 @@ impl<const B: usize> Scene<B> {
     /// `BOUND_SLACK` for rounding) is not computed exactly: it cannot make
     /// the group's value smaller than `v[g] = min(smallest, cap)`. So low
     /// caps make the query cheap: that is what the certifier asks of it.
+    #[inline(never)]
     pub fn group_clearances(
         &self,
         q: &Joints,
