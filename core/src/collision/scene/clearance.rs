@@ -605,6 +605,26 @@ mod tests {
         let g = r[s.pair_group[n] as usize];
         assert_eq!(&g[..3], &[0.0; 3]);
         assert!(g[3] > 0.0 && g[3] < 0.5 * sweep[0]);
+        // Joint 6 turns only the axial wrist 3 and tool: no group's distances.
+        assert!(r.iter().all(|g| g[5] == 0.0));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+        /// What `Rg[5] = 0` rests on: with a tool, no group's clearance
+        /// depends on joint 6.
+        #[test]
+        fn joint_6_changes_no_group(q in joints(), q6 in -6.2f32..6.2) {
+            let s = cluttered();
+            let mut turned = q;
+            turned[5] = q6;
+            let inf = [f32::INFINITY; MAX_GROUPS];
+            let (a, b) = (
+                s.group_clearances(&q, &inf, f32::NEG_INFINITY),
+                s.group_clearances(&turned, &inf, f32::NEG_INFINITY),
+            );
+            prop_assert_eq!(a, b);
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use core::fmt;
 
 use super::robot::{
-    TOOL_NAME, Tool, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
+    TOOL_NAME, Tool, UR3_FRAME6_AXIAL, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
     spec_points,
 };
 use super::sweep::sweep_radii_by_frame;
@@ -460,8 +460,14 @@ impl<const B: usize> Scene<B> {
                 None => MAX_GROUPS - 1,
             };
             // Joints inner+1..=outer (0-based inner..outer) move the outer
-            // frame relative to the inner one, each by its frame radius.
+            // frame relative to the inner one, each by its frame radius;
+            // joint 6 moves no distance when the frame-6 capsules lie on its
+            // axis (UR3_FRAME6_AXIAL: each is turned onto itself, and the
+            // clearance query does not even read q6).
             for k in inner..outer.min(DOF) {
+                if k == DOF - 1 && UR3_FRAME6_AXIAL {
+                    continue;
+                }
                 radii[g][k] = radii[g][k].max(by_frame[outer][k]);
             }
             g as u8
@@ -609,6 +615,10 @@ impl<const B: usize> Scene<B> {
     /// joints `e+1..=f` move the outer capsule, each by at most
     /// `R[f][i]·|Δqᵢ|`. `Rg` is the componentwise maximum of these over the
     /// group's pairs, so it bounds each of them. `Rg ≤` [`sweep_radii`](Self::sweep_radii).
+    /// Joint 6 gets `Rg[5] = 0` in every group when the frame-6 capsules
+    /// and the tool lie on its axis (the UR3's do): turning a capsule about
+    /// its own axis maps it onto itself, so no distance changes (and the
+    /// clearance query computes the arm's pose without `q6`).
     pub fn group_radii(&self) -> &[[f32; DOF]] {
         &self.group_radii[..self.groups as usize]
     }
