@@ -6,6 +6,10 @@
 //! collision) and a bound on how far any point of the robot can move along a
 //! straight motion. Everything else, sampling, steering and above all the
 //! certified motion check, is built on those two here, once, for every space.
+//! A space may also split both into clearance groups ([`Space::groups`]):
+//! the certifier then certifies each group with its own bound, which lets a
+//! motion go far when the parts that move most are clear (see
+//! [`certify`](mod@certify)); a space that does not is one group.
 
 pub mod certify;
 mod joint;

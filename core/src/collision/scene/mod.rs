@@ -5,8 +5,8 @@
 use core::fmt;
 
 use super::robot::{
-    TOOL_NAME, Tool, UR3_FRAME6_AXIAL, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
-    spec_points,
+    TOOL_NAME, Tool, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
+    UR3_FRAME6_AXIAL, spec_points,
 };
 use super::sweep::sweep_radii_by_frame;
 mod clearance;
