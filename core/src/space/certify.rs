@@ -77,6 +77,26 @@
 //! the question is only "is every group above the band?". (The two ends of
 //! [`certify`] are capped at what certifies all of `[0, 1]`.)
 //!
+//! # Done groups
+//!
+//! An interval is split because some group is not done on it; the others
+//! may be. A group `g` done on `[t0, t1]` (`r0_g + r1_g ≥ len`) keeps
+//! `c_g ≥ floor` on all of it, so nothing about it is asked at the midpoint
+//! (cap `-∞`: the scene skips all of that group's pairs) and the midpoint
+//! gets the reach its ends give it, `max(r0_g − (tm − t0), r1_g − (t1 − tm))`
+//! (the Lipschitz bound from either end: `c_g(tm) ≥ c_g(t0) − L_g·(tm − t0)`).
+//! With it both halves are again done for `g` (`r0 + r1 − (t1 − tm) ≥ tm − t0`
+//! is `r0 + r1 ≥ len`, and likewise on the other side), so by induction `g`
+//! is never asked about again below that interval. Whether an interval is
+//! split so depends on the groups not yet done, exactly as with the measured
+//! values (a measured or capped value certifies both halves just as well),
+//! so the evaluations are the same and each costs less. A done group is not
+//! measured against the rejection band inside the interval: its certificate
+//! at `floor` already holds there, so the rule stays sound and can only
+//! accept a curve the measured band would have rejected, never a worse one
+//! (in `f32` the derived reach may be an ulp off, as every stretch the
+//! certifier computes).
+//!
 //! # Order
 //!
 //! The bisection is depth first from the less clear end of the curve: the
@@ -254,16 +274,47 @@ impl Bounds {
     }
 
     /// The caps of the midpoint between `near` and `ahead`, `spans` from
-    /// each, of an interval `len` long (see "Caps").
+    /// each, of an interval `len` long (see "Caps"); `-∞` for a group
+    /// already done on the interval (see "Done groups").
     #[inline(never)]
     fn caps(&self, near: &Point, ahead: &Point, spans: [f32; 2], len: f32) -> [f32; MAX_GROUPS] {
         let slack = CAP_SLACK * len;
         let mut cap = [f32::INFINITY; MAX_GROUPS];
         for (g, c) in cap.iter_mut().enumerate().take(self.n) {
-            let need = (spans[0] - near.r[g]).max(spans[1] - ahead.r[g]);
-            *c = self.cap_group(g, need + slack);
+            *c = if near.r[g] + ahead.r[g] >= len {
+                f32::NEG_INFINITY
+            } else {
+                let need = (spans[0] - near.r[g]).max(spans[1] - ahead.r[g]);
+                self.cap_group(g, need + slack)
+            };
         }
         cap
+    }
+
+    /// The midpoint's reaches from its measured values `v`, and for a group
+    /// done on the interval (cap `-∞`, value not asked for) the reach its
+    /// ends give it, `max(r_near − span_near, r_ahead − span_ahead)`;
+    /// `None` when a measured group is below the rejection band.
+    #[inline(never)]
+    fn mid_reach(
+        &self,
+        v: &[f32; MAX_GROUPS],
+        cap: &[f32; MAX_GROUPS],
+        near: &Point,
+        ahead: &Point,
+        spans: [f32; 2],
+    ) -> Option<[f32; MAX_GROUPS]> {
+        let mut r = [f32::INFINITY; MAX_GROUPS];
+        for g in 0..self.n {
+            if cap[g] == f32::NEG_INFINITY {
+                r[g] = (near.r[g] - spans[0]).max(ahead.r[g] - spans[1]);
+            } else if !(v[g] >= self.reject_below) {
+                return None;
+            } else if self.l[g] > 0.0 {
+                r[g] = (v[g] - self.floor) / self.l[g];
+            }
+        }
+        Some(r)
     }
 
     /// Per group, the span of `t` a clearance `v` certifies on each side.
@@ -361,13 +412,10 @@ fn bisect<const D: usize, S: Space<D> + ?Sized>(
         let cap = b.caps(&near, &ahead, [to_near, to_ahead], len);
         let v = space.group_clearances(&at(tm), &cap, b.reject_below);
         counters.clearance_evals += 1;
-        if !b.clear(&v) {
+        let Some(r) = b.mid_reach(&v, &cap, &near, &ahead, [to_near, to_ahead]) else {
             return false;
-        }
-        let mid = Point {
-            t: tm,
-            r: b.reach(&v),
         };
+        let mid = Point { t: tm, r };
         if stack.push(mid).is_err() {
             return false;
         }

@@ -91,7 +91,9 @@ impl<const B: usize> Scene<B> {
     ///   below `stop` (the query stops there);
     /// - `-∞` everywhere for an invalid configuration (as `clearance`).
     ///
-    /// Entries from `n` on are unspecified. A pair whose bounding-sphere
+    /// A group with cap `-∞` is not asked for: its pairs are skipped and its
+    /// value is `-∞`; and the query stops only at a group found below `stop`
+    /// and below its cap. Entries from `n` on are unspecified. A pair whose bounding-sphere
     /// lower bound is at least its group's `min(cap, smallest so far)` (with
     /// `BOUND_SLACK` for rounding) is not computed exactly: it cannot make
     /// the group's value smaller than `v[g] = min(smallest, cap)`. So low
@@ -120,7 +122,7 @@ impl<const B: usize> Scene<B> {
         for i in moving.clone() {
             let g = self.env_group[i] as usize;
             let d = p.caps[i].signed_distance_to_floor();
-            if d - m < stop {
+            if d - m < stop && d - m < cap[g] {
                 return stopped(d);
             }
             best[g] = fmin(d, best[g]);
@@ -147,6 +149,10 @@ impl<const B: usize> Scene<B> {
         }
         for i in moving {
             let g = self.env_group[i] as usize;
+            if lim[g] == f32::NEG_INFINITY {
+                // A group not asked for (cap −∞).
+                continue;
+            }
             let c = &p.caps[i];
             let (ctr, r, h) = (p.center[i], c.radius, self.half[i]);
             for (bx, _) in self.aabbs.iter() {
@@ -565,6 +571,19 @@ mod tests {
                         prop_assert_eq!(capped[g].to_bits(), open[g].to_bits(), "group {} below its cap but not exact", g);
                     } else {
                         prop_assert!(open[g] >= caps[g] - 1e-6);
+                    }
+                }
+                // A group not asked for (cap −∞) is skipped: −∞, and the
+                // others as before.
+                let mut some = caps;
+                let skip = (q[0].to_bits() as usize) % n;
+                some[skip] = f32::NEG_INFINITY;
+                let partial = s.group_clearances(&q, &some, f32::NEG_INFINITY);
+                for g in 0..n {
+                    if g == skip {
+                        prop_assert_eq!(partial[g], f32::NEG_INFINITY);
+                    } else {
+                        prop_assert_eq!(partial[g].to_bits(), capped[g].to_bits(), "group {}", g);
                     }
                 }
                 let stopped = s.group_clearances(&q, &caps, stop);
