@@ -105,8 +105,9 @@ pub struct ProblemArgs {
     /// RRT: probability of sampling a goal, 0..1.
     #[arg(long)]
     pub goal_bias: Option<f32>,
-    /// RRT-Connect: the two trees take turns extending (Kuffner & LaValle,
-    /// as the thesis did) instead of the smaller tree extending.
+    /// RRT-Connect: the two trees strictly take turns (Kuffner & LaValle, as
+    /// the thesis did), even when one holds more than twice the other's
+    /// nodes (by default the smaller then extends until they are back).
     #[arg(long)]
     pub alternate_trees: bool,
 }

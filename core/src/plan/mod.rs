@@ -59,15 +59,20 @@ pub struct Settings {
     pub goal_radius: f32,
     /// Samples drawn before giving up ([`Status::IterationLimit`]).
     pub max_iterations: u32,
-    /// RRT-Connect only: the tree with fewer nodes extends towards the next
-    /// sample (the start tree on a tie), LaValle's balanced bidirectional
-    /// search, instead of the two trees taking turns. When one end sits in
-    /// a narrow pocket (a grasp inside a cage), its tree is trapped on most
-    /// samples; taking turns lets the free tree fill its capacity meanwhile,
-    /// balancing gives the trapped tree the samples until it gets out.
-    /// Measured on the 700-problem suite (`urplan bench suite`, seed 0, one
-    /// run a problem): 668 → 675 solved, and no `CapacityExhausted` left
-    /// (25 before). `false`: the trees take turns, as in Kuffner & LaValle.
+    /// RRT-Connect only: the trees take turns extending towards the
+    /// samples, except that a tree holding more than twice the other's
+    /// nodes plus 8 waits (the smaller extends) until they are back within
+    /// that ratio: LaValle's balanced bidirectional search, applied only
+    /// when the trees are far apart in size. When one end sits in a narrow
+    /// pocket (a grasp inside a cage), its tree is trapped on most samples;
+    /// taking turns lets the free tree fill its capacity meanwhile,
+    /// balancing gives the trapped tree the samples until it gets out. In
+    /// open scenes the trees stay within the ratio and take turns as before.
+    /// Measured (`urplan bench suite`, 700 problems, seed 0, one run each):
+    /// 668 → 674 solved, `CapacityExhausted` 25 → 1; exp1–3 (150 seeds)
+    /// the same clearance evaluations (exp1 median 574). Balancing at every
+    /// step instead solved 675 but cost exp1 26 % more evaluations (721).
+    /// `false`: strict turns, as in Kuffner & LaValle.
     pub balance_trees: bool,
     /// Run the thesis's greedy shortcut pass on the solution.
     pub greedy_shortcut: bool,

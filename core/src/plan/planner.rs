@@ -292,11 +292,14 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
                 }
             }
             a = if settings.balance_trees {
-                // The smaller tree extends next (the start tree on a tie).
-                if self.trees[START].len() > self.trees[GOAL].len() {
+                // See `Settings::balance_trees`.
+                let (ns, ng) = (self.trees[START].len(), self.trees[GOAL].len());
+                if ns > 2 * ng + 8 {
                     GOAL
-                } else {
+                } else if ng > 2 * ns + 8 {
                     START
+                } else {
+                    b
                 }
             } else {
                 b
