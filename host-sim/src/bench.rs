@@ -188,7 +188,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let mut planners = Planners::new();
     let bar = progress_bar(a.runs, "runs", a.json);
     let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
-    let mut evals = vec![];
+    let (mut evals, mut short_evals) = (vec![], vec![]);
     let mut failures: Vec<(u64, String, String)> = vec![];
     let mut bytes = 0;
     for seed in 0..a.runs {
@@ -200,6 +200,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             raw_len.push(r.outcome.stats.path_length_raw as f64);
             short_len.push(r.outcome.stats.path_length as f64);
             evals.push(r.outcome.stats.clearance_evals as f64);
+            short_evals.push(r.outcome.stats.shortcut_evals as f64);
         } else {
             failures.push((
                 seed,
@@ -220,6 +221,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let rl = summary(&raw_len);
     let sl = summary(&short_len);
     let ev = summary(&evals);
+    let sev = summary(&short_evals);
     let thesis = thesis_row(&problem.loaded.name, a.problem.algo);
     if a.json {
         let thesis_json = match thesis {
@@ -241,6 +243,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "time_s": {"mean": t.0, "median": t.1, "p95": t.4, "max": t.2, "min": t.3},
             "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
             "clearance_evals": {"mean": ev.0, "median": ev.1},
+            "shortcut_evals": {"mean": sev.0, "median": sev.1},
             "planner_bytes": bytes,
             "failures": failures.iter().map(|(s, w, why)| json!({"seed": s, "status": w, "why": why})).collect::<Vec<_>>(),
             "thesis": thesis_json,

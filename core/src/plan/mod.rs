@@ -58,7 +58,10 @@ pub struct Settings {
     pub goal_radius: f32,
     /// Samples drawn before giving up ([`Status::IterationLimit`]).
     pub max_iterations: u32,
-    /// Run the thesis's greedy shortcut pass on the solution.
+    /// Run the thesis's greedy shortcut pass on the solution. Either way
+    /// every edge of the path as found that the result keeps is
+    /// re-certified first: inside the pass, or (off) every edge of it, in
+    /// path order, before the random attempts.
     pub greedy_shortcut: bool,
     /// Randomized shortcut attempts after the greedy pass.
     pub shortcut_attempts: u32,
@@ -117,9 +120,11 @@ pub enum Capacity {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Status {
-    /// A path was found and every edge of it (raw and shortcut) passed a
-    /// final re-certification in path order; [`Planner::path`] holds it
-    /// (the path as found if the shortcut one did not pass).
+    /// A path was found and [`Planner::path`] holds it shortcut: every edge
+    /// of it was certified in path order, from freshly measured waypoints,
+    /// when it entered the path, and every edge of the path as found that it
+    /// keeps was certified again then (the final guard, built into the
+    /// shortcutting; see [`Settings::greedy_shortcut`]).
     Solved,
     /// The start is in collision, outside the bounds, or closer than
     /// [`MOTION_EPS`](crate::space::MOTION_EPS) to an obstacle (so no
@@ -154,7 +159,8 @@ pub enum Status {
         reason: &'static str,
     },
     /// The final guard found an edge of the path as found that does not
-    /// certify (a planner defect, never expected): no path is returned.
+    /// certify where the result would keep it (a planner defect, never
+    /// expected): no path is returned.
     Uncertified {
         /// 0-based index of the edge's first waypoint.
         edge: usize,
@@ -230,6 +236,9 @@ pub struct Stats {
     pub state_checks: u32,
     /// Clearance evaluations of any kind, including motion certification.
     pub clearance_evals: u32,
+    /// Of [`clearance_evals`](Self::clearance_evals), those spent after the
+    /// path was found: shortcutting and the final guard.
+    pub shortcut_evals: u32,
     /// Length of the path as found, in the space's units (0 if unsolved).
     pub path_length_raw: f32,
     /// Length after shortcutting.

@@ -118,24 +118,22 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
             &mut stats,
         );
         let mut status = status;
-        if status == Status::Solved {
-            status = recertify(space, &self.raw, &mut counters);
-        }
+        // Clearance evaluations until the path was found; the rest is
+        // shortcutting and the final guard (`Stats::shortcut_evals`).
+        let found = counters.clearance_evals;
         if status == Status::Solved {
             stats.path_length_raw = path_length(&self.raw);
-            shortcut(
+            // The final guard: see `shortcut`, which builds the result only
+            // from edges certified in path order with freshly measured ends.
+            status = shortcut(
                 space,
+                &self.raw,
                 &mut self.path,
                 &mut self.clearance,
                 settings,
                 rng,
                 &mut counters,
             );
-            if recertify(space, &self.path, &mut counters) != Status::Solved {
-                // A piece of an old segment that a random shortcut kept does
-                // not certify as an edge: return the path as found (certified).
-                self.path.clone_from(&self.raw);
-            }
             stats.path_length = path_length(&self.path);
         }
         if status != Status::Solved {
@@ -148,6 +146,7 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         ];
         stats.state_checks = counters.state_checks;
         stats.clearance_evals = counters.clearance_evals;
+        stats.shortcut_evals = counters.clearance_evals - found;
         Outcome { status, stats }
     }
 
@@ -431,23 +430,26 @@ fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Resul
     Ok(())
 }
 
-/// The final guard: re-measures every waypoint of `path` and re-certifies
-/// every edge, in path order, exactly as the planner certified it.
+/// The guard of a path taken as it is: re-measures every waypoint of `path`
+/// into `clearance` (of the same length) and certifies every edge, in path
+/// order, exactly as the planner certified it. `Uncertified { edge }` names
+/// the first edge that fails (edge 0 also for a start below [`MOTION_EPS`]).
 ///
 /// The path as found is made of tree edges, each certified in path order
-/// when it was added, so it never fails unless the planner has a defect
-/// (the run then reports [`Status::Uncertified`], never `Solved`). The
-/// shortcut path also holds pieces of old segments, which are certified
-/// here for the first time; if one fails, [`Planner::solve`] returns the
-/// path as found instead.
+/// when it was added, so it never fails unless the planner has a defect.
+/// [`Planner::solve`] runs it on the path as found when the greedy pass is
+/// off; with the greedy pass on, every edge the result keeps passes the same
+/// call inside the pass (see `shortcut`).
 pub(super) fn recertify<const D: usize, S: Space<D>>(
     space: &S,
     path: &[[f32; D]],
+    clearance: &mut [f32],
     counters: &mut Counters,
 ) -> Status {
     let mut prev: Option<([f32; D], f32)> = None;
-    for (k, q) in path.iter().enumerate() {
+    for (k, (q, out)) in path.iter().zip(clearance.iter_mut()).enumerate() {
         let c = space.check_state(q, counters);
+        *out = c;
         let ok = match prev {
             None => c >= MOTION_EPS,
             Some((p, cp)) => space.motion_valid(&p, cp, q, c, counters),
@@ -458,6 +460,11 @@ pub(super) fn recertify<const D: usize, S: Space<D>>(
             };
         }
         prev = Some((*q, c));
+    }
+    if clearance.len() < path.len() {
+        return Status::Uncertified {
+            edge: clearance.len().saturating_sub(1),
+        };
     }
     Status::Solved
 }

@@ -1,8 +1,8 @@
 //! Path shortcutting: the thesis's greedy pass, then random shortcuts,
 //! every new motion certified like any tree edge.
 
-use super::Settings;
-use crate::space::{Counters, Space, lerp, unit};
+use super::{Settings, Status};
+use crate::space::{Counters, MOTION_EPS, Space, lerp, unit};
 use heapless::Vec;
 use rand_core::Rng;
 
@@ -13,21 +13,56 @@ pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
         .sum()
 }
 
-/// Shortens `path` in place (`clearance[k]` is the clearance of `path[k]`).
-/// The result never gets longer and keeps both ends; every new straight
-/// motion between two shortcut points is certified by
-/// [`Space::motion_valid`] in path order (the pieces of old segments that
-/// remain are left to the final guard).
+/// Shortens the path as found, `raw`, into `path` (with `clearance[k]` the
+/// clearance of `path[k]`), and is the final guard of what [`Planner::solve`]
+/// returns: `Solved` when `path` holds the result, otherwise
+/// [`Status::Uncertified`] (a planner defect) with `path` empty.
+///
+/// # The guard, by construction
+///
+/// The old final guard re-measured every waypoint of the result and
+/// re-certified every edge with [`Space::motion_valid`] in path order. Here
+/// an edge enters `path` only through a call of `motion_valid` in path
+/// order, from the waypoint before it to the waypoint after it, with both
+/// clearances measured by [`Space::check_state`] during this call (never
+/// taken from the trees), and the waypoints and clearances stored are exactly
+/// the values certified (see [`greedy`], [`follow`] and [`random_shortcut`]).
+/// `motion_valid` is a function of its arguments (the certificate itself
+/// rests on that: a clearance measured once certifies the motion forever),
+/// so re-certifying the result would repeat those very calls and return
+/// their verdicts, all `true`: the old guard cannot fail on a path built
+/// this way, and repeating it (a third of the work after the path was found,
+/// `urplan bench`) is left to the tests, which run it on every result
+/// (`shortcut_results_pass_the_full_guard`). What it was there for, a
+/// planner defect that puts an uncertified edge into the result (a CONNECT
+/// that joined two different nodes, a wrong parent, a stale clearance), is
+/// caught as before: every edge of the path as found that the result keeps
+/// is certified here again before it is kept, and one that fails makes the
+/// run [`Status::Uncertified`], never `Solved`. An edge of the path as found
+/// that the result jumps over is not re-certified: it is not returned.
+///
+/// The result never gets longer than `raw` and keeps both of its ends.
+///
+/// [`Planner::solve`]: super::Planner::solve
+/// [`Status::Uncertified`]: super::Status::Uncertified
 pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
+    raw: &[[f32; D]],
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     settings: &Settings,
     rng: &mut R,
     counters: &mut Counters,
-) {
-    if settings.greedy_shortcut {
-        greedy(space, path, clearance, counters);
+) -> Status {
+    let built = if settings.greedy_shortcut {
+        greedy(space, raw, path, clearance, counters)
+    } else {
+        follow(space, raw, path, clearance, counters)
+    };
+    if let Err(edge) = built {
+        path.clear();
+        clearance.clear();
+        return Status::Uncertified { edge };
     }
     for _ in 0..settings.shortcut_attempts {
         if path.len() < 3 {
@@ -35,48 +70,109 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
         }
         random_shortcut(space, path, clearance, settings, rng, counters);
     }
+    Status::Solved
 }
 
-/// The thesis's pass: from each kept waypoint, jump to the farthest later
-/// waypoint reachable by a valid straight motion, dropping those between.
-fn greedy<const D: usize, const P: usize, S: Space<D>>(
+/// `raw` into `path` as it is, through the guard
+/// ([`recertify`](super::planner::recertify)): every waypoint measured,
+/// every edge certified in path order. `Err(k)` names the first edge
+/// `k -> k+1` that fails (`0` for a start below [`MOTION_EPS`]).
+fn follow<const D: usize, const P: usize, S: Space<D>>(
     space: &S,
+    raw: &[[f32; D]],
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     counters: &mut Counters,
-) {
-    let n = path.len();
-    if n < 3 {
-        return;
+) -> Result<(), usize> {
+    path.clear();
+    clearance.clear();
+    for q in raw {
+        if path.push(*q).is_err() || clearance.push(f32::NAN).is_err() {
+            return Err(path.len().saturating_sub(1));
+        }
     }
-    // Compacts in place: `kept` waypoints are final, `i` is the last kept.
-    let mut kept = 1;
+    match super::planner::recertify(space, path, clearance, counters) {
+        Status::Uncertified { edge } => Err(edge),
+        _ => Ok(()),
+    }
+}
+
+/// The thesis's pass: from each kept waypoint of `raw`, jump to the farthest
+/// later waypoint reachable by a valid straight motion, dropping those
+/// between. The last candidate from waypoint `i` is the edge `i -> i+1` of
+/// the path as found, certified like every jump; if it fails the path as
+/// found holds an uncertified edge, `Err(i)`. A waypoint is measured when a
+/// jump first needs it, and only then.
+fn greedy<const D: usize, const P: usize, S: Space<D>>(
+    space: &S,
+    raw: &[[f32; D]],
+    path: &mut Vec<[f32; D], P>,
+    clearance: &mut Vec<f32, P>,
+    counters: &mut Counters,
+) -> Result<(), usize> {
+    path.clear();
+    clearance.clear();
+    let n = raw.len();
+    // `clearance` first caches the clearances of `raw` by index (NaN: not
+    // measured yet), then holds those of the kept waypoints: the `kept`-th
+    // kept waypoint is written at index `kept - 1`, which is never above the
+    // index in `raw` of the waypoint it stores, while the cache is read only
+    // above the last kept one's index in `raw`.
+    for _ in 0..n {
+        if clearance.push(f32::NAN).is_err() {
+            return Err(0);
+        }
+    }
+    let measure = |clearance: &mut Vec<f32, P>, j: usize, counters: &mut Counters| {
+        if clearance[j].is_nan() {
+            clearance[j] = space.check_state(&raw[j], counters);
+        }
+        clearance[j]
+    };
+    if n == 0 {
+        return Ok(());
+    }
+    let c0 = measure(clearance, 0, counters);
+    if !(c0 >= MOTION_EPS) || path.push(raw[0]).is_err() {
+        return Err(0);
+    }
     let mut i = 0;
     while i < n - 1 {
+        let ci = clearance[path.len() - 1];
         let mut j = n - 1;
-        while j > i + 1
-            && !space.motion_valid(&path[i], clearance[i], &path[j], clearance[j], counters)
-        {
+        let cj = loop {
+            let cj = measure(clearance, j, counters);
+            if space.motion_valid(&raw[i], ci, &raw[j], cj, counters) {
+                break cj;
+            }
+            if j == i + 1 {
+                return Err(i);
+            }
             j -= 1;
+        };
+        let kept = path.len();
+        if path.push(raw[j]).is_err() {
+            return Err(i);
         }
-        path[kept] = path[j];
-        clearance[kept] = clearance[j];
-        kept += 1;
+        clearance[kept] = cj;
         i = j;
     }
-    path.truncate(kept);
-    clearance.truncate(kept);
+    clearance.truncate(path.len());
+    Ok(())
 }
 
 /// One random shortcut: `settings.shortcut_candidates` random pairs of
 /// points on the path (by arc length) on different segments; the pair that
 /// would save the most length, if that saving is at least
-/// `settings.shortcut_min_gain`, is joined straight when that motion is valid.
+/// `settings.shortcut_min_gain`, replaces the path between them when the
+/// three motions it makes, `path[i] -> a`, `a -> b` and `b -> path[j+1]`,
+/// are valid (certified in path order, `a -> b` first as the one most
+/// likely to fail, with `a` and `b` measured here).
 ///
 /// Choosing among drawn pairs by their saving, and skipping small savings,
 /// decides only which motions are asked for: every edge that enters the path
-/// is certified exactly as before, so the result is as certified as ever, and
-/// it never gets longer (a skipped pair leaves the path as it is).
+/// is certified, so the result is as certified as ever, and it never gets
+/// longer (a skipped pair leaves the path as it is).
 fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
     path: &mut Vec<[f32; D], P>,
@@ -116,14 +212,16 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     };
     let ca = space.check_state(&a, counters);
     let cb = space.check_state(&b, counters);
-    if !space.motion_valid(&a, ca, &b, cb, counters) {
+    // The pieces path[i] -> a and b -> path[j+1] lie on certified segments
+    // (up to the f32 rounding of a and b), so they rarely fail; they are
+    // certified here all the same, as the edges they become.
+    let valid = space.motion_valid(&a, ca, &b, cb, counters)
+        && space.motion_valid(&path[i], clearance[i], &a, ca, counters)
+        && space.motion_valid(&b, cb, &path[j + 1], clearance[j + 1], counters);
+    if !valid {
         return;
     }
-    // New path: path[..=i], a, b, path[j+1..]. The pieces path[i] -> a and
-    // b -> path[j+1] lie on certified segments (up to the f32 rounding of a
-    // and b); they are not certified here, as edges, but by the final guard
-    // (see `Planner::solve`), which falls back to the path as found in the
-    // rare case one does not pass (never seen in 900 runs on exp1-3).
+    // New path: path[..=i], a, b, path[j+1..].
     let mut k = i + 1;
     let tail = j + 1;
     let removed = tail - k; // waypoints i+1 ..= j

@@ -224,10 +224,10 @@ fn the_final_guard_rejects_an_edge_through_a_wall() {
     s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
     let mut c = Counters::default();
     let free = [[0.1, 0.1], [0.2, 0.9], [0.3, 0.5]];
-    assert_eq!(recertify(&s, &free, &mut c), Status::Solved);
+    assert_eq!(recertify(&s, &free, &mut [0.0; 3], &mut c), Status::Solved);
     let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
     assert_eq!(
-        recertify(&s, &through, &mut c),
+        recertify(&s, &through, &mut [0.0; 3], &mut c),
         Status::Uncertified { edge: 1 }
     );
     assert_eq!(Status::Uncertified { edge: 1 }.name(), "Uncertified");
@@ -379,6 +379,124 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
                 "{}: no shortcut paid",
                 spec.name
             );
+        }
+    }
+}
+
+/// The guard by construction (see `shortcut`): a path as found with an edge
+/// through a wall is `Uncertified` at that edge, with the greedy pass or
+/// without, and no path is left.
+#[test]
+fn the_shortcut_guard_rejects_an_edge_through_a_wall() {
+    use super::shortcut::shortcut;
+    use crate::space::Counters;
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
+    let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
+    for greedy_shortcut in [true, false] {
+        let settings = Settings {
+            greedy_shortcut,
+            ..Settings::default()
+        };
+        let mut path = heapless::Vec::<[f32; 2], 8>::new();
+        let mut clearance = heapless::Vec::<f32, 8>::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut c = Counters::default();
+        let status = shortcut(
+            &s,
+            &through,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut c,
+        );
+        assert_eq!(
+            status,
+            Status::Uncertified { edge: 1 },
+            "greedy {greedy_shortcut}"
+        );
+        assert!(path.is_empty() && clearance.is_empty());
+        // A start below MOTION_EPS is edge 0.
+        let inside = [[0.5, 0.5], [0.2, 0.9]];
+        let status = shortcut(
+            &s,
+            &inside,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut c,
+        );
+        assert_eq!(
+            status,
+            Status::Uncertified { edge: 0 },
+            "greedy {greedy_shortcut}"
+        );
+    }
+}
+
+/// What the guard by construction claims, tested with the full guard: every
+/// result (exp1-3, both planners, with and without the greedy pass)
+/// re-certifies edge by edge in path order, from freshly measured
+/// waypoints, and keeps the ends of the path as found.
+#[test]
+fn shortcut_results_pass_the_full_guard() {
+    use super::planner::recertify;
+    use crate::space::Counters;
+    let check = |path: &[[f32; 6]], raw: &[[f32; 6]], space: &JointSpace<'_, 8>, what: &str| {
+        let mut c = Counters::default();
+        let mut cl = std::vec![0.0; path.len()];
+        assert_eq!(
+            recertify(space, path, &mut cl, &mut c),
+            Status::Solved,
+            "{what}"
+        );
+        assert_eq!(path.first(), raw.first(), "{what}");
+        assert_eq!(path.last(), raw.last(), "{what}");
+    };
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let goals = space
+            .goal_configurations(&goal_pose(spec), &spec.start_q)
+            .unwrap();
+        let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+        for algorithm in [Algorithm::RrtConnect, Algorithm::Rrt] {
+            for greedy_shortcut in [true, false] {
+                for seed in 0..8 {
+                    let settings = Settings {
+                        greedy_shortcut,
+                        ..Settings::default()
+                    };
+                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+                    let out = planner.solve(
+                        &space,
+                        algorithm,
+                        &spec.start_q,
+                        &goals,
+                        &settings,
+                        &mut rng,
+                    );
+                    if out.status != Status::Solved {
+                        assert_eq!(out.status, Status::CapacityExhausted(Capacity::Tree));
+                        continue;
+                    }
+                    let what = std::format!(
+                        "{} {algorithm:?} greedy {greedy_shortcut} seed {seed}",
+                        spec.name
+                    );
+                    check(planner.path(), planner.raw_path(), &space, &what);
+                    assert!(
+                        out.stats.path_length <= out.stats.path_length_raw + 1e-4,
+                        "{what}"
+                    );
+                    assert!(
+                        out.stats.shortcut_evals <= out.stats.clearance_evals,
+                        "{what}"
+                    );
+                }
+            }
         }
     }
 }
