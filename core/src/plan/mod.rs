@@ -63,6 +63,11 @@ pub struct Settings {
     /// re-certified first: inside the pass, or (off) every edge of it, in
     /// path order, before the random attempts.
     pub greedy_shortcut: bool,
+    /// The greedy pass jumps between the points that cut each edge of the
+    /// path as found into this many equal pieces (1: its waypoints only; 0
+    /// is taken as 1; fewer when the result could outgrow the path's
+    /// capacity). More pieces let it cut corners the waypoints cannot.
+    pub greedy_pieces: u32,
     /// Randomized shortcut attempts after the greedy pass.
     pub shortcut_attempts: u32,
     /// Random pairs drawn per shortcut attempt: the attempt tries only the
@@ -73,15 +78,19 @@ pub struct Settings {
     pub shortcut_min_gain: f32,
 }
 
-/// Default [`Settings::shortcut_attempts`], [`Settings::shortcut_candidates`]
-/// and [`Settings::shortcut_min_gain`]: chosen on exp1-3 (150 seeds each,
-/// `urplan bench`) as the fewest clearance evaluations whose median
-/// shortcut path is no longer than that of the former 25 single-pair attempts
-/// with no minimum (RRT-Connect: exp1 2.9923 → 2.9907 rad, exp2 2.9233 →
-/// 2.9225 rad; RRT: exp1 3.0775 → 3.0381, exp2 2.9912 → 2.9547). Clearance
-/// evaluations a plan, mean, with the certifier's order: exp1 1753 → 1416,
-/// exp2 1577 → 1149 (RRT-Connect).
-const ATTEMPTS: u32 = 16;
+/// Default [`Settings::greedy_pieces`], [`Settings::shortcut_attempts`],
+/// [`Settings::shortcut_candidates`] and [`Settings::shortcut_min_gain`]:
+/// chosen on exp1-3 (150 seeds each, `urplan bench`, RRT-Connect) as few
+/// clearance evaluations after the path is found whose median shortcut path
+/// is no longer than before (the greedy pass over waypoints only, then 16
+/// attempts; with the guard built into the shortcutting). Median shortcut
+/// path: exp1 2.9907 → 2.9874 rad, exp2 2.9225 → 2.9211, exp3 2.8975 →
+/// 2.8975; RRT exp1 3.0381 → 2.9824, exp2 2.9547 → 2.9194. Evaluations after
+/// the path is found, mean: exp1 457 → 419, exp2 425 → 338, exp3 98 → 98
+/// (744, 652 and 280 with the former two re-certification passes).
+const ATTEMPTS: u32 = 12;
+/// See [`ATTEMPTS`].
+const PIECES: u32 = 6;
 /// See [`ATTEMPTS`].
 const CANDIDATES: u32 = 4;
 /// See [`ATTEMPTS`] (radians in the joint space).
@@ -89,8 +98,9 @@ const MIN_GAIN: f32 = 3e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 20 000 samples, greedy pass plus 16 random shortcut
-    /// attempts, each the best of 4 drawn pairs that saves at least 3 mrad.
+    /// tries the goal, 20 000 samples, greedy pass over sixths of the edges
+    /// plus 12 random shortcut attempts, each the best of 4 drawn pairs that
+    /// saves at least 3 mrad.
     fn default() -> Self {
         Self {
             step: 0.5,
@@ -98,6 +108,7 @@ impl Default for Settings {
             goal_radius: f32::INFINITY,
             max_iterations: 20_000,
             greedy_shortcut: true,
+            greedy_pieces: PIECES,
             shortcut_attempts: ATTEMPTS,
             shortcut_candidates: CANDIDATES,
             shortcut_min_gain: MIN_GAIN,

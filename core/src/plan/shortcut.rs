@@ -4,6 +4,7 @@
 use super::{Settings, Status};
 use crate::space::{Counters, MOTION_EPS, Space, lerp, unit};
 use heapless::Vec;
+
 use rand_core::Rng;
 
 /// Length of a polyline, in the space's units.
@@ -55,7 +56,14 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
     counters: &mut Counters,
 ) -> Status {
     let built = if settings.greedy_shortcut {
-        greedy(space, raw, path, clearance, counters)
+        greedy(
+            space,
+            raw,
+            settings.greedy_pieces,
+            path,
+            clearance,
+            counters,
+        )
     } else {
         follow(space, raw, path, clearance, counters)
     };
@@ -97,15 +105,18 @@ fn follow<const D: usize, const P: usize, S: Space<D>>(
     }
 }
 
-/// The thesis's pass: from each kept waypoint of `raw`, jump to the farthest
-/// later waypoint reachable by a valid straight motion, dropping those
-/// between. The last candidate from waypoint `i` is the edge `i -> i+1` of
-/// the path as found, certified like every jump; if it fails the path as
-/// found holds an uncertified edge, `Err(i)`. A waypoint is measured when a
-/// jump first needs it, and only then.
+/// The thesis's pass, over the path as found with each edge cut into `k`
+/// equal pieces (`k = settings.greedy_pieces`, fewer if the result could
+/// then outgrow `P`): from each kept point, jump to the farthest later point
+/// reachable by a valid straight motion, dropping those between. The last
+/// candidate from a point is the next point along the path as found (a
+/// piece of one of its edges), certified like every jump; if it fails the
+/// path as found holds an uncertified edge, `Err(edge)`. A point is
+/// measured when a jump needs it.
 fn greedy<const D: usize, const P: usize, S: Space<D>>(
     space: &S,
     raw: &[[f32; D]],
+    pieces: u32,
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     counters: &mut Counters,
@@ -113,51 +124,48 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
     path.clear();
     clearance.clear();
     let n = raw.len();
-    // `clearance` first caches the clearances of `raw` by index (NaN: not
-    // measured yet), then holds those of the kept waypoints: the `kept`-th
-    // kept waypoint is written at index `kept - 1`, which is never above the
-    // index in `raw` of the waypoint it stores, while the cache is read only
-    // above the last kept one's index in `raw`.
-    for _ in 0..n {
-        if clearance.push(f32::NAN).is_err() {
-            return Err(0);
-        }
-    }
-    let measure = |clearance: &mut Vec<f32, P>, j: usize, counters: &mut Counters| {
-        if clearance[j].is_nan() {
-            clearance[j] = space.check_state(&raw[j], counters);
-        }
-        clearance[j]
-    };
     if n == 0 {
         return Ok(());
     }
-    let c0 = measure(clearance, 0, counters);
-    if !(c0 >= MOTION_EPS) || path.push(raw[0]).is_err() {
+    let edges = n - 1;
+    // Every point may be kept: (n - 1)·k + 1 <= P.
+    let k = match (P - 1).checked_div(edges) {
+        Some(fit) => (pieces as usize).min(fit).max(1),
+        None => 1,
+    };
+    let last = edges * k;
+    let point = |v: usize| {
+        let (e, r) = (v / k, v % k);
+        if r == 0 {
+            raw[e]
+        } else {
+            lerp(&raw[e], &raw[e + 1], r as f32 / k as f32)
+        }
+    };
+    let c0 = space.check_state(&raw[0], counters);
+    if !(c0 >= MOTION_EPS) || path.push(raw[0]).is_err() || clearance.push(c0).is_err() {
         return Err(0);
     }
     let mut i = 0;
-    while i < n - 1 {
-        let ci = clearance[path.len() - 1];
-        let mut j = n - 1;
-        let cj = loop {
-            let cj = measure(clearance, j, counters);
-            if space.motion_valid(&raw[i], ci, &raw[j], cj, counters) {
-                break cj;
+    while i < last {
+        let (pi, ci) = (path[path.len() - 1], clearance[clearance.len() - 1]);
+        let mut j = last;
+        let (pj, cj) = loop {
+            let pj = point(j);
+            let cj = space.check_state(&pj, counters);
+            if space.motion_valid(&pi, ci, &pj, cj, counters) {
+                break (pj, cj);
             }
             if j == i + 1 {
-                return Err(i);
+                return Err(i / k);
             }
             j -= 1;
         };
-        let kept = path.len();
-        if path.push(raw[j]).is_err() {
-            return Err(i);
+        if path.push(pj).is_err() || clearance.push(cj).is_err() {
+            return Err(i / k);
         }
-        clearance[kept] = cj;
         i = j;
     }
-    clearance.truncate(path.len());
     Ok(())
 }
 

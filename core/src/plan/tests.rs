@@ -337,8 +337,11 @@ fn unusable_settings_name_the_field() {
 
 /// A shortcut that would save less than `shortcut_min_gain` is not tried and
 /// costs nothing: with an infinite minimum the random attempts evaluate no
-/// clearance and leave the greedy path as it is; with the defaults they
-/// shorten it, and each attempt picks the best of its candidates.
+/// clearance and leave the greedy path as it is; with the default attempts
+/// they shorten it, and each attempt picks the best of its candidates. The
+/// greedy pass runs over waypoints only (`greedy_pieces: 1`), so that it
+/// leaves corners for the attempts to cut (over sixths, the default, it
+/// leaves none worth 3 mrad in exp1 with this seed).
 #[test]
 fn shortcuts_below_the_minimum_gain_cost_nothing() {
     for spec in ALL {
@@ -361,17 +364,21 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
             assert_eq!(out.status, Status::Solved, "{}", spec.name);
             (out.stats, planner.path().to_vec())
         };
+        let base = Settings {
+            greedy_pieces: 1,
+            ..Settings::default()
+        };
         let (none, none_path) = run(&Settings {
             shortcut_attempts: 0,
-            ..Settings::default()
+            ..base
         });
         let (inf, inf_path) = run(&Settings {
             shortcut_min_gain: f32::INFINITY,
-            ..Settings::default()
+            ..base
         });
         assert_eq!(inf.clearance_evals, none.clearance_evals, "{}", spec.name);
         assert_eq!(inf_path, none_path);
-        let (def, _) = run(&Settings::default());
+        let (def, _) = run(&base);
         assert!(def.path_length <= none.path_length, "{}", spec.name);
         if none_path.len() >= 3 {
             assert!(
@@ -499,4 +506,57 @@ fn shortcut_results_pass_the_full_guard() {
             }
         }
     }
+}
+
+/// The greedy pass over pieces of the edges cuts a corner the waypoints
+/// cannot, and never takes more pieces than the path holds: around a box,
+/// quarters of the edges (capacity 16) give a shorter path than the
+/// waypoints, and with capacity 4 it falls back to the waypoints.
+#[test]
+fn the_greedy_pass_over_pieces_cuts_corners() {
+    use super::planner::recertify;
+    use super::shortcut::shortcut;
+    use crate::space::Counters;
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.3, 1.0], [0.0, 0.7]]).unwrap();
+    let raw = [[0.1, 0.1], [0.1, 0.9], [0.9, 0.9]];
+    fn run<const P: usize>(
+        s: &PointSpace<2>,
+        raw: &[[f32; 2]],
+        pieces: u32,
+    ) -> std::vec::Vec<[f32; 2]> {
+        let settings = Settings {
+            greedy_pieces: pieces,
+            shortcut_attempts: 0,
+            ..Settings::default()
+        };
+        let (mut path, mut clearance) = (heapless::Vec::<[f32; 2], P>::new(), heapless::Vec::new());
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let status = shortcut(
+            s,
+            raw,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut Counters::default(),
+        );
+        assert_eq!(status, Status::Solved);
+        assert_eq!(path.len(), clearance.len());
+        path.to_vec()
+    }
+    let waypoints = run::<16>(&s, &raw, 1);
+    assert_eq!(waypoints, raw);
+    let quarters = run::<16>(&s, &raw, 4);
+    // The corner moves to a quarter of the second edge (0.3 up to f32 rounding).
+    assert_eq!(quarters.len(), 3);
+    assert_eq!((quarters[0], quarters[2]), (raw[0], raw[2]));
+    assert!((quarters[1][0] - 0.3).abs() < 1e-6 && quarters[1][1] == 0.9);
+    assert!(path_length(&quarters) < path_length(&waypoints) - 0.1);
+    let mut c = Counters::default();
+    assert_eq!(
+        recertify(&s, &quarters, &mut [0.0; 3], &mut c),
+        Status::Solved
+    );
+    assert_eq!(run::<4>(&s, &raw, 4), raw);
 }
