@@ -211,6 +211,8 @@ struct Acc {
     short: Vec<f64>,
     /// Clearance evaluations and iterations of every run, solved or not.
     evals_all: Vec<f64>,
+    /// Of those, the evaluations after the path was found (solved runs).
+    shortcut_evals: Vec<f64>,
     iters_all: Vec<f64>,
     time_all: Vec<f64>,
 }
@@ -229,6 +231,7 @@ impl Acc {
                 .push((r.stats.nodes[0] + r.stats.nodes[1]) as f64);
             self.raw.push(r.stats.path_length_raw as f64);
             self.short.push(r.stats.path_length as f64);
+            self.shortcut_evals.push(r.stats.shortcut_evals as f64);
         }
     }
 
@@ -244,6 +247,7 @@ impl Acc {
             "tree_nodes_median": med(&self.nodes),
             "path_length_raw_median": med(&self.raw),
             "path_length_median": med(&self.short),
+            "shortcut_evals": stats(&self.shortcut_evals),
             "all_runs": {
                 "clearance_evals": stats(&self.evals_all),
                 "iterations": stats(&self.iters_all),
