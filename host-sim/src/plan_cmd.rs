@@ -577,6 +577,7 @@ pub fn report_json(r: &PlanReport) -> Map<String, Value> {
     m.insert("nodes".into(), json!(s.nodes));
     m.insert("state_checks".into(), json!(s.state_checks));
     m.insert("clearance_evals".into(), json!(s.clearance_evals));
+    m.insert("shortcut_evals".into(), json!(s.shortcut_evals));
     m.insert("planning_time_s".into(), json!(r.planning_time_s));
     m.insert("planner_bytes".into(), json!(r.planner_bytes));
     m.insert(

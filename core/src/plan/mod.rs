@@ -83,24 +83,25 @@ pub struct Settings {
 /// chosen on exp1-3 (150 seeds each, `urplan bench`, RRT-Connect) as few
 /// clearance evaluations after the path is found whose median shortcut path
 /// is no longer than before (the greedy pass over waypoints only, then 16
-/// attempts; with the guard built into the shortcutting). Median shortcut
-/// path: exp1 2.9907 → 2.9874 rad, exp2 2.9225 → 2.9211, exp3 2.8975 →
-/// 2.8975; RRT exp1 3.0381 → 2.9824, exp2 2.9547 → 2.9194. Evaluations after
-/// the path is found, mean: exp1 457 → 419, exp2 425 → 338, exp3 98 → 98
-/// (744, 652 and 280 with the former two re-certification passes).
+/// attempts of 4 pairs with a 3 mrad minimum; with the guard built into the
+/// shortcutting). Median shortcut path: exp1 2.9907 → 2.9874 rad, exp2
+/// 2.9225 → 2.9216, exp3 2.8975 → 2.8975; RRT exp1 3.0381 → 2.9824, exp2
+/// 2.9547 → 2.9204. Evaluations after the path is found, mean: exp1 457 →
+/// 411, exp2 425 → 301, exp3 98 → 98 (744, 652 and 280 with the former two
+/// full re-certification passes).
 const ATTEMPTS: u32 = 12;
 /// See [`ATTEMPTS`].
 const PIECES: u32 = 6;
 /// See [`ATTEMPTS`].
 const CANDIDATES: u32 = 4;
 /// See [`ATTEMPTS`] (radians in the joint space).
-const MIN_GAIN: f32 = 3e-3;
+const MIN_GAIN: f32 = 5e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
     /// tries the goal, 20 000 samples, greedy pass over sixths of the edges
     /// plus 12 random shortcut attempts, each the best of 4 drawn pairs that
-    /// saves at least 3 mrad.
+    /// saves at least 5 mrad.
     fn default() -> Self {
         Self {
             step: 0.5,

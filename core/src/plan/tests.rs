@@ -341,7 +341,7 @@ fn unusable_settings_name_the_field() {
 /// they shorten it, and each attempt picks the best of its candidates. The
 /// greedy pass runs over waypoints only (`greedy_pieces: 1`), so that it
 /// leaves corners for the attempts to cut (over sixths, the default, it
-/// leaves none worth 3 mrad in exp1 with this seed).
+/// leaves none worth the minimum gain in exp1 with this seed).
 #[test]
 fn shortcuts_below_the_minimum_gain_cost_nothing() {
     for spec in ALL {
