@@ -4,7 +4,6 @@
 use super::{Settings, Status};
 use crate::space::{Counters, MOTION_EPS, Space, lerp, unit};
 use heapless::Vec;
-
 use rand_core::Rng;
 
 /// Length of a polyline, in the space's units.
@@ -32,15 +31,17 @@ pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
 /// rests on that: a clearance measured once certifies the motion forever),
 /// so re-certifying the result would repeat those very calls and return
 /// their verdicts, all `true`: the old guard cannot fail on a path built
-/// this way, and repeating it (a third of the work after the path was found,
-/// `urplan bench`) is left to the tests, which run it on every result
-/// (`shortcut_results_pass_the_full_guard`). What it was there for, a
+/// this way, and repeating it is left to the tests, which run it on every
+/// result (`shortcut_results_pass_the_full_guard`). What it was there for, a
 /// planner defect that puts an uncertified edge into the result (a CONNECT
 /// that joined two different nodes, a wrong parent, a stale clearance), is
-/// caught as before: every edge of the path as found that the result keeps
-/// is certified here again before it is kept, and one that fails makes the
-/// run [`Status::Uncertified`], never `Solved`. An edge of the path as found
-/// that the result jumps over is not re-certified: it is not returned.
+/// caught as before: every edge (or piece of an edge) of the path as found
+/// that the result keeps is certified here again before it is kept, and an
+/// edge that fails makes the run [`Status::Uncertified`], never `Solved`.
+/// An edge of the path as found that the result jumps over is not
+/// re-certified: it is not returned. (The former passes, one over the path
+/// as found and one over the result, were 220 and 209 of the 744
+/// evaluations after the path was found in exp1, mean of 150 seeds.)
 ///
 /// The result never gets longer than `raw` and keeps both of its ends.
 ///
@@ -56,14 +57,16 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
     counters: &mut Counters,
 ) -> Status {
     let built = if settings.greedy_shortcut {
-        greedy(
-            space,
-            raw,
-            settings.greedy_pieces,
-            path,
-            clearance,
-            counters,
-        )
+        let pieces = settings.greedy_pieces;
+        // A pass over pieces that gets stuck is no defect (see `greedy`):
+        // then the pass over the waypoints decides.
+        greedy(space, raw, pieces, path, clearance, counters).or_else(|edge| {
+            if pieces > 1 {
+                greedy(space, raw, 1, path, clearance, counters)
+            } else {
+                Err(edge)
+            }
+        })
     } else {
         follow(space, raw, path, clearance, counters)
     };
@@ -106,13 +109,22 @@ fn follow<const D: usize, const P: usize, S: Space<D>>(
 }
 
 /// The thesis's pass, over the path as found with each edge cut into `k`
-/// equal pieces (`k = settings.greedy_pieces`, fewer if the result could
-/// then outgrow `P`): from each kept point, jump to the farthest later point
-/// reachable by a valid straight motion, dropping those between. The last
-/// candidate from a point is the next point along the path as found (a
-/// piece of one of its edges), certified like every jump; if it fails the
-/// path as found holds an uncertified edge, `Err(edge)`. A point is
-/// measured when a jump needs it.
+/// equal pieces (`k = pieces`, fewer if the result could then outgrow `P`):
+/// from each kept point, jump to the farthest later point reachable by a
+/// valid straight motion, dropping those between. The last candidate from a
+/// point is the next point along the path as found, certified like every
+/// jump; if it fails, `Err(edge)` names the edge of the path as found it
+/// lies on. A point is measured when a jump needs it.
+///
+/// With `k = 1` that last candidate is an edge of the path as found itself,
+/// certified as the tree certified it (same ends, same clearances unless the
+/// planner has a defect, so the same verdict): its failure is a planner
+/// defect. A piece of an edge (`k > 1`) may fail although the edge passed:
+/// its check measures other points of the edge, which may lie within the
+/// rejection band (below [`MOTION_EPS`], above the edge's floor), and its
+/// points are rounded off the edge's line. So `shortcut` runs the pass
+/// again with `k = 1` when a pass over pieces fails, and only that verdict
+/// counts.
 fn greedy<const D: usize, const P: usize, S: Space<D>>(
     space: &S,
     raw: &[[f32; D]],
