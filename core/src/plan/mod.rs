@@ -65,8 +65,10 @@ pub struct Settings {
     pub greedy_shortcut: bool,
     /// The greedy pass jumps between the points that cut each edge of the
     /// path as found into this many equal pieces (1: its waypoints only; 0
-    /// is taken as 1; fewer when the result could outgrow the path's
-    /// capacity). More pieces let it cut corners the waypoints cannot.
+    /// is taken as 1; fewer on a path as found of more than 10 edges: at
+    /// most 64 points). More pieces let it cut corners the waypoints cannot;
+    /// if the result would outgrow the path's capacity, the pass over the
+    /// waypoints is taken instead.
     pub greedy_pieces: u32,
     /// Randomized shortcut attempts after the greedy pass.
     pub shortcut_attempts: u32,
@@ -84,11 +86,12 @@ pub struct Settings {
 /// clearance evaluations after the path is found whose median shortcut path
 /// is no longer than before (the greedy pass over waypoints only, then 16
 /// attempts of 4 pairs with a 3 mrad minimum; with the guard built into the
-/// shortcutting). Median shortcut path: exp1 2.9907 → 2.9874 rad, exp2
+/// shortcutting). Median shortcut path: exp1 2.9907 → 2.9858 rad, exp2
 /// 2.9225 → 2.9216, exp3 2.8975 → 2.8975; RRT exp1 3.0381 → 2.9824, exp2
 /// 2.9547 → 2.9204. Evaluations after the path is found, mean: exp1 457 →
-/// 411, exp2 425 → 301, exp3 98 → 98 (744, 652 and 280 with the former two
-/// full re-certification passes).
+/// 398, exp2 425 → 299, exp3 98 → 98 (744, 652 and 280 with the former two
+/// full re-certification passes). Workcell suite (`urplan bench suite`):
+/// 668/700 solved as before, median path 4.8383 → 4.8100 rad.
 const ATTEMPTS: u32 = 12;
 /// See [`ATTEMPTS`].
 const PIECES: u32 = 6;

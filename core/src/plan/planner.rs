@@ -430,16 +430,14 @@ fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Resul
     Ok(())
 }
 
-/// The guard of a path taken as it is: re-measures every waypoint of `path`
-/// into `clearance` (of the same length) and certifies every edge, in path
-/// order, exactly as the planner certified it. `Uncertified { edge }` names
-/// the first edge that fails (edge 0 also for a start below [`MOTION_EPS`]).
-///
-/// The path as found is made of tree edges, each certified in path order
-/// when it was added, so it never fails unless the planner has a defect.
-/// [`Planner::solve`] runs it on the path as found when the greedy pass is
-/// off; with the greedy pass on, every edge the result keeps passes the same
-/// call inside the pass (see `shortcut`).
+/// The full guard of a path, as [`Planner::solve`] once ran it on every
+/// result, kept as the tests' reference: re-measures every waypoint of
+/// `path` into `clearance` (of the same length) and certifies every edge, in
+/// path order, exactly as the planner certified it. `Uncertified { edge }`
+/// names the first edge that fails (edge 0 also for a start below
+/// [`MOTION_EPS`]). `solve` builds the same property into its shortcutting
+/// (see `shortcut`), so the tests run this on its results.
+#[cfg(test)]
 pub(super) fn recertify<const D: usize, S: Space<D>>(
     space: &S,
     path: &[[f32; D]],

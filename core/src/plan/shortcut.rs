@@ -26,7 +26,7 @@ pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
 /// order, from the waypoint before it to the waypoint after it, with both
 /// clearances measured by [`Space::check_state`] during this call (never
 /// taken from the trees), and the waypoints and clearances stored are exactly
-/// the values certified (see [`greedy`], [`follow`] and [`random_shortcut`]).
+/// the values certified (see [`greedy`] and [`random_shortcut`]).
 /// `motion_valid` is a function of its arguments (the certificate itself
 /// rests on that: a clearance measured once certifies the motion forever),
 /// so re-certifying the result would repeat those very calls and return
@@ -56,20 +56,22 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
     rng: &mut R,
     counters: &mut Counters,
 ) -> Status {
-    let built = if settings.greedy_shortcut {
-        let pieces = settings.greedy_pieces;
-        // A pass over pieces that gets stuck is no defect (see `greedy`):
-        // then the pass over the waypoints decides.
-        greedy(space, raw, pieces, path, clearance, counters).or_else(|edge| {
-            if pieces > 1 {
-                greedy(space, raw, 1, path, clearance, counters)
-            } else {
-                Err(edge)
-            }
-        })
+    // Without the greedy pass the path as found is taken as it is, every
+    // edge certified again. A pass over pieces that gets stuck is no defect
+    // (see `greedy`): then the pass over the waypoints decides. One call
+    // site, so that the firmware holds one copy of the pass.
+    let passes = if settings.greedy_shortcut {
+        [(settings.greedy_pieces, true), (1, true)]
     } else {
-        follow(space, raw, path, clearance, counters)
+        [(1, false); 2]
     };
+    let mut built = Ok(());
+    for (pieces, jump) in passes {
+        built = greedy(space, raw, pieces, jump, path, clearance, counters);
+        if built.is_ok() || pieces <= 1 {
+            break;
+        }
+    }
     if let Err(edge) = built {
         path.clear();
         clearance.clear();
@@ -84,37 +86,26 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
     Status::Solved
 }
 
-/// `raw` into `path` as it is, through the guard
-/// ([`recertify`](super::planner::recertify)): every waypoint measured,
-/// every edge certified in path order. `Err(k)` names the first edge
-/// `k -> k+1` that fails (`0` for a start below [`MOTION_EPS`]).
-fn follow<const D: usize, const P: usize, S: Space<D>>(
-    space: &S,
-    raw: &[[f32; D]],
-    path: &mut Vec<[f32; D], P>,
-    clearance: &mut Vec<f32, P>,
-    counters: &mut Counters,
-) -> Result<(), usize> {
-    path.clear();
-    clearance.clear();
-    for q in raw {
-        if path.push(*q).is_err() || clearance.push(f32::NAN).is_err() {
-            return Err(path.len().saturating_sub(1));
-        }
-    }
-    match super::planner::recertify(space, path, clearance, counters) {
-        Status::Uncertified { edge } => Err(edge),
-        _ => Ok(()),
-    }
-}
+/// Most points the greedy pass considers: each kept point may try every
+/// later one, so on a long path with many pieces the failed jumps cost more
+/// than the corners they cut (the suite's cage family with up to 127 points:
+/// 1853 evaluations after the path was found instead of 1305, mean of the
+/// suite). Also the firmware's path capacity, so that its result never
+/// outgrows it.
+const GREEDY_POINTS: usize = 64;
 
 /// The thesis's pass, over the path as found with each edge cut into `k`
-/// equal pieces (`k = pieces`, fewer if the result could then outgrow `P`):
-/// from each kept point, jump to the farthest later point reachable by a
-/// valid straight motion, dropping those between. The last candidate from a
-/// point is the next point along the path as found, certified like every
-/// jump; if it fails, `Err(edge)` names the edge of the path as found it
-/// lies on. A point is measured when a jump needs it.
+/// equal pieces (`k = pieces`, at least 1, fewer if that would make more
+/// than [`GREEDY_POINTS`] points): from each kept point, jump to
+/// the farthest later point reachable by a valid straight motion, dropping
+/// those between. The last candidate from a point is the next point along
+/// the path as found, certified like every jump; if it fails, or the result
+/// outgrows `P`, `Err(edge)` names the edge of the path as found it lies on.
+/// A point is measured when a jump needs it. Without `jump` the next point
+/// is the only candidate: the path as found is taken as it is, every
+/// waypoint measured and every edge certified in path order (the full guard
+/// of the path as found). The result does not depend on `P` unless it
+/// outgrows it (a path of more than `P` points, only if `P` < 64).
 ///
 /// With `k = 1` that last candidate is an edge of the path as found itself,
 /// certified as the tree certified it (same ends, same clearances unless the
@@ -129,6 +120,7 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
     space: &S,
     raw: &[[f32; D]],
     pieces: u32,
+    jump: bool,
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     counters: &mut Counters,
@@ -140,11 +132,9 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
         return Ok(());
     }
     let edges = n - 1;
-    // Every point may be kept: (n - 1)·k + 1 <= P.
-    let k = match (P - 1).checked_div(edges) {
-        Some(fit) => (pieces as usize).min(fit).max(1),
-        None => 1,
-    };
+    // At most GREEDY_POINTS points (fewer pieces on a long path), whatever `P`.
+    let fit = (GREEDY_POINTS - 1).checked_div(edges).unwrap_or(1);
+    let k = (pieces as usize).min(fit).max(1);
     let last = edges * k;
     let point = |v: usize| {
         let (e, r) = (v / k, v % k);
@@ -161,7 +151,7 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
     let mut i = 0;
     while i < last {
         let (pi, ci) = (path[path.len() - 1], clearance[clearance.len() - 1]);
-        let mut j = last;
+        let mut j = if jump { last } else { i + 1 };
         let (pj, cj) = loop {
             let pj = point(j);
             let cj = space.check_state(&pj, counters);

@@ -509,9 +509,9 @@ fn shortcut_results_pass_the_full_guard() {
 }
 
 /// The greedy pass over pieces of the edges cuts a corner the waypoints
-/// cannot, and never takes more pieces than the path holds: around a box,
-/// quarters of the edges (capacity 16) give a shorter path than the
-/// waypoints, and with capacity 4 it falls back to the waypoints.
+/// cannot, and its result does not depend on the path's capacity: around a
+/// box, quarters of the edges give a shorter path than the waypoints, the
+/// same in a path of 3 waypoints as in one of 16.
 #[test]
 fn the_greedy_pass_over_pieces_cuts_corners() {
     use super::planner::recertify;
@@ -558,5 +558,5 @@ fn the_greedy_pass_over_pieces_cuts_corners() {
         recertify(&s, &quarters, &mut [0.0; 3], &mut c),
         Status::Solved
     );
-    assert_eq!(run::<4>(&s, &raw, 4), raw);
+    assert_eq!(run::<3>(&s, &raw, 4), quarters);
 }
