@@ -74,8 +74,18 @@ pub struct Settings {
     /// step instead solved 675 but cost exp1 26 % more evaluations (721).
     /// `false`: strict turns, as in Kuffner & LaValle.
     pub balance_trees: bool,
-    /// Run the thesis's greedy shortcut pass on the solution.
+    /// Run the thesis's greedy shortcut pass on the solution. Either way
+    /// every edge of the path as found that the result keeps is
+    /// re-certified first: inside the pass, or (off) every edge of it, in
+    /// path order, before the random attempts.
     pub greedy_shortcut: bool,
+    /// The greedy pass jumps between the points that cut each edge of the
+    /// path as found into this many equal pieces (1: its waypoints only; 0
+    /// is taken as 1; fewer on a path as found of more than 10 edges: at
+    /// most 64 points). More pieces let it cut corners the waypoints cannot;
+    /// if the result would outgrow the path's capacity, the pass over the
+    /// waypoints is taken instead.
+    pub greedy_pieces: u32,
     /// Randomized shortcut attempts after the greedy pass.
     pub shortcut_attempts: u32,
     /// Random pairs drawn per shortcut attempt: the attempt tries only the
@@ -86,24 +96,31 @@ pub struct Settings {
     pub shortcut_min_gain: f32,
 }
 
-/// Default [`Settings::shortcut_attempts`], [`Settings::shortcut_candidates`]
-/// and [`Settings::shortcut_min_gain`]: chosen on exp1-3 (150 seeds each,
-/// `urplan bench`) as the fewest clearance evaluations whose median
-/// shortcut path is no longer than that of the former 25 single-pair attempts
-/// with no minimum (RRT-Connect: exp1 2.9923 → 2.9907 rad, exp2 2.9233 →
-/// 2.9225 rad; RRT: exp1 3.0775 → 3.0381, exp2 2.9912 → 2.9547). Clearance
-/// evaluations a plan, mean, with the certifier's order: exp1 1753 → 1416,
-/// exp2 1577 → 1149 (RRT-Connect).
-const ATTEMPTS: u32 = 16;
+/// Default [`Settings::greedy_pieces`], [`Settings::shortcut_attempts`],
+/// [`Settings::shortcut_candidates`] and [`Settings::shortcut_min_gain`]:
+/// chosen on exp1-3 (150 seeds each, `urplan bench`, RRT-Connect) as few
+/// clearance evaluations after the path is found whose median shortcut path
+/// is no longer than before (the greedy pass over waypoints only, then 16
+/// attempts of 4 pairs with a 3 mrad minimum; with the guard built into the
+/// shortcutting). Median shortcut path: exp1 2.9907 → 2.9858 rad, exp2
+/// 2.9225 → 2.9216, exp3 2.8975 → 2.8975; RRT exp1 3.0381 → 2.9824, exp2
+/// 2.9547 → 2.9204. Evaluations after the path is found, mean: exp1 457 →
+/// 398, exp2 425 → 299, exp3 98 → 98 (744, 652 and 280 with the former two
+/// full re-certification passes). Workcell suite (`urplan bench suite`):
+/// 668/700 solved as before, median path 4.8383 → 4.8100 rad.
+const ATTEMPTS: u32 = 12;
+/// See [`ATTEMPTS`].
+const PIECES: u32 = 6;
 /// See [`ATTEMPTS`].
 const CANDIDATES: u32 = 4;
 /// See [`ATTEMPTS`] (radians in the joint space).
-const MIN_GAIN: f32 = 3e-3;
+const MIN_GAIN: f32 = 5e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 20 000 samples, balanced RRT-Connect trees, greedy pass plus 16 random shortcut
-    /// attempts, each the best of 4 drawn pairs that saves at least 3 mrad.
+    /// tries the goal, 20 000 samples, RRT-Connect trees balanced when far
+    /// apart, greedy pass over sixths of the edges plus 12 random shortcut
+    /// attempts, each the best of 4 drawn pairs that saves at least 5 mrad.
     fn default() -> Self {
         Self {
             step: 0.5,
@@ -112,6 +129,7 @@ impl Default for Settings {
             max_iterations: 20_000,
             balance_trees: true,
             greedy_shortcut: true,
+            greedy_pieces: PIECES,
             shortcut_attempts: ATTEMPTS,
             shortcut_candidates: CANDIDATES,
             shortcut_min_gain: MIN_GAIN,
@@ -134,9 +152,11 @@ pub enum Capacity {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Status {
-    /// A path was found and every edge of it (raw and shortcut) passed a
-    /// final re-certification in path order; [`Planner::path`] holds it
-    /// (the path as found if the shortcut one did not pass).
+    /// A path was found and [`Planner::path`] holds it shortcut: every edge
+    /// of it was certified in path order, from freshly measured waypoints,
+    /// when it entered the path, and every edge of the path as found that it
+    /// keeps was certified again then (the final guard, built into the
+    /// shortcutting; see [`Settings::greedy_shortcut`]).
     Solved,
     /// The start is in collision, outside the bounds, or closer than
     /// [`MOTION_EPS`](crate::space::MOTION_EPS) to an obstacle (so no
@@ -171,7 +191,8 @@ pub enum Status {
         reason: &'static str,
     },
     /// The final guard found an edge of the path as found that does not
-    /// certify (a planner defect, never expected): no path is returned.
+    /// certify where the result would keep it (a planner defect, never
+    /// expected): no path is returned.
     Uncertified {
         /// 0-based index of the edge's first waypoint.
         edge: usize,
@@ -247,6 +268,9 @@ pub struct Stats {
     pub state_checks: u32,
     /// Clearance evaluations of any kind, including motion certification.
     pub clearance_evals: u32,
+    /// Of [`clearance_evals`](Self::clearance_evals), those spent after the
+    /// path was found: shortcutting and the final guard.
+    pub shortcut_evals: u32,
     /// Length of the path as found, in the space's units (0 if unsolved).
     pub path_length_raw: f32,
     /// Length after shortcutting.

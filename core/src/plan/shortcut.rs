@@ -1,8 +1,8 @@
 //! Path shortcutting: the thesis's greedy pass, then random shortcuts,
 //! every new motion certified like any tree edge.
 
-use super::Settings;
-use crate::space::{Counters, Space, lerp, unit};
+use super::{Settings, Status};
+use crate::space::{Counters, MOTION_EPS, Space, lerp, unit};
 use heapless::Vec;
 use rand_core::Rng;
 
@@ -13,21 +13,69 @@ pub fn path_length<const D: usize>(path: &[[f32; D]]) -> f32 {
         .sum()
 }
 
-/// Shortens `path` in place (`clearance[k]` is the clearance of `path[k]`).
-/// The result never gets longer and keeps both ends; every new straight
-/// motion between two shortcut points is certified by
-/// [`Space::motion_valid`] in path order (the pieces of old segments that
-/// remain are left to the final guard).
+/// Shortens the path as found, `raw`, into `path` (with `clearance[k]` the
+/// clearance of `path[k]`), and is the final guard of what [`Planner::solve`]
+/// returns: `Solved` when `path` holds the result, otherwise
+/// [`Status::Uncertified`] (a planner defect) with `path` empty.
+///
+/// # The guard, by construction
+///
+/// The old final guard re-measured every waypoint of the result and
+/// re-certified every edge with [`Space::motion_valid`] in path order. Here
+/// an edge enters `path` only through a call of `motion_valid` in path
+/// order, from the waypoint before it to the waypoint after it, with both
+/// clearances measured by [`Space::check_state`] during this call (never
+/// taken from the trees), and the waypoints and clearances stored are exactly
+/// the values certified (see [`greedy`] and [`random_shortcut`]).
+/// `motion_valid` is a function of its arguments (the certificate itself
+/// rests on that: a clearance measured once certifies the motion forever),
+/// so re-certifying the result would repeat those very calls and return
+/// their verdicts, all `true`: the old guard cannot fail on a path built
+/// this way, and repeating it is left to the tests, which run it on every
+/// result (`shortcut_results_pass_the_full_guard`). What it was there for, a
+/// planner defect that puts an uncertified edge into the result (a CONNECT
+/// that joined two different nodes, a wrong parent, a stale clearance), is
+/// caught as before: every edge (or piece of an edge) of the path as found
+/// that the result keeps is certified here again before it is kept, and an
+/// edge that fails makes the run [`Status::Uncertified`], never `Solved`.
+/// An edge of the path as found that the result jumps over is not
+/// re-certified: it is not returned. (The former passes, one over the path
+/// as found and one over the result, were 220 and 209 of the 744
+/// evaluations after the path was found in exp1, mean of 150 seeds.)
+///
+/// The result never gets longer than `raw` and keeps both of its ends.
+///
+/// [`Planner::solve`]: super::Planner::solve
+/// [`Status::Uncertified`]: super::Status::Uncertified
 pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
+    raw: &[[f32; D]],
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     settings: &Settings,
     rng: &mut R,
     counters: &mut Counters,
-) {
-    if settings.greedy_shortcut {
-        greedy(space, path, clearance, counters);
+) -> Status {
+    // Without the greedy pass the path as found is taken as it is, every
+    // edge certified again. A pass over pieces that gets stuck is no defect
+    // (see `greedy`): then the pass over the waypoints decides. One call
+    // site, so that the firmware holds one copy of the pass.
+    let passes = if settings.greedy_shortcut {
+        [(settings.greedy_pieces, true), (1, true)]
+    } else {
+        [(1, false); 2]
+    };
+    let mut built = Ok(());
+    for (pieces, jump) in passes {
+        built = greedy(space, raw, pieces, jump, path, clearance, counters);
+        if built.is_ok() || pieces <= 1 {
+            break;
+        }
+    }
+    if let Err(edge) = built {
+        path.clear();
+        clearance.clear();
+        return Status::Uncertified { edge };
     }
     for _ in 0..settings.shortcut_attempts {
         if path.len() < 3 {
@@ -35,48 +83,106 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
         }
         random_shortcut(space, path, clearance, settings, rng, counters);
     }
+    Status::Solved
 }
 
-/// The thesis's pass: from each kept waypoint, jump to the farthest later
-/// waypoint reachable by a valid straight motion, dropping those between.
+/// Most points the greedy pass considers: each kept point may try every
+/// later one, so on a long path with many pieces the failed jumps cost more
+/// than the corners they cut (the suite's cage family with up to 127 points:
+/// 1853 evaluations after the path was found instead of 1305, mean of the
+/// suite). Also the firmware's path capacity, so that its result never
+/// outgrows it.
+const GREEDY_POINTS: usize = 64;
+
+/// The thesis's pass, over the path as found with each edge cut into `k`
+/// equal pieces (`k = pieces`, at least 1, fewer if that would make more
+/// than [`GREEDY_POINTS`] points): from each kept point, jump to
+/// the farthest later point reachable by a valid straight motion, dropping
+/// those between. The last candidate from a point is the next point along
+/// the path as found, certified like every jump; if it fails, or the result
+/// outgrows `P`, `Err(edge)` names the edge of the path as found it lies on.
+/// A point is measured when a jump needs it. Without `jump` the next point
+/// is the only candidate: the path as found is taken as it is, every
+/// waypoint measured and every edge certified in path order (the full guard
+/// of the path as found). The result does not depend on `P` unless it
+/// outgrows it (a path of more than `P` points, only if `P` < 64).
+///
+/// With `k = 1` that last candidate is an edge of the path as found itself,
+/// certified as the tree certified it (same ends, same clearances unless the
+/// planner has a defect, so the same verdict): its failure is a planner
+/// defect. A piece of an edge (`k > 1`) may fail although the edge passed:
+/// its check measures other points of the edge, which may lie within the
+/// rejection band (below [`MOTION_EPS`], above the edge's floor), and its
+/// points are rounded off the edge's line. So `shortcut` runs the pass
+/// again with `k = 1` when a pass over pieces fails, and only that verdict
+/// counts.
 fn greedy<const D: usize, const P: usize, S: Space<D>>(
     space: &S,
+    raw: &[[f32; D]],
+    pieces: u32,
+    jump: bool,
     path: &mut Vec<[f32; D], P>,
     clearance: &mut Vec<f32, P>,
     counters: &mut Counters,
-) {
-    let n = path.len();
-    if n < 3 {
-        return;
+) -> Result<(), usize> {
+    path.clear();
+    clearance.clear();
+    let n = raw.len();
+    if n == 0 {
+        return Ok(());
     }
-    // Compacts in place: `kept` waypoints are final, `i` is the last kept.
-    let mut kept = 1;
-    let mut i = 0;
-    while i < n - 1 {
-        let mut j = n - 1;
-        while j > i + 1
-            && !space.motion_valid(&path[i], clearance[i], &path[j], clearance[j], counters)
-        {
-            j -= 1;
+    let edges = n - 1;
+    // At most GREEDY_POINTS points (fewer pieces on a long path), whatever `P`.
+    let fit = (GREEDY_POINTS - 1).checked_div(edges).unwrap_or(1);
+    let k = (pieces as usize).min(fit).max(1);
+    let last = edges * k;
+    let point = |v: usize| {
+        let (e, r) = (v / k, v % k);
+        if r == 0 {
+            raw[e]
+        } else {
+            lerp(&raw[e], &raw[e + 1], r as f32 / k as f32)
         }
-        path[kept] = path[j];
-        clearance[kept] = clearance[j];
-        kept += 1;
+    };
+    let c0 = space.check_state(&raw[0], counters);
+    if !(c0 >= MOTION_EPS) || path.push(raw[0]).is_err() || clearance.push(c0).is_err() {
+        return Err(0);
+    }
+    let mut i = 0;
+    while i < last {
+        let (pi, ci) = (path[path.len() - 1], clearance[clearance.len() - 1]);
+        let mut j = if jump { last } else { i + 1 };
+        let (pj, cj) = loop {
+            let pj = point(j);
+            let cj = space.check_state(&pj, counters);
+            if space.motion_valid(&pi, ci, &pj, cj, counters) {
+                break (pj, cj);
+            }
+            if j == i + 1 {
+                return Err(i / k);
+            }
+            j -= 1;
+        };
+        if path.push(pj).is_err() || clearance.push(cj).is_err() {
+            return Err(i / k);
+        }
         i = j;
     }
-    path.truncate(kept);
-    clearance.truncate(kept);
+    Ok(())
 }
 
 /// One random shortcut: `settings.shortcut_candidates` random pairs of
 /// points on the path (by arc length) on different segments; the pair that
 /// would save the most length, if that saving is at least
-/// `settings.shortcut_min_gain`, is joined straight when that motion is valid.
+/// `settings.shortcut_min_gain`, replaces the path between them when the
+/// three motions it makes, `path[i] -> a`, `a -> b` and `b -> path[j+1]`,
+/// are valid (certified in path order, `a -> b` first as the one most
+/// likely to fail, with `a` and `b` measured here).
 ///
 /// Choosing among drawn pairs by their saving, and skipping small savings,
 /// decides only which motions are asked for: every edge that enters the path
-/// is certified exactly as before, so the result is as certified as ever, and
-/// it never gets longer (a skipped pair leaves the path as it is).
+/// is certified, so the result is as certified as ever, and it never gets
+/// longer (a skipped pair leaves the path as it is).
 fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>(
     space: &S,
     path: &mut Vec<[f32; D], P>,
@@ -116,14 +222,16 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     };
     let ca = space.check_state(&a, counters);
     let cb = space.check_state(&b, counters);
-    if !space.motion_valid(&a, ca, &b, cb, counters) {
+    // The pieces path[i] -> a and b -> path[j+1] lie on certified segments
+    // (up to the f32 rounding of a and b), so they rarely fail; they are
+    // certified here all the same, as the edges they become.
+    let valid = space.motion_valid(&a, ca, &b, cb, counters)
+        && space.motion_valid(&path[i], clearance[i], &a, ca, counters)
+        && space.motion_valid(&b, cb, &path[j + 1], clearance[j + 1], counters);
+    if !valid {
         return;
     }
-    // New path: path[..=i], a, b, path[j+1..]. The pieces path[i] -> a and
-    // b -> path[j+1] lie on certified segments (up to the f32 rounding of a
-    // and b); they are not certified here, as edges, but by the final guard
-    // (see `Planner::solve`), which falls back to the path as found in the
-    // rare case one does not pass (never seen in 900 runs on exp1-3).
+    // New path: path[..=i], a, b, path[j+1..].
     let mut k = i + 1;
     let tail = j + 1;
     let removed = tail - k; // waypoints i+1 ..= j

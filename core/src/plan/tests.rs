@@ -224,10 +224,10 @@ fn the_final_guard_rejects_an_edge_through_a_wall() {
     s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
     let mut c = Counters::default();
     let free = [[0.1, 0.1], [0.2, 0.9], [0.3, 0.5]];
-    assert_eq!(recertify(&s, &free, &mut c), Status::Solved);
+    assert_eq!(recertify(&s, &free, &mut [0.0; 3], &mut c), Status::Solved);
     let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
     assert_eq!(
-        recertify(&s, &through, &mut c),
+        recertify(&s, &through, &mut [0.0; 3], &mut c),
         Status::Uncertified { edge: 1 }
     );
     assert_eq!(Status::Uncertified { edge: 1 }.name(), "Uncertified");
@@ -337,8 +337,11 @@ fn unusable_settings_name_the_field() {
 
 /// A shortcut that would save less than `shortcut_min_gain` is not tried and
 /// costs nothing: with an infinite minimum the random attempts evaluate no
-/// clearance and leave the greedy path as it is; with the defaults they
-/// shorten it, and each attempt picks the best of its candidates.
+/// clearance and leave the greedy path as it is; with the default attempts
+/// they shorten it, and each attempt picks the best of its candidates. The
+/// greedy pass runs over waypoints only (`greedy_pieces: 1`), so that it
+/// leaves corners for the attempts to cut (over sixths, the default, it
+/// leaves none worth the minimum gain in exp1 with this seed).
 #[test]
 fn shortcuts_below_the_minimum_gain_cost_nothing() {
     for spec in ALL {
@@ -348,14 +351,7 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
             .goal_configurations(&goal_pose(spec), &spec.start_q)
             .unwrap();
         let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
-        // The trees take turns: with seed 3 that gives paths whose corners
-        // the default shortcuts cut (the balanced trees' exp1 path has none
-        // worth 3 mrad).
         let mut run = |settings: &Settings| {
-            let settings = &Settings {
-                balance_trees: false,
-                ..*settings
-            };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
             let out = planner.solve(
                 &space,
@@ -368,17 +364,21 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
             assert_eq!(out.status, Status::Solved, "{}", spec.name);
             (out.stats, planner.path().to_vec())
         };
+        let base = Settings {
+            greedy_pieces: 1,
+            ..Settings::default()
+        };
         let (none, none_path) = run(&Settings {
             shortcut_attempts: 0,
-            ..Settings::default()
+            ..base
         });
         let (inf, inf_path) = run(&Settings {
             shortcut_min_gain: f32::INFINITY,
-            ..Settings::default()
+            ..base
         });
         assert_eq!(inf.clearance_evals, none.clearance_evals, "{}", spec.name);
         assert_eq!(inf_path, none_path);
-        let (def, _) = run(&Settings::default());
+        let (def, _) = run(&base);
         assert!(def.path_length <= none.path_length, "{}", spec.name);
         if none_path.len() >= 3 {
             assert!(
@@ -388,4 +388,175 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
             );
         }
     }
+}
+
+/// The guard by construction (see `shortcut`): a path as found with an edge
+/// through a wall is `Uncertified` at that edge, with the greedy pass or
+/// without, and no path is left.
+#[test]
+fn the_shortcut_guard_rejects_an_edge_through_a_wall() {
+    use super::shortcut::shortcut;
+    use crate::space::Counters;
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.45, 0.55], [0.0, 1.0]]).unwrap();
+    let through = [[0.1, 0.1], [0.2, 0.9], [0.9, 0.9]];
+    for greedy_shortcut in [true, false] {
+        let settings = Settings {
+            greedy_shortcut,
+            ..Settings::default()
+        };
+        let mut path = heapless::Vec::<[f32; 2], 8>::new();
+        let mut clearance = heapless::Vec::<f32, 8>::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut c = Counters::default();
+        let status = shortcut(
+            &s,
+            &through,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut c,
+        );
+        assert_eq!(
+            status,
+            Status::Uncertified { edge: 1 },
+            "greedy {greedy_shortcut}"
+        );
+        assert!(path.is_empty() && clearance.is_empty());
+        // A start below MOTION_EPS is edge 0.
+        let inside = [[0.5, 0.5], [0.2, 0.9]];
+        let status = shortcut(
+            &s,
+            &inside,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut c,
+        );
+        assert_eq!(
+            status,
+            Status::Uncertified { edge: 0 },
+            "greedy {greedy_shortcut}"
+        );
+    }
+}
+
+/// What the guard by construction claims, tested with the full guard: every
+/// result (exp1-3, both planners, with and without the greedy pass)
+/// re-certifies edge by edge in path order, from freshly measured
+/// waypoints, and keeps the ends of the path as found.
+#[test]
+fn shortcut_results_pass_the_full_guard() {
+    use super::planner::recertify;
+    use crate::space::Counters;
+    let check = |path: &[[f32; 6]], raw: &[[f32; 6]], space: &JointSpace<'_, 8>, what: &str| {
+        let mut c = Counters::default();
+        let mut cl = std::vec![0.0; path.len()];
+        assert_eq!(
+            recertify(space, path, &mut cl, &mut c),
+            Status::Solved,
+            "{what}"
+        );
+        assert_eq!(path.first(), raw.first(), "{what}");
+        assert_eq!(path.last(), raw.last(), "{what}");
+    };
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let goals = space
+            .goal_configurations(&goal_pose(spec), &spec.start_q)
+            .unwrap();
+        let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+        for algorithm in [Algorithm::RrtConnect, Algorithm::Rrt] {
+            for greedy_shortcut in [true, false] {
+                for seed in 0..8 {
+                    let settings = Settings {
+                        greedy_shortcut,
+                        ..Settings::default()
+                    };
+                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+                    let out = planner.solve(
+                        &space,
+                        algorithm,
+                        &spec.start_q,
+                        &goals,
+                        &settings,
+                        &mut rng,
+                    );
+                    if out.status != Status::Solved {
+                        assert_eq!(out.status, Status::CapacityExhausted(Capacity::Tree));
+                        continue;
+                    }
+                    let what = std::format!(
+                        "{} {algorithm:?} greedy {greedy_shortcut} seed {seed}",
+                        spec.name
+                    );
+                    check(planner.path(), planner.raw_path(), &space, &what);
+                    assert!(
+                        out.stats.path_length <= out.stats.path_length_raw + 1e-4,
+                        "{what}"
+                    );
+                    assert!(
+                        out.stats.shortcut_evals <= out.stats.clearance_evals,
+                        "{what}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The greedy pass over pieces of the edges cuts a corner the waypoints
+/// cannot, and its result does not depend on the path's capacity: around a
+/// box, quarters of the edges give a shorter path than the waypoints, the
+/// same in a path of 3 waypoints as in one of 16.
+#[test]
+fn the_greedy_pass_over_pieces_cuts_corners() {
+    use super::planner::recertify;
+    use super::shortcut::shortcut;
+    use crate::space::Counters;
+    let mut s = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    s.add_box([[0.3, 1.0], [0.0, 0.7]]).unwrap();
+    let raw = [[0.1, 0.1], [0.1, 0.9], [0.9, 0.9]];
+    fn run<const P: usize>(
+        s: &PointSpace<2>,
+        raw: &[[f32; 2]],
+        pieces: u32,
+    ) -> std::vec::Vec<[f32; 2]> {
+        let settings = Settings {
+            greedy_pieces: pieces,
+            shortcut_attempts: 0,
+            ..Settings::default()
+        };
+        let (mut path, mut clearance) = (heapless::Vec::<[f32; 2], P>::new(), heapless::Vec::new());
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let status = shortcut(
+            s,
+            raw,
+            &mut path,
+            &mut clearance,
+            &settings,
+            &mut rng,
+            &mut Counters::default(),
+        );
+        assert_eq!(status, Status::Solved);
+        assert_eq!(path.len(), clearance.len());
+        path.to_vec()
+    }
+    let waypoints = run::<16>(&s, &raw, 1);
+    assert_eq!(waypoints, raw);
+    let quarters = run::<16>(&s, &raw, 4);
+    // The corner moves to a quarter of the second edge (0.3 up to f32 rounding).
+    assert_eq!(quarters.len(), 3);
+    assert_eq!((quarters[0], quarters[2]), (raw[0], raw[2]));
+    assert!((quarters[1][0] - 0.3).abs() < 1e-6 && quarters[1][1] == 0.9);
+    assert!(path_length(&quarters) < path_length(&waypoints) - 0.1);
+    let mut c = Counters::default();
+    assert_eq!(
+        recertify(&s, &quarters, &mut [0.0; 3], &mut c),
+        Status::Solved
+    );
+    assert_eq!(run::<3>(&s, &raw, 4), quarters);
 }
