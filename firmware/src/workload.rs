@@ -236,17 +236,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     report.path = path;
     eval_costs(counter, &scene, path, &mut report);
 
-    // The segments are not certified a second time: `path` is what
-    // `Planner::solve` returned as `Solved` in this same scene, and the
-    // planner's final guard certified each of its edges in path order with
-    // `Space::motion_valid`, which is exactly the check `check_segments`
-    // would repeat on the same two waypoints at the same floor (see
-    // `core::traj`, "Collision"). The blends, which the planner never saw,
-    // are certified as always.
-    let tsettings = traj::Settings {
-        check_segments: false,
-        ..traj::Settings::default()
-    };
+    let tsettings = traj::Settings::default();
     urplan_profile_trajectory();
     let (traj_insns, trajectory) = counter.count(|| {
         Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &JointSpace::new(&scene))
