@@ -190,12 +190,15 @@ def test_load_a_scene_file(root, cli):
 
 def test_gil_is_released_while_planning():
     scene = urplan.Scene.builtin("exp1")
-    # A long single call: RRT with tiny steps and no goal bias.
+    # A long single call: RRT with tiny steps and no goal bias, until its
+    # 4096-node tree is full (0.035-0.13 s on the 2-core CI machine). At
+    # 20 ms the main thread's 1 ms ticks still tell: held, the GIL would
+    # let through 1-2 of them (at the call's ends), the assertion needs 3.
     kw = dict(algo="rrt", step=0.002, goal_bias=0.0, max_iterations=20000, raise_on_failure=False)
     t0 = time.perf_counter()
     urplan.plan(scene, **kw)
     alone = time.perf_counter() - t0
-    assert alone > 0.05, f"the probe plan is too short ({alone:.3f} s) to tell"
+    assert alone > 0.02, f"the probe plan is too short ({alone:.3f} s) to tell"
     ticks = 0
     done = threading.Event()
     t = threading.Thread(target=lambda: (urplan.plan(scene, **kw), done.set()))
