@@ -106,12 +106,6 @@ fn ur_run_against_the_ur_sim_binary() {
             "500",
             "--scene",
             "exp1",
-            // The seed of tests/tests/ur.rs, whose plans the servoj lag
-            // model accepts in every scene at both rates (the default seed's
-            // exp1 plan it refuses: its model predicts a corner cut to 20 µm
-            // above the margin, below the planner floor).
-            "--seed",
-            "2",
             "--json",
         ])
         .output()
