@@ -46,9 +46,17 @@ use crate::kinematics::{DOF, DhParams};
 /// `D'² ≤ D² + a_j² + d_j² + 2ρ·√(a_j² + d_j² sin²α_j) + 2·max(d_j cos α_j·h)`
 /// (the maximum over `φ` of `|B_j P|²`), or `D + |(a_j, d_j)|` if smaller.
 pub fn sweep_radii(dh: &DhParams, capsules: &[CapsuleSpec], tool: Option<&Tool>) -> [f32; DOF] {
-    let by_frame = sweep_radii_by_frame(dh, capsules, tool);
+    max_over_frames(&sweep_radii_by_frame(dh, capsules, tool))
+}
+
+/// Per joint, the largest of the per-frame radii of
+/// [`sweep_radii_by_frame`]: [`sweep_radii`] from rows already computed.
+/// Inlined: out of line, LLVM re-splits `Scene::set_tool` on the firmware,
+/// +2.2 KB of flash and +0.9 KB of stack (measured, `cargo xtask firmware`).
+#[inline(always)]
+pub(crate) fn max_over_frames(by_frame: &[[f32; DOF]; DOF + 1]) -> [f32; DOF] {
     let mut r = [0.0f32; DOF];
-    for row in &by_frame {
+    for row in by_frame {
         for (ri, &x) in r.iter_mut().zip(row.iter()) {
             *ri = ri.max(x);
         }

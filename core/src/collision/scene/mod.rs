@@ -8,7 +8,7 @@ use super::robot::{
     TOOL_NAME, Tool, UR3_CAPSULE_COUNT, UR3_CAPSULES, UR3_CHECKED_PAIR_COUNT, UR3_CHECKED_PAIRS,
     UR3_FRAME6_AXIAL, spec_points,
 };
-use super::sweep::sweep_radii_by_frame;
+use super::sweep::{max_over_frames, sweep_radii_by_frame};
 mod clearance;
 
 use crate::geometry::{
@@ -432,12 +432,7 @@ impl<const B: usize> Scene<B> {
             self.half[TOOL_INDEX] = 0.5 * t.length;
         }
         let by_frame = sweep_radii_by_frame(&UR3.dh, &UR3_CAPSULES, self.tool.as_ref());
-        self.sweep = [0.0; DOF];
-        for row in &by_frame {
-            for (r, &x) in self.sweep.iter_mut().zip(row.iter()) {
-                *r = r.max(x);
-            }
-        }
+        self.sweep = max_over_frames(&by_frame);
         self.assign_groups(&by_frame);
         Ok(())
     }
