@@ -124,11 +124,11 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         let back = (s0 * h).min(1.0);
         let fwd = (s1 * h).min(1.0);
         let before: [f64; 6] = core::array::from_fn(|j| {
-            (bz.a[j] - back * d0[j]).clamp(p0[j].min(p1[j]), p0[j].max(p1[j]))
+            clip(bz.a[j] - back * d0[j], p0[j].min(p1[j]), p0[j].max(p1[j]))
         });
         let p2 = self.q(i + 1);
         let after: [f64; 6] = core::array::from_fn(|j| {
-            (bz.c[j] + fwd * d1[j]).clamp(p1[j].min(p2[j]), p1[j].max(p2[j]))
+            clip(bz.c[j] + fwd * d1[j], p1[j].min(p2[j]), p1[j].max(p2[j]))
         });
         [
             Segment { a: before, b: bz.a },
@@ -196,5 +196,18 @@ impl<'p, const W: usize> Trajectory<'p, W> {
         self.corners[..self.n]
             .iter()
             .map(|c| (c.idx as usize, c.lambda))
+    }
+}
+
+/// `x.clamp(lo, hi)` without its panic when `lo > hi` or either is NaN (which would
+/// link core's float formatting, about 18 KiB, into the firmware for the message):
+/// the same result whenever `clamp` returns.
+fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
     }
 }

@@ -134,7 +134,13 @@ impl<const N: usize> Receiver<N> {
             let [lo, hi] = self.limits.position[j];
             let mut v1 = v1;
             if x < f64::from(lo) || x > f64::from(hi) {
-                x = x.clamp(f64::from(lo), f64::from(hi));
+                // Not `clamp`: its panic (lo > hi, never for validated limits) would
+                // link core's float formatting into the firmware for the message.
+                x = if x < f64::from(lo) {
+                    f64::from(lo)
+                } else {
+                    f64::from(hi)
+                };
                 v1 = 0.0;
             }
             self.qf[j] = x;
