@@ -4,15 +4,23 @@
 //! semihosting. Runs on QEMU's mps2-an386 (`cargo xtask firmware`).
 //!
 //! Output (semihosting stdout), one JSON object per line:
-//! 1. the plan: `{"status","seed","iterations","path":[[q1..q6],...],"setpoints","frames_sent"}`,
-//!    waypoints in `{:?}` form, which round-trips `f32` exactly;
-//! 2. the measurements: `{"measure":{...}}` (instructions, stack, sizes of the state).
+//! 1. the plan: `{"status","seed","iterations","path_bits":[[q1..q6],...],"setpoints","frames_sent"}`,
+//!    each waypoint's joints as the IEEE-754 bit patterns of their `f32` radians (JSON
+//!    integers; `f32::from_bits` gives the exact values);
+//! 2. the measurements: `{"measure":{...}}` (instructions, stack, sizes of the state);
+//!    the path's length is `"path_length_bits"` (its `f32` radians as bits, like the
+//!    path) and `"plan_ms_at_168mhz"` is `plan_insns / 168 000` rounded to the µs.
+//!
+//! The firmware formats no float: one `{:?}` or `{}` of an `f32`/`f64` anywhere (here, in
+//! an error message it prints, or in a panic message) links all of core's float
+//! formatting, about 18 KiB of flash. Errors are written by [`describe`], floats as bits.
 //!
 //! Exit status (semihosting): 0 when the plan was solved and the box executed every
 //! setpoint, 1 otherwise (a panic also exits with 1, through `panic-semihosting`).
 #![no_std]
 #![no_main]
 
+mod describe;
 mod measure;
 mod uart;
 mod workload;
@@ -121,25 +129,32 @@ fn sqrt_check(counter: &InsnCounter) -> SqrtCheck {
     }
 }
 
-/// Writes the path as `[[q1,...,q6],...]`, each `f32` in `{:?}` form (exact round trip).
+/// Writes the path as `[[b1,...,b6],...]`, each `f32` as its bit pattern (exact).
 fn write_path(out: &mut Out, path: &[[f32; 6]]) -> core::fmt::Result {
     out.write_str("[")?;
     for (i, q) in path.iter().enumerate() {
         if i > 0 {
             out.write_str(",")?;
         }
+        let b = q.map(f32::to_bits);
         write!(
             out,
-            "[{:?},{:?},{:?},{:?},{:?},{:?}]",
-            q[0], q[1], q[2], q[3], q[4], q[5]
+            "[{},{},{},{},{},{}]",
+            b[0], b[1], b[2], b[3], b[4], b[5]
         )?;
     }
     out.write_str("]")
 }
 
-/// Instructions as milliseconds on a 168 MHz Cortex-M4F at one instruction per cycle.
-fn ms_at_168mhz(insns: u64) -> f64 {
-    insns as f64 / 168_000.0
+/// Instructions as milliseconds on a 168 MHz Cortex-M4F at one instruction per cycle,
+/// written `m.uuu` (rounded to the nearest µs, in integers: no float formatting).
+struct MsAt168Mhz(u64);
+
+impl core::fmt::Display for MsAt168Mhz {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let us = (self.0 + 84) / 168;
+        write!(f, "{}.{:03}", us / 1000, us % 1000)
+    }
 }
 
 /// An optional failure as the inside of a JSON string (empty when there is none).
@@ -171,27 +186,29 @@ impl core::fmt::Display for Shown<'_> {
     }
 }
 
-#[entry]
-fn main() -> ! {
-    let cp = cortex_m::Peripherals::take().expect("first and only take");
-    let counter = InsnCounter::start(cp.SYST);
-    let mut out = Out(hio::hstdout().expect("semihosting stdout"));
-    let mut uart = uart::Uart0::take().expect("first and only take");
+/// The loops `measure::calibrate` runs (two instructions each).
+const CALIBRATION_LOOPS: u32 = 1_000_000;
 
-    const CALIBRATION_LOOPS: u32 = 1_000_000;
-    let calibration = measure::calibrate(&counter, CALIBRATION_LOOPS);
-
-    let sqrt = sqrt_check(&counter);
-    let r = workload::run(&counter, &mut uart);
+/// Prints the plan line and the measure line (see the module docs). Not inlined into
+/// `main`: its formatting temporaries would otherwise sit in `main`'s frame, under
+/// the stack's deepest point (the stream, called from `main` through `workload::run`).
+#[inline(never)]
+fn print_report(
+    out: &mut Out,
+    r: &workload::Report<'_>,
+    sqrt: &SqrtCheck,
+    calibration: u64,
+    uart_bytes: usize,
+) {
     let s = r.outcome.stats;
     let _ = write!(
         out,
-        "{{\"status\":\"{}\",\"seed\":{},\"iterations\":{},\"path\":",
+        "{{\"status\":\"{}\",\"seed\":{},\"iterations\":{},\"path_bits\":",
         r.outcome.status.name(),
         workload::SEED,
         s.iterations
     );
-    let _ = write_path(&mut out, r.path);
+    let _ = write_path(out, r.path);
     let _ = writeln!(
         out,
         ",\"setpoints\":{},\"frames_sent\":{}}}",
@@ -201,9 +218,9 @@ fn main() -> ! {
     let stack = measure::stack_high_water();
     let _ = writeln!(
         out,
-        "{{\"measure\":{{\"error\":\"{}\",\"sender\":\"{:?}\",\"executed\":{},\"link_rounds\":{},\
-         \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length\":{:?},\
-         \"plan_insns\":{},\"plan_ms_at_168mhz\":{:.3},\"goal_insns\":{},\"traj_insns\":{},\"traj_clearance_evals\":{},\
+        "{{\"measure\":{{\"error\":\"{}\",\"sender\":\"{}\",\"executed\":{},\"link_rounds\":{},\
+         \"uart_bytes\":{},\"nodes\":[{},{}],\"clearance_evals\":{},\"path_length_bits\":{},\
+         \"plan_insns\":{},\"plan_ms_at_168mhz\":{},\"goal_insns\":{},\"traj_insns\":{},\"traj_clearance_evals\":{},\
          \"stream_insns\":{},\"stream_insns_per_setpoint\":{},\
          \"clearance_eval_insns\":{},\"core_sincos_per_eval_insns\":{},\
          \"calibration\":{{\"expected\":{},\"counted\":{}}},\"insns_per_tick\":{},\
@@ -212,16 +229,16 @@ fn main() -> ! {
          \"sender_bytes\":{},\"receiver_bytes\":{},\"link_bytes\":{},\
          \"stack_bytes\":{},\"stack_high_water_bytes\":{}}}}}",
         Shown(r.error.as_ref()),
-        r.sender,
+        describe::MaybeSender(r.sender),
         r.executed,
         r.link_rounds,
-        uart.bytes_written(),
+        uart_bytes,
         s.nodes[0],
         s.nodes[1],
         s.clearance_evals,
-        s.path_length,
+        s.path_length.to_bits(),
         r.plan_insns,
-        ms_at_168mhz(r.plan_insns),
+        MsAt168Mhz(r.plan_insns),
         r.goal_insns,
         r.traj_insns,
         r.traj_clearance_evals,
@@ -245,6 +262,20 @@ fn main() -> ! {
         stack.size,
         stack.high_water,
     );
+}
+
+#[entry]
+fn main() -> ! {
+    let cp = cortex_m::Peripherals::take().expect("first and only take");
+    let counter = InsnCounter::start(cp.SYST);
+    let mut out = Out(hio::hstdout().expect("semihosting stdout"));
+    let mut uart = uart::Uart0::take().expect("first and only take");
+
+    let calibration = measure::calibrate(&counter, CALIBRATION_LOOPS);
+
+    let sqrt = sqrt_check(&counter);
+    let r = workload::run(&counter, &mut uart);
+    print_report(&mut out, &r, &sqrt, calibration, uart.bytes_written());
     let ok = r.error.is_none() && r.executed == r.setpoints as u64 && sqrt.mismatches == 0;
     debug::exit(if ok {
         debug::EXIT_SUCCESS

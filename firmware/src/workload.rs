@@ -86,15 +86,22 @@ pub enum Failure {
     PlannerTaken,
 }
 
+/// The stage and the error's variant and fields, floats as bits (see [`crate::describe`]:
+/// the errors' own `Display` would link core's float formatting).
 impl core::fmt::Display for Failure {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        use crate::describe;
         match self {
-            Failure::Scene(e) => write!(f, "exp1: {e}"),
-            Failure::Goal(e) => write!(f, "goal: {e}"),
+            Failure::Scene(e) => write!(f, "exp1: {}", describe::Scene(e)),
+            Failure::Goal(e) => write!(f, "goal: {}", describe::Goal(e)),
             Failure::NotSolved => write!(f, "not solved"),
-            Failure::Trajectory(e) => write!(f, "trajectory: {e}"),
+            Failure::Trajectory(e) => write!(f, "trajectory: {}", describe::Traj(e)),
             Failure::LinkConfig => write!(f, "link configuration refused"),
-            Failure::Stream(s) => write!(f, "the stream did not complete: sender {s:?}"),
+            Failure::Stream(s) => write!(
+                f,
+                "the stream did not complete: sender {}",
+                describe::Sender(*s)
+            ),
             Failure::PlannerTaken => write!(f, "the planner's state was taken already"),
         }
     }

@@ -18,8 +18,57 @@ pub(super) fn json_u64(v: &serde_json::Value, key: &str) -> Result<u64, String> 
         .ok_or_else(|| format!("the firmware's output has no integer {key:?}"))
 }
 
-/// The `"path"` array of a JSON line, each number parsed from its own text as `f32`
-/// (going through `f64` could round differently), so that equality is bit equality.
+/// The firmware's `"path_bits"` array of a JSON line: each joint the bit pattern of
+/// its `f32` (the firmware formats no float; see `firmware/src/main.rs`), as
+/// `[[b1..b6],...]` of integers below 2³².
+pub fn parse_path_bits(line: &str) -> Result<Vec<[f32; 6]>, String> {
+    let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    let rows = v
+        .get("path_bits")
+        .ok_or("no \"path_bits\" field")?
+        .as_array()
+        .ok_or("\"path_bits\" is not an array")?;
+    let mut path = Vec::with_capacity(rows.len());
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .ok_or_else(|| format!("waypoint {i} is not an array"))?;
+        if row.len() != 6 {
+            return Err(format!("waypoint {i} has {} joints, not 6", row.len()));
+        }
+        let mut q = [0f32; 6];
+        for (j, b) in row.iter().enumerate() {
+            let bits = b
+                .as_u64()
+                .and_then(|b| u32::try_from(b).ok())
+                .ok_or_else(|| {
+                    format!(
+                        "waypoint {i} joint {}: {b} is not an f32 bit pattern (an integer below 2^32)",
+                        j + 1
+                    )
+                })?;
+            q[j] = f32::from_bits(bits);
+        }
+        path.push(q);
+    }
+    Ok(path)
+}
+
+/// The number after `"key":` in a JSON line, parsed from its own text as `f32`
+/// (going through `f64` could round differently).
+fn json_f32_text(line: &str, key: &str) -> Result<f32, String> {
+    let tag = format!("\"{key}\":");
+    let start = line.find(&tag).ok_or_else(|| format!("no {key:?} field"))? + tag.len();
+    let rest = line[start..].trim_start();
+    let end = rest.find([',', '}', ']']).unwrap_or(rest.len());
+    let text = rest[..end].trim();
+    text.parse::<f32>()
+        .map_err(|e| format!("{key:?}: {text:?}: {e}"))
+}
+
+/// The `"path"` array of a JSON line (`urplan plan --json` on the host), each number
+/// parsed from its own text as `f32` (going through `f64` could round differently), so
+/// that equality is bit equality.
 pub fn parse_path(line: &str) -> Result<Vec<[f32; 6]>, String> {
     let start = line.find("\"path\":").ok_or("no \"path\" field")? + "\"path\":".len();
     let rest = line[start..].trim_start();
@@ -66,8 +115,12 @@ pub(super) fn plan_line(stdout: &str) -> Result<&str, String> {
 
 /// Checks that the host's `urplan plan --scene exp1 --algo connect --space joint --seed N
 /// --json` (default planner settings, like the firmware's) gives, bit for bit, the
-/// waypoints the firmware printed.
-pub(super) fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), String> {
+/// waypoints the firmware printed, and the same path length (`fw_length`).
+pub(super) fn check_determinism(
+    stdout: &str,
+    fw: &[[f32; 6]],
+    fw_length: f32,
+) -> Result<(), String> {
     let line = plan_line(stdout)?;
     let v: serde_json::Value =
         serde_json::from_str(line).map_err(|e| format!("the firmware's plan line: {e}"))?;
@@ -128,8 +181,17 @@ pub(super) fn check_determinism(stdout: &str, fw: &[[f32; 6]]) -> Result<(), Str
             }
         }
     }
+    let host_length =
+        json_f32_text(&host_text, "path_length").map_err(|e| format!("urplan plan: {e}"))?;
+    if host_length.to_bits() != fw_length.to_bits() {
+        return Err(format!(
+            "determinism: path length: host {host_length:?} ({:#010x}), firmware {fw_length:?} ({:#010x})",
+            host_length.to_bits(),
+            fw_length.to_bits()
+        ));
+    }
     eprintln!(
-        "xtask: determinism: the firmware's {} waypoints equal the host's bit for bit (seed {seed})",
+        "xtask: determinism: the firmware's {} waypoints and path length ({fw_length} rad) equal the host's bit for bit (seed {seed})",
         fw.len()
     );
     Ok(())
@@ -234,6 +296,57 @@ mod tests {
         assert_eq!(p[0][2].to_bits(), x.to_bits());
         assert_eq!(p[0][4].to_bits(), (-0.0f32).to_bits());
         assert_eq!(p[1], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn parse_path_bits_gives_the_exact_f32s() {
+        let q = [
+            0.1f32,
+            -2.5,
+            f32::from_bits(0x3f80_0001),
+            0.0,
+            -0.0,
+            f32::from_bits(1), // the smallest subnormal
+        ];
+        let bits = q.map(f32::to_bits);
+        let line = format!(
+            "{{\"status\":\"Solved\",\"path_bits\":[[{},{},{},{},{},{}],[0,0,0,0,0,1065353216]],\"n\":1}}",
+            bits[0], bits[1], bits[2], bits[3], bits[4], bits[5]
+        );
+        let p = parse_path_bits(&line).unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].map(f32::to_bits), bits);
+        assert_eq!(p[1], [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(
+            parse_path_bits("{\"path_bits\":[]}").unwrap(),
+            Vec::<[f32; 6]>::new()
+        );
+    }
+
+    #[test]
+    fn parse_path_bits_names_the_bad_waypoint() {
+        let e = parse_path_bits("{\"path_bits\":[[1,2,3,4,5,6],[1,2,3]]}").unwrap_err();
+        assert!(e.contains("waypoint 1 has 3 joints"), "{e}");
+        let e = parse_path_bits("{\"path_bits\":[[1,2,3,4,5,4294967296]]}").unwrap_err();
+        assert!(e.contains("waypoint 0 joint 6"), "{e}");
+        let e = parse_path_bits("{\"path_bits\":[[1,2,3,0.5,5,6]]}").unwrap_err();
+        assert!(e.contains("waypoint 0 joint 4"), "{e}");
+        let e = parse_path_bits("{\"path_bits\":[[1,2,3,-4,5,6]]}").unwrap_err();
+        assert!(e.contains("waypoint 0 joint 4"), "{e}");
+        // The host's float form is not accepted for the firmware's path.
+        assert!(parse_path_bits("{\"path\":[[1,2,3,4,5,6]]}").is_err());
+    }
+
+    #[test]
+    fn json_f32_text_reads_the_keyed_number_not_a_longer_key() {
+        let line = "{\"path_length_raw\":4.034689,\"path_length\":2.9344678,\"x\":1}";
+        assert_eq!(
+            json_f32_text(line, "path_length").unwrap().to_bits(),
+            2.934_467_8f32.to_bits()
+        );
+        assert_eq!(json_f32_text("{\"a\":1e-7}", "a").unwrap(), 1e-7f32);
+        assert!(json_f32_text("{\"a\":null}", "a").is_err());
+        assert!(json_f32_text("{\"b\":1}", "a").is_err());
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! `cargo xtask firmware [--bless] [--profile]`: builds `firmware/` for the Cortex-M4F, runs it under
 //! QEMU (mps2-an386) with UART0 captured to a file, prints what it printed, and checks
 //! - its exit status (0 = planned and sent),
-//! - determinism: its waypoints equal, bit for bit, those of `urplan plan --scene exp1
-//!   --seed N --json` on the host,
+//! - determinism: its waypoints (printed as `f32` bit patterns) and its path length
+//!   equal, bit for bit, those of `urplan plan --scene exp1 --seed N --json` on the host,
 //! - the link: the bytes from UART0 decode, with the driver's receiver, into exactly the
 //!   setpoint stream the host computes for that path,
 //! - its flash/RAM sizes and stack high-water mark against
@@ -29,7 +29,7 @@ mod qemu;
 mod sizes;
 
 use build::build;
-use checks::{check_determinism, check_uart, json_u64, measure_line, parse_path, plan_line};
+use checks::{check_determinism, check_uart, json_u64, measure_line, parse_path_bits, plan_line};
 use profile::profile;
 use qemu::{ensure_qemu, run_qemu};
 use sizes::{check_figures, report, sizes};
@@ -87,8 +87,10 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
     );
     report(&figures, &measure)?;
     check_figures(&figures, bless)?;
-    let path =
-        parse_path(plan_line(&out.stdout)?).map_err(|e| format!("the firmware's path: {e}"))?;
+    let path = parse_path_bits(plan_line(&out.stdout)?)
+        .map_err(|e| format!("the firmware's path: {e}"))?;
+    let length_bits = u32::try_from(json_u64(&measure, "path_length_bits")?)
+        .map_err(|_| "the firmware's \"path_length_bits\" is not an f32 bit pattern")?;
     let plan: serde_json::Value = serde_json::from_str(plan_line(&out.stdout)?)
         .map_err(|e| format!("the firmware's plan line: {e}"))?;
     let frames_sent = json_u64(&plan, "frames_sent")?;
@@ -96,5 +98,5 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
     if want_profile {
         profile(&elf_path())?;
     }
-    check_determinism(&out.stdout, &path)
+    check_determinism(&out.stdout, &path, f32::from_bits(length_bits))
 }
