@@ -5,6 +5,7 @@
 //!   equal, bit for bit, those of `urplan plan --scene exp1 --seed N --json` on the host,
 //! - the link: the bytes from UART0 decode, with the driver's receiver, into exactly the
 //!   setpoint stream the host computes for that path,
+//! - that it links none of core's float formatting (it prints floats as bits),
 //! - its flash/RAM sizes and stack high-water mark against
 //!   `firmware/expected/urplan-firmware.size` (growth fails; `--bless` records new figures).
 //!
@@ -32,7 +33,7 @@ use build::build;
 use checks::{check_determinism, check_uart, json_u64, measure_line, parse_path_bits, plan_line};
 use profile::profile;
 use qemu::{ensure_qemu, run_qemu};
-use sizes::{check_figures, report, sizes};
+use sizes::{check_figures, float_formatting_symbols, report, sizes};
 
 fn firmware_dir() -> PathBuf {
     root().join("firmware")
@@ -73,6 +74,16 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
     ensure_qemu()?;
     build()?;
     let (mut figures, sections) = sizes(&elf_path())?;
+    let floats = float_formatting_symbols(&elf_path())?;
+    if !floats.is_empty() {
+        return Err(format!(
+            "the firmware links core's float formatting ({} symbols, e.g. {}): something formats \
+             an f32/f64 ({{:?}}, {{}}, an error's Display, a panic message such as f64::clamp's); \
+             print its bits instead (see firmware/src/describe.rs)",
+            floats.len(),
+            floats[0]
+        ));
+    }
     let out = run_qemu(&elf_path())?;
     print!("{}", out.stdout);
     let measure = measure_line(&out.stdout)?;

@@ -65,6 +65,33 @@ pub(super) fn sizes(elf: &Path) -> Result<Sizes, String> {
     Ok((m, by_name))
 }
 
+/// The ELF's symbols from core's float formatting (`core::num::flt2dec`,
+/// `core::fmt::float`), demangled. The firmware prints floats as bits
+/// (`firmware/src/describe.rs`); one `{:?}` or `{}` of a float, or a panic message
+/// that formats one, links all of it (about 30 KiB of flash).
+pub(super) fn float_formatting_symbols(elf: &Path) -> Result<Vec<String>, String> {
+    use object::{Object, ObjectSymbol};
+    let data = std::fs::read(elf).map_err(|e| format!("read {}: {e}", elf.display()))?;
+    let file = object::File::parse(&*data).map_err(|e| format!("parse {}: {e}", elf.display()))?;
+    let mut found: Vec<String> = file
+        .symbols()
+        .filter_map(|s| {
+            s.name()
+                .ok()
+                .map(|n| format!("{:#}", rustc_demangle::demangle(n)))
+        })
+        .filter(|n| is_float_formatting(n))
+        .collect();
+    found.sort();
+    found.dedup();
+    Ok(found)
+}
+
+/// Whether a demangled symbol is part of core's float formatting.
+fn is_float_formatting(name: &str) -> bool {
+    name.starts_with("core::num::flt2dec::") || name.starts_with("core::fmt::float::")
+}
+
 pub(super) fn report(
     figures: &BTreeMap<&'static str, u64>,
     measure: &serde_json::Value,
@@ -249,6 +276,20 @@ pub(super) fn check_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn float_formatting_is_recognised_by_its_paths() {
+        assert!(is_float_formatting(
+            "core::num::flt2dec::strategy::grisu::format_shortest_opt"
+        ));
+        assert!(is_float_formatting(
+            "core::fmt::float::float_to_decimal_common_shortest::<f32>"
+        ));
+        assert!(!is_float_formatting("<core::fmt::Formatter>::pad_integral"));
+        assert!(!is_float_formatting(
+            "compiler_builtins::float::add::__adddf3"
+        ));
+    }
 
     #[test]
     fn growth_fails_and_shrinking_is_reported() {
