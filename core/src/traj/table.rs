@@ -202,7 +202,7 @@ impl<'p, const W: usize> Trajectory<'p, W> {
 /// `x.clamp(lo, hi)` without its panic when `lo > hi` or either is NaN (which would
 /// link core's float formatting, about 18 KiB, into the firmware for the message):
 /// the same result whenever `clamp` returns.
-fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+pub(super) fn clip(x: f64, lo: f64, hi: f64) -> f64 {
     if x < lo {
         lo
     } else if x > hi {

@@ -841,3 +841,37 @@ fn f32_approach_error_is_within_its_allowance() {
         "worst error / allowance {worst}"
     );
 }
+
+#[test]
+fn clip_is_clamp_without_its_panic() {
+    let xs = [
+        f64::NEG_INFINITY,
+        -2.0,
+        -1.0,
+        -0.0,
+        0.0,
+        f64::MIN_POSITIVE,
+        0.5,
+        1.0,
+        3.0,
+        f64::INFINITY,
+        f64::NAN,
+    ];
+    for &lo in &xs[..10] {
+        for &hi in &xs[..10] {
+            for &x in &xs {
+                let got = super::table::clip(x, lo, hi);
+                if lo <= hi {
+                    let want = x.clamp(lo, hi);
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                        "clip({x}, {lo}, {hi}) = {got}, clamp gives {want}"
+                    );
+                } else {
+                    // Where clamp would panic, clip returns one of its inputs.
+                    assert!(got == lo || got == hi || got.to_bits() == x.to_bits());
+                }
+            }
+        }
+    }
+}
