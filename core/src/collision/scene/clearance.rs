@@ -25,7 +25,7 @@ pub struct Clearance {
 
 /// Rounding allowance, metres, added to the lower bounds that skip exact
 /// distance computations, so that a skipped pair can never have been the minimum.
-const BOUND_SLACK: f32 = 1e-5;
+pub(super) const BOUND_SLACK: f32 = 1e-5;
 
 /// Arm capsules in the world at one configuration, with their segment midpoints.
 struct Posed {
@@ -132,12 +132,7 @@ impl<const B: usize> Scene<B> {
             let (i, j) = (i as usize, j as usize);
             let sq = (p.center[i] - p.center[j]).norm_squared();
             let (ci, cj) = (&p.caps[i], &p.caps[j]);
-            let t = fmin(best[g], lim[g])
-                + ci.radius
-                + cj.radius
-                + self.half[i]
-                + self.half[j]
-                + BOUND_SLACK;
+            let t = fmin(best[g], lim[g]) + self.pair_pad[n];
             if t <= 0.0 || sq >= t * t {
                 continue;
             }
@@ -154,10 +149,10 @@ impl<const B: usize> Scene<B> {
                 continue;
             }
             let c = &p.caps[i];
-            let (ctr, r, h) = (p.center[i], c.radius, self.half[i]);
+            let (ctr, r, pad) = (p.center[i], c.radius, self.env_pad[i]);
             for (bx, _) in self.aabbs.iter() {
                 let sq = point_aabb_distance_squared(ctr, bx);
-                let t = fmin(best[g], lim[g]) + r + h + BOUND_SLACK;
+                let t = fmin(best[g], lim[g]) + pad;
                 if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
                     continue;
                 }
@@ -169,7 +164,7 @@ impl<const B: usize> Scene<B> {
             }
             for &k in self.others.iter() {
                 let bx = &self.boxes[k as usize];
-                let t = fmin(best[g], lim[g]) + r + h + BOUND_SLACK;
+                let t = fmin(best[g], lim[g]) + pad;
                 if bx.point_at_least(ctr, t) {
                     continue;
                 }
@@ -311,7 +306,7 @@ impl<const B: usize> Scene<B> {
                 p.caps[i].radius + p.caps[j].radius,
                 self.half[i] + self.half[j],
             );
-            let t = fmin(upper, cut) + ri + hi + BOUND_SLACK;
+            let t = fmin(upper, cut) + self.pair_pad[n];
             if t <= 0.0 || sq >= t * t {
                 continue;
             }
@@ -326,11 +321,12 @@ impl<const B: usize> Scene<B> {
         let mut box_lb = [[f32::INFINITY; B]; MAX_CAPSULES];
         for i in moving.clone() {
             let (ctr, r, h) = (p.center[i], p.caps[i].radius, self.half[i]);
+            let pad = self.env_pad[i];
             // The axis-aligned boxes: the fast path, no match on the kind.
             for &(ref bx, k) in self.aabbs.iter() {
                 let k = k as usize;
                 let sq = point_aabb_distance_squared(ctr, bx);
-                let t = fmin(upper, cut) + r + h + BOUND_SLACK;
+                let t = fmin(upper, cut) + pad;
                 if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
                     continue;
                 }
@@ -346,7 +342,7 @@ impl<const B: usize> Scene<B> {
             for &k in self.others.iter() {
                 let k = k as usize;
                 let bx = &self.boxes[k];
-                let t = fmin(upper, cut) + r + h + BOUND_SLACK;
+                let t = fmin(upper, cut) + pad;
                 if bx.point_at_least(ctr, t) {
                     continue;
                 }

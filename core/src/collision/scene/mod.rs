@@ -17,6 +17,7 @@ use crate::geometry::{
 };
 use crate::kinematics::{DOF, JointLimits, Pose, UR3, check_rotation};
 use crate::scenes::SceneSpec;
+use clearance::BOUND_SLACK;
 pub use clearance::Clearance;
 
 /// Longest box name a [`Scene`] stores, bytes.
@@ -263,6 +264,12 @@ pub struct Scene<const B: usize> {
     pairs: heapless::Vec<(u8, u8), MAX_PAIRS>,
     /// Half the segment length of each capsule (for the bounding-sphere bounds).
     half: [f32; MAX_CAPSULES],
+    /// Per capsule, radius + half length + the bounds' rounding allowance:
+    /// what [`Scene::group_clearances`] adds to a wanted distance to get the
+    /// centre distance beyond which an obstacle cannot matter.
+    env_pad: [f32; MAX_CAPSULES],
+    /// The same per self pair (index into `pairs`): both radii and both half lengths.
+    pair_pad: [f32; MAX_PAIRS],
     sweep: [f32; DOF],
     /// The clearance groups (see [`Scene::group_radii`]): how many, the
     /// group of each capsule's obstacle pairs and floor, of each self pair
@@ -301,6 +308,8 @@ impl<const B: usize> Scene<B> {
             limits: UR3.limits,
             pairs: heapless::Vec::new(),
             half,
+            env_pad: [0.0; MAX_CAPSULES],
+            pair_pad: [0.0; MAX_PAIRS],
             sweep: [0.0; DOF],
             groups: 0,
             env_group: [0; MAX_CAPSULES],
@@ -431,10 +440,31 @@ impl<const B: usize> Scene<B> {
             }
             self.half[TOOL_INDEX] = 0.5 * t.length;
         }
+        self.set_pads();
         let by_frame = sweep_radii_by_frame(&UR3.dh, &UR3_CAPSULES, self.tool.as_ref());
         self.sweep = max_over_frames(&by_frame);
         self.assign_groups(&by_frame);
         Ok(())
+    }
+
+    /// Fills `env_pad` and `pair_pad` from the capsules' radii and half
+    /// lengths (the tool's when there is one).
+    fn set_pads(&mut self) {
+        let radius = |i: usize| match (i, &self.tool) {
+            (TOOL_INDEX, Some(t)) => t.radius,
+            (i, _) => UR3_CAPSULES.get(i).map_or(0.0, |c| c.radius),
+        };
+        let mut env = [0.0; MAX_CAPSULES];
+        for (i, e) in env.iter_mut().enumerate() {
+            *e = radius(i) + self.half[i] + BOUND_SLACK;
+        }
+        let mut pair = [0.0; MAX_PAIRS];
+        for (p, &(i, j)) in pair.iter_mut().zip(self.pairs.iter()) {
+            let (i, j) = (i as usize, j as usize);
+            *p = radius(i) + radius(j) + self.half[i] + self.half[j] + BOUND_SLACK;
+        }
+        self.env_pad = env;
+        self.pair_pad = pair;
     }
 
     /// Shares the obstacle pairs out into clearance groups (see
@@ -794,6 +824,9 @@ mod tests {
             "size_of::<Scene<16>>() = {}",
             core::mem::size_of::<Scene<16>>()
         );
-        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600);
+        // 600 bytes of fixed state, and the query's pads (one `f32` per
+        // capsule and per self pair).
+        let pads = 4 * (MAX_CAPSULES + MAX_PAIRS);
+        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600 + pads);
     }
 }
