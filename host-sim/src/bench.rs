@@ -188,7 +188,9 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let mut planners = Planners::new();
     let bar = progress_bar(a.runs, "runs", a.json);
     let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
-    let (mut evals, mut short_evals) = (vec![], vec![]);
+    let (mut evals, mut short_evals, mut result_evals) = (vec![], vec![], vec![]);
+    let joint = (a.problem.space == SpaceArg::Joint)
+        .then(|| urplan_core::space::JointSpace::new(&problem.loaded.scene));
     let mut failures: Vec<(u64, String, String)> = vec![];
     let mut bytes = 0;
     for seed in 0..a.runs {
@@ -201,6 +203,9 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             short_len.push(r.outcome.stats.path_length as f64);
             evals.push(r.outcome.stats.clearance_evals as f64);
             short_evals.push(r.outcome.stats.shortcut_evals as f64);
+            if let Some(space) = &joint {
+                result_evals.push(f64::from(certify_from_scratch(space, &r.path)));
+            }
         } else {
             failures.push((
                 seed,
@@ -222,6 +227,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
     let sl = summary(&short_len);
     let ev = summary(&evals);
     let sev = summary(&short_evals);
+    let rev = summary(&result_evals);
     let thesis = thesis_row(&problem.loaded.name, a.problem.algo);
     if a.json {
         let thesis_json = match thesis {
@@ -244,6 +250,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
             "clearance_evals": {"mean": ev.0, "median": ev.1},
             "shortcut_evals": {"mean": sev.0, "median": sev.1},
+            "result_certify_evals": if joint.is_some() { json!({"mean": rev.0, "median": rev.1}) } else { Value::Null },
             "planner_bytes": bytes,
             "failures": failures.iter().map(|(s, w, why)| json!({"seed": s, "status": w, "why": why})).collect::<Vec<_>>(),
             "thesis": thesis_json,
@@ -310,6 +317,16 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             "clearance evaluations a solved run: mean {:.1}, median {:.1}",
             ev.0, ev.1
         );
+        println!(
+            "  after the path was found: mean {:.1}, median {:.1}",
+            sev.0, sev.1
+        );
+        if joint.is_some() {
+            println!(
+                "  certifying the result alone (the least a final guard costs): mean {:.1}, median {:.1}",
+                rev.0, rev.1
+            );
+        }
         for (seed, status, why) in failures.iter().take(10) {
             println!("seed {seed}: {status}: {why}");
         }
@@ -323,6 +340,32 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         )));
     }
     Ok(())
+}
+
+/// The clearance evaluations that certify `path` from scratch in `space`:
+/// every waypoint measured, every edge certified in path order, as the
+/// planner's final guard does. The least any guard of the returned path
+/// costs, whatever the shortcutting before it (`"result_certify_evals"`).
+fn certify_from_scratch<const B: usize>(
+    space: &urplan_core::space::JointSpace<'_, B>,
+    path: &[Vec<f32>],
+) -> u32 {
+    use urplan_core::space::{Counters, Space};
+    let q: Vec<[f32; 6]> = path
+        .iter()
+        .filter_map(|w| <[f32; 6]>::try_from(w.as_slice()).ok())
+        .collect();
+    let mut c = Counters::default();
+    let Some(first) = q.first() else {
+        return 0;
+    };
+    let mut prev = space.check_state(first, &mut c);
+    for w in q.windows(2) {
+        let next = space.check_state(&w[1], &mut c);
+        let _ = space.motion_valid(&w[0], prev, &w[1], next, &mut c);
+        prev = next;
+    }
+    c.clearance_evals
 }
 
 /// Median time per call, nanoseconds, over `batches` batches of `per` calls.

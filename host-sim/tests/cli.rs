@@ -343,3 +343,28 @@ fn bench_reports_the_clearance_evaluations_of_its_runs() {
     assert!((m - mean).abs() < 1e-9, "{m} vs {mean}");
     assert!(counts[0] > 0.0);
 }
+
+#[test]
+fn bench_reports_what_certifying_the_result_alone_costs() {
+    // exp3's result is the straight start-goal edge, which the greedy pass
+    // certifies first and keeps: its shortcutting costs exactly what
+    // certifying the result from scratch does. exp1's shortcutting also
+    // certifies the jumps and corners it tries and drops.
+    let b = json_ok(&["bench", "--scene", "exp3", "--runs", "3", "--json"]);
+    let r = b["result_certify_evals"]["mean"]
+        .as_f64()
+        .expect("exp3 result_certify_evals");
+    assert!(r > 2.0, "{b}");
+    assert_eq!(b["shortcut_evals"]["mean"].as_f64(), Some(r), "{b}");
+    let b = json_ok(&["bench", "--scene", "exp1", "--runs", "3", "--json"]);
+    let r = b["result_certify_evals"]["mean"]
+        .as_f64()
+        .expect("exp1 result_certify_evals");
+    let s = b["shortcut_evals"]["mean"].as_f64().unwrap();
+    assert!(r > 2.0 && r < s, "{b}");
+    // Point spaces have no joint-space certificate to count.
+    let b = json_ok(&[
+        "bench", "--scene", "exp3", "--space", "point3d", "--runs", "2", "--json",
+    ]);
+    assert!(b["result_certify_evals"].is_null(), "{b}");
+}
