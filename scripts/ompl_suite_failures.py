@@ -7,7 +7,9 @@ runs OMPL (PyPI `ompl` 2.0.1) RRTConnect on each of them, from the file's
 validity checker (`Scene.clearance(q) >= 0`: the margin included) and OMPL's
 own discrete motion validator, which only samples each edge every
 `--resolution` (a fraction of the space's extent) and certifies nothing: a
-more generous test than urplan's certificate. Each problem gets `--seeds`
+more generous test than urplan's certificate. The goals are those `urplan
+bench suite` plans to (`--goal pose`: `goal_q` and the grasp pose's other
+valid IK solutions; `--goal q`: `goal_q` alone). Each problem gets `--seeds`
 runs of `--time-limit` seconds. Every path OMPL returns is then re-checked,
 outside the timing, with urplan's certified motion check edge by edge and
 densely (every 1 mrad of the largest joint step), so a "solved" that only
@@ -40,14 +42,30 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from compare_ompl import dense_min_clearance, space_for, state  # noqa: E402
 
 
-def run(scene, space, start, goal, time_limit, resolution):
+def goal_set(scene, goal_q, kind):
+    """The goal configurations as `urplan bench suite --goal KIND` plans to
+    them: `goal_q` first, then (`pose`) every other collision-free IK solution
+    of the file's grasp pose, nearest-equivalent to the start."""
+    goals = [list(goal_q)]
+    if kind == "pose":
+        for q in scene.goal_configurations():
+            if max(abs(q[i] - goal_q[i]) for i in range(6)) > 1e-3:
+                goals.append([float(x) for x in q])
+    return goals
+
+
+def run(scene, space, start, goals, time_limit, resolution):
     si = ob.SpaceInformation(space)
     clearance = scene.clearance
     si.setStateValidityChecker(lambda s: clearance((s[0], s[1], s[2], s[3], s[4], s[5])) >= 0.0)
     si.setStateValidityCheckingResolution(resolution)
     si.setup()
     pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(state(space, start), state(space, goal))
+    pdef.addStartState(state(space, start))
+    gs = ob.GoalStates(si)
+    for g in goals:
+        gs.addState(state(space, g))
+    pdef.setGoal(gs)
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
@@ -75,6 +93,8 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=2, help="OMPL runs per problem (default 2)")
     ap.add_argument("--resolution", type=float, default=0.0005,
                     help="OMPL's motion sampling, fraction of the space's extent (default 0.0005)")
+    ap.add_argument("--goal", choices=["pose", "q"], default="pose",
+                    help="pose (default, as `urplan bench suite`): goal_q and the other IK solutions; q: goal_q alone")
     ap.add_argument("--json", metavar="FILE", help="also write every run as JSON")
     ap.add_argument("problems", nargs="+")
     a = ap.parse_args(argv)
@@ -90,7 +110,8 @@ def main(argv=None):
             spec = json.load(f)
         scene = urplan.Scene.load(files[0])
         space = space_for(scene)
-        runs = [run(scene, space, spec["start_q"], spec["goal_q"], a.time_limit, a.resolution) for _ in range(a.seeds)]
+        goals = goal_set(scene, spec["goal_q"], a.goal)
+        runs = [run(scene, space, spec["start_q"], goals, a.time_limit, a.resolution) for _ in range(a.seeds)]
         dump.append({"problem": name, "runs": runs})
         ok = [r for r in runs if r["solved"]]
         cert = sum(r["certified"] for r in ok)
@@ -100,7 +121,7 @@ def main(argv=None):
         print(rows[-1], flush=True)
     print()
     print(f"OMPL {importlib.metadata.version('ompl')} RRTConnect, discrete validator (resolution {a.resolution}), "
-          f"{a.seeds} runs of {a.time_limit:g} s a problem")
+          f"goal {a.goal}, {a.seeds} runs of {a.time_limit:g} s a problem")
     print("| problem | solved | fastest s | certified by urplan | worst dense clearance mm |")
     print("|---|---|---|---|---|")
     for r in rows:
