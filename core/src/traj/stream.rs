@@ -63,16 +63,7 @@ impl Cursor {
         }
         let p = &self.piece;
         let raw = t - self.t0;
-        // `clamp` without its panic on `p.dur < 0` or NaN (never, but it would link
-        // core's float formatting into the firmware for the message); the same result
-        // otherwise.
-        let tau = if raw < 0.0 {
-            0.0
-        } else if raw > p.dur {
-            p.dur
-        } else {
-            raw
-        };
+        let tau = super::table::clip(raw, 0.0, p.dur);
         let q: [f64; 6] =
             core::array::from_fn(|j| p.q0[j] + p.v0[j] * tau + 0.5 * p.a[j] * tau * tau);
         let v: [f64; 6] = core::array::from_fn(|j| p.v0[j] + p.a[j] * tau);
