@@ -723,6 +723,33 @@ fn jerk_filter_bounds_the_jerk() {
     assert_eq!(e.unwrap_err(), TrajError::InvalidJerk { jerk: -1.0 });
 }
 
+/// An `f32` curve `at` against its exact (`f64`) form `exact(t, joint)` at 65
+/// parameters in `[0, 1]` (every other one nudged off the 1/64 grid): each
+/// joint within half an ulp of its final rounding plus its `allowance`;
+/// `worst` keeps the largest error beyond the half ulp over the allowance.
+fn check_f32_curve(
+    at: impl Fn(f32) -> [f32; 6],
+    exact: impl Fn(f64, usize) -> f64,
+    allowance: &[f32; 6],
+    worst: &mut f64,
+) {
+    for k in 0..=64 {
+        let t = (k as f32 / 64.0 + if k % 2 == 1 { 1e-3 } else { 0.0 }).min(1.0);
+        let q = at(t);
+        for j in 0..6 {
+            let exact = exact(f64::from(t), j);
+            let half_ulp = f64::from(ulp(exact as f32)) / 2.0;
+            let err = (f64::from(q[j]) - exact).abs() - half_ulp;
+            assert!(
+                err <= f64::from(allowance[j]),
+                "t {t} joint {j}: error {err:e} beyond half an ulp, allowance {:e}",
+                allowance[j]
+            );
+            *worst = worst.max(err / f64::from(allowance[j]));
+        }
+    }
+}
+
 /// The `f32` blend stays within its final rounding plus its allowance of the
 /// exact (`f64`) Bézier, and shares its ends with the `f64` one bit for bit.
 #[test]
@@ -747,25 +774,10 @@ fn f32_blend_error_is_within_its_allowance() {
         assert_eq!(blend.at(0.0), bz.at(0.0));
         assert_eq!(blend.at(1.0), bz.at(1.0));
         assert_eq!(blend.rate(), bz.rate());
-        for k in 0..=64 {
-            let u = k as f32 / 64.0 + if k % 2 == 1 { 1e-3 } else { 0.0 };
-            let u = u.min(1.0);
-            let q = blend.at(u);
-            let uu = f64::from(u);
-            for j in 0..6 {
-                let exact = (1.0 - uu) * (1.0 - uu) * bz.a[j]
-                    + 2.0 * uu * (1.0 - uu) * bz.b[j]
-                    + uu * uu * bz.c[j];
-                let half_ulp = f64::from(ulp(exact as f32)) / 2.0;
-                let err = (f64::from(q[j]) - exact).abs() - half_ulp;
-                assert!(
-                    err <= f64::from(allowance[j]),
-                    "u {u} joint {j}: error {err:e} beyond half an ulp, allowance {:e}",
-                    allowance[j]
-                );
-                worst = worst.max(err / f64::from(allowance[j]));
-            }
-        }
+        let exact = |u: f64, j: usize| {
+            (1.0 - u) * (1.0 - u) * bz.a[j] + 2.0 * u * (1.0 - u) * bz.b[j] + u * u * bz.c[j]
+        };
+        check_f32_curve(|u| blend.at(u), exact, &allowance, &mut worst);
     }
     assert!(
         worst > 0.0 && worst < 1.0,
@@ -820,21 +832,8 @@ fn f32_approach_error_is_within_its_allowance() {
         assert_eq!(ap.at(0.0), seg.at(0.0));
         assert_eq!(ap.at(1.0), seg.at(1.0));
         assert_eq!(ap.rate(), seg.rate());
-        for k in 0..=64 {
-            let t = (k as f32 / 64.0 + if k % 2 == 1 { 1e-3 } else { 0.0 }).min(1.0);
-            let q = ap.at(t);
-            for j in 0..6 {
-                let exact = seg.a[j] + f64::from(t) * (seg.b[j] - seg.a[j]);
-                let half_ulp = f64::from(ulp(exact as f32)) / 2.0;
-                let err = (f64::from(q[j]) - exact).abs() - half_ulp;
-                assert!(
-                    err <= f64::from(allowance[j]),
-                    "t {t} joint {j}: error {err:e} beyond half an ulp, allowance {:e}",
-                    allowance[j]
-                );
-                worst = worst.max(err / f64::from(allowance[j]));
-            }
-        }
+        let exact = |t: f64, j: usize| seg.a[j] + t * (seg.b[j] - seg.a[j]);
+        check_f32_curve(|t| ap.at(t), exact, &allowance, &mut worst);
     }
     assert!(
         worst > 0.0 && worst < 1.0,
