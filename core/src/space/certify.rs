@@ -97,6 +97,30 @@
 //! (in `f32` the derived reach may be an ulp off, as every stretch the
 //! certifier computes).
 //!
+//! # Local bounds
+//!
+//! `L_g` bounds group `g`'s speed over every configuration of the robot;
+//! at a measured point the space may know a smaller one. With each
+//! measured value the space may return a local bound `A_g` for the point
+//! `q(t₀)`, and per curve a growth `B_g` ([`Space::group_growth`]), such
+//! that `|c_g(t) − c_g(t₀)| ≤ A_g·τ + B_g·τ²` for `τ = |t − t₀|` (in the
+//! UR3's joint space: the distances of the moving capsules from the joint
+//! axes at `q(t₀)` instead of their largest in any configuration, and how
+//! fast the motion can take them further out; proof at
+//! [`crate::collision::Scene::group_local_bounds`]). Then the value `v`
+//! certifies `τ ≤ 2x/(A_g + √(A_g² + 4·B_g·x))`, `x = v − floor`, the root
+//! of `A_g·τ + B_g·τ² = x`, on each side; the point's reach is the longer
+//! of that and `x/L_g` (both bounds hold). Nothing else changes: a reach
+//! is still "the group keeps `floor` on `[t₀ − r, t₀ + r]`", which is all
+//! "Done groups" and the rest rely on, and a capped value still certifies
+//! both halves (its reach is at least the one `L_g` gives it). A longer
+//! reach can only make an interval done sooner, so the evaluations fall
+//! (exp1 480 → 372 a plan, `urplan bench`), and every interval certified
+//! is certified by a sound bound. The space gives a local bound only for
+//! the groups it measured exactly (below their caps): a capped group
+//! already certifies both halves. The two ends of [`certify_with_ends`]
+//! (the planner's node clearances, one number each) have none.
+//!
 //! # Order
 //!
 //! The bisection is depth first from the less clear end of the curve: the
@@ -183,7 +207,8 @@ pub fn certify<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
-    let Some(b) = Bounds::new(space, curve, floor) else {
+    let rate = curve.rate();
+    let Some(b) = Bounds::new(space, &rate, floor) else {
         return false;
     };
     // An end certifies at most the whole of [0, 1]: beyond the cap its
@@ -192,10 +217,18 @@ pub fn certify<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
     for (g, c) in cap.iter_mut().enumerate().take(b.n) {
         *c = b.cap_group(g, 1.0 + CAP_SLACK);
     }
-    let va = space.group_clearances(&curve.at(0.0), &cap, b.reject_below);
-    let vb = space.group_clearances(&curve.at(1.0), &cap, b.reject_below);
+    let va = space.group_clearances(&curve.at(0.0), &cap, b.reject_below, &rate);
+    let vb = space.group_clearances(&curve.at(1.0), &cap, b.reject_below, &rate);
     counters.clearance_evals += 2;
-    bisect(space, &|t| curve.at(t), &b, [va, vb], budget, counters)
+    bisect(
+        space,
+        &|t| curve.at(t),
+        &rate,
+        &b,
+        [va, vb],
+        budget,
+        counters,
+    )
 }
 
 /// [`certify`] with the clearances of the curve's two ends already measured
@@ -210,14 +243,17 @@ pub fn certify_with_ends<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Si
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
-    let Some(b) = Bounds::new(space, curve, floor) else {
+    let rate = curve.rate();
+    let Some(b) = Bounds::new(space, &rate, floor) else {
         return false;
     };
+    let none = [f32::INFINITY; MAX_GROUPS];
     bisect(
         space,
         &|t| curve.at(t),
+        &rate,
         &b,
-        [[ends[0]; MAX_GROUPS], [ends[1]; MAX_GROUPS]],
+        [([ends[0]; MAX_GROUPS], none), ([ends[1]; MAX_GROUPS], none)],
         budget,
         counters,
     )
@@ -239,17 +275,19 @@ struct Bounds {
     n: usize,
     /// Each group's bound, metres per unit `t`.
     l: [f32; MAX_GROUPS],
+    /// Each group's growth of its local bounds, metres per unit `t²`.
+    growth: [f32; MAX_GROUPS],
 }
 
 impl Bounds {
     /// `None` when the curve cannot be certified (an infinite or NaN bound).
-    fn new<const D: usize, S: Space<D> + ?Sized, C: Curve<D> + ?Sized>(
+    fn new<const D: usize, S: Space<D> + ?Sized>(
         space: &S,
-        curve: &C,
+        rate: &[f32; D],
         floor: f32,
     ) -> Option<Self> {
         let n = space.groups().clamp(1, MAX_GROUPS);
-        let l = space.group_bounds(&curve.rate());
+        let l = space.group_bounds(rate);
         if !l[..n].iter().all(|x| x.is_finite()) {
             return None;
         }
@@ -258,6 +296,7 @@ impl Bounds {
             reject_below: floor + 0.5 * MOTION_EPS,
             n,
             l,
+            growth: space.group_growth(rate),
         })
     }
 
@@ -298,7 +337,7 @@ impl Bounds {
     #[inline(never)]
     fn mid_reach(
         &self,
-        v: &[f32; MAX_GROUPS],
+        (v, local): &Measured,
         cap: &[f32; MAX_GROUPS],
         near: &Point,
         ahead: &Point,
@@ -310,23 +349,49 @@ impl Bounds {
                 r[g] = (near.r[g] - spans[0]).max(ahead.r[g] - spans[1]);
             } else if !(v[g] >= self.reject_below) {
                 return None;
-            } else if self.l[g] > 0.0 {
-                r[g] = (v[g] - self.floor) / self.l[g];
+            } else {
+                r[g] = self.stretch(g, v[g], local[g]);
             }
         }
         Some(r)
     }
 
-    /// Per group, the span of `t` a clearance `v` certifies on each side.
+    /// Per group, the span of `t` a clearance `v` (with its local bounds)
+    /// certifies on each side.
     #[inline(never)]
-    fn reach(&self, v: &[f32; MAX_GROUPS]) -> [f32; MAX_GROUPS] {
+    fn reach(&self, (v, local): &Measured) -> [f32; MAX_GROUPS] {
         let mut r = [f32::INFINITY; MAX_GROUPS];
         for g in 0..self.n {
-            if self.l[g] > 0.0 {
-                r[g] = (v[g] - self.floor) / self.l[g];
-            }
+            r[g] = self.stretch(g, v[g], local[g]);
         }
         r
+    }
+
+    /// The span of `t` a value `v` of group `g` certifies on each side:
+    /// `(v − floor)/L_g`, or, with a local bound `a` (see "Local bounds"),
+    /// the larger root-free form `2x/(a + √(a² + 4·B_g·x))`, `x = v − floor`,
+    /// of `a·τ + B_g·τ² = x` if it is longer; `+∞` for a group that does
+    /// not move.
+    #[inline(always)]
+    fn stretch(&self, g: usize, v: f32, a: f32) -> f32 {
+        let l = self.l[g];
+        if !(l > 0.0) {
+            return f32::INFINITY;
+        }
+        let x = v - self.floor;
+        let plain = x / l;
+        if a < l {
+            self.local_stretch(g, x, a).max(plain)
+        } else {
+            plain
+        }
+    }
+
+    /// `2x/(a + √(a² + 4·B_g·x))`: the `τ ≥ 0` with `a·τ + B_g·τ² = x`.
+    #[inline(never)]
+    fn local_stretch(&self, g: usize, x: f32, a: f32) -> f32 {
+        let local = 2.0 * x / (a + crate::math::sqrt(a * a + 4.0 * self.growth[g] * x));
+        if local > 0.0 { local } else { 0.0 }
     }
 
     /// The clearance for group `g` beyond which a point certifies `span`,
@@ -340,6 +405,9 @@ impl Bounds {
         }
     }
 }
+
+/// What the space returns for a point: per group its value and local bound.
+type Measured = ([f32; MAX_GROUPS], [f32; MAX_GROUPS]);
 
 /// A measured point of the bisection: its `t` and, per group, its reach.
 #[derive(Clone, Copy)]
@@ -355,13 +423,14 @@ struct Point {
 fn bisect<const D: usize, S: Space<D> + ?Sized>(
     space: &S,
     at: &dyn Fn(f32) -> [f32; D],
+    rate: &[f32; D],
     b: &Bounds,
-    ends: [[f32; MAX_GROUPS]; 2],
+    ends: [Measured; 2],
     budget: u32,
     counters: &mut Counters,
 ) -> bool {
     let n = b.n;
-    if !(b.clear(&ends[0]) && b.clear(&ends[1])) {
+    if !(b.clear(&ends[0].0) && b.clear(&ends[1].0)) {
         return false;
     }
     if b.l[..n].iter().all(|&x| x <= 0.0) {
@@ -379,7 +448,7 @@ fn bisect<const D: usize, S: Space<D> + ?Sized>(
     // From the less clear end (see "Order"): `near` is the point up to
     // which the curve is certified, the stack holds the points still ahead
     // of it, the nearest on top.
-    let forward = least(&ends[0]) <= least(&ends[1]);
+    let forward = least(&ends[0].0) <= least(&ends[1].0);
     let (mut near, far) = if forward { (a, z) } else { (z, a) };
     let mut stack: heapless::Vec<Point, STACK> = heapless::Vec::new();
     let _ = stack.push(far);
@@ -410,7 +479,7 @@ fn bisect<const D: usize, S: Space<D> + ?Sized>(
             (t1 - tm, tm - t0)
         };
         let cap = b.caps(&near, &ahead, [to_near, to_ahead], len);
-        let v = space.group_clearances(&at(tm), &cap, b.reject_below);
+        let v = space.group_clearances(&at(tm), &cap, b.reject_below, rate);
         counters.clearance_evals += 1;
         let Some(r) = b.mid_reach(&v, &cap, &near, &ahead, [to_near, to_ahead]) else {
             return false;

@@ -151,14 +151,20 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         l
     }
 
-    /// [`Scene::group_clearances`].
+    /// [`Scene::group_clearances_and_bounds`].
     fn group_clearances(
         &self,
         q: &Joints,
         cap: &[f32; MAX_GROUPS],
         stop: f32,
-    ) -> [f32; MAX_GROUPS] {
-        self.scene.group_clearances(q, cap, stop)
+        rate: &Joints,
+    ) -> ([f32; MAX_GROUPS], [f32; MAX_GROUPS]) {
+        self.scene.group_clearances_and_bounds(q, cap, stop, rate)
+    }
+
+    /// [`Scene::group_growth`].
+    fn group_growth(&self, rate: &Joints) -> [f32; MAX_GROUPS] {
+        self.scene.group_growth(rate)
     }
 
     fn motion_bound(&self, a: &Joints, b: &Joints) -> f32 {

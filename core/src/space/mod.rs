@@ -111,14 +111,30 @@ pub trait Space<const D: usize> {
     /// - or, when the space finds a group below `stop`, any values of which
     ///   at least one is below `stop`.
     ///
-    /// The default is the one group, `clearance(q)` exactly.
+    /// Second, per group, an optional *local bound* `A_g` for a curve
+    /// through `q` whose coordinates move at most `rate[i]` per unit `t`:
+    /// with [`group_growth`](Self::group_growth) `B_g`, the group's
+    /// clearance changes along the curve by at most `A_g·τ + B_g·τ²` within
+    /// `τ = |t − t₀|` of the point `q = q(t₀)`; `+∞` where the space gives
+    /// none (the certifier then uses `group_bounds` alone). A space need only
+    /// give it for the groups it measured exactly.
+    ///
+    /// The default is the one group, `clearance(q)` exactly, no local bound.
     fn group_clearances(
         &self,
         q: &[f32; D],
         _cap: &[f32; MAX_GROUPS],
         _stop: f32,
-    ) -> [f32; MAX_GROUPS] {
-        [self.clearance(q); MAX_GROUPS]
+        _rate: &[f32; D],
+    ) -> ([f32; MAX_GROUPS], [f32; MAX_GROUPS]) {
+        ([self.clearance(q); MAX_GROUPS], [f32::INFINITY; MAX_GROUPS])
+    }
+
+    /// Per group, the growth `B_g` of the local bounds of
+    /// [`group_clearances`](Self::group_clearances) along a curve with
+    /// these rates, metres per unit `t²`. Zero by default (no local bounds).
+    fn group_growth(&self, _rate: &[f32; D]) -> [f32; MAX_GROUPS] {
+        [0.0; MAX_GROUPS]
     }
 
     /// Which part of the robot is closest to which obstacle at `q` (for

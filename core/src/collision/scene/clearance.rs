@@ -33,6 +33,16 @@ struct Posed {
     center: [Vec3; MAX_CAPSULES],
 }
 
+/// Relative allowance on a local bound (see [`Scene::group_local_bounds`]):
+/// it covers the `f32` rounding of the distances from the axes and of the
+/// sums, each a few ulps, with room to spare.
+const LOCAL_SLACK: f32 = 1.0 / 1024.0;
+
+/// Absolute allowance, metres, on each distance from an axis: the FK's
+/// axes are unit and orthogonal only to ~5·10⁻⁷, and a point near an axis
+/// has a tiny distance whose relative rounding is large.
+const AXIS_SLACK: f32 = 1e-6;
+
 /// The exact distance of an oriented box or capsule obstacle, kept out of
 /// line so that the axis-aligned path of the clearance query is compiled as
 /// before these kinds existed.
@@ -98,15 +108,141 @@ impl<const B: usize> Scene<B> {
     /// `BOUND_SLACK` for rounding) is not computed exactly: it cannot make
     /// the group's value smaller than `v[g] = min(smallest, cap)`. So low
     /// caps make the query cheap: that is what the certifier asks of it.
-    #[inline(never)]
     pub fn group_clearances(
         &self,
         q: &Joints,
         cap: &[f32; MAX_GROUPS],
         stop: f32,
     ) -> [f32; MAX_GROUPS] {
+        self.group_query(q, cap, stop, None).0
+    }
+
+    /// [`group_clearances`](Self::group_clearances) (the same values, bit
+    /// for bit) and, for a curve through `q` whose joints move at most
+    /// `rate[i]` per unit `t`, each group's local bound at `q` (see
+    /// [`group_local_bounds`](Self::group_local_bounds)) for the groups
+    /// measured exactly (`v[g] < cap[g]`); `+∞` (no bound) for the others
+    /// and when the query stopped.
+    pub fn group_clearances_and_bounds(
+        &self,
+        q: &Joints,
+        cap: &[f32; MAX_GROUPS],
+        stop: f32,
+        rate: &Joints,
+    ) -> ([f32; MAX_GROUPS], [f32; MAX_GROUPS]) {
+        self.group_query(q, cap, stop, Some(rate))
+    }
+
+    /// Per group, `Σᵢ ρ_gᵢ(q)·rateᵢ` metres per unit `t`, where `ρ_gᵢ(q)` is
+    /// the largest distance at `q` from joint `i`'s axis to an endpoint of a
+    /// capsule segment whose motion moves the group's distances (for a self
+    /// pair, the outer capsule), over the joints that move it relative to
+    /// the group's inner frame (plus 10⁻⁶ m a distance and 2⁻¹⁰ of the sum
+    /// for rounding):
+    /// the speed at
+    /// which the group's distances can change at `q` itself, where
+    /// [`group_radii`](Self::group_radii) bounds it over every configuration.
+    /// `+∞` for an invalid configuration.
+    ///
+    /// With [`group_growth`](Self::group_growth) `B_g` it bounds a group's
+    /// change along a curve: `|c_g(t) − c_g(t₀)| ≤ A_g·τ + B_g·τ²`,
+    /// `τ = |t − t₀|`, `A_g` this bound at `q(t₀)`. Proof: a point `p` of a
+    /// capsule on frame `f` moves relative to the group's inner frame `e`
+    /// (the world for `e = 0`) with velocity `Σ_{e≤i<f} q̇ᵢ·zᵢ × (p − oᵢ)`,
+    /// of norm at most `Σᵢ rateᵢ·ρᵢ(t)` with `ρᵢ(t)` its distance from axis
+    /// `i`. That distance changes only as `p` moves relative to frame `i`
+    /// (the joints before `i` move axis and point together, joint `i` turns
+    /// the point about the axis), which the joints after `i` do at a speed
+    /// at most `Sᵢ = Σ_{j>i} rateⱼ·R_g[j]` ([`sweep_radii_by_frame`]'s bound,
+    /// in [`group_radii`](Self::group_radii)); so `ρᵢ(t) ≤ ρᵢ(t₀) + Sᵢ·τ`
+    /// and `|p(t) − p(t₀)| ≤ Σᵢ rateᵢ·(ρᵢ(t₀)·τ + Sᵢ·τ²/2)`. A segment's
+    /// distance from a line is largest at an endpoint (convexity), so the
+    /// endpoints' `ρᵢ(t₀)` bound every point of the capsule, and a distance
+    /// changes at most by how far its points move (it is 1-Lipschitz). Joint
+    /// 6 is left out as in the group radii (the frame-6 capsules lie on its
+    /// axis and do not move).
+    ///
+    /// [`sweep_radii_by_frame`]: crate::collision::sweep_radii_by_frame
+    pub fn group_local_bounds(&self, q: &Joints, rate: &Joints) -> [f32; MAX_GROUPS] {
         if self.check_joints(q).is_err() {
-            return [f32::NEG_INFINITY; MAX_GROUPS];
+            return [f32::INFINITY; MAX_GROUPS];
+        }
+        let f = self.frames(q);
+        let p = self.place(&f);
+        let mut a = [f32::INFINITY; MAX_GROUPS];
+        for (g, ag) in a.iter_mut().enumerate().take(self.groups as usize) {
+            *ag = self.local_bound(&p, &f, g, rate);
+        }
+        a
+    }
+
+    /// Per group, `B_g = ½·Σᵢ rateᵢ·Σ_{j>i} rateⱼ·R_g[j]` (plus 2⁻¹⁰ of
+    /// it for rounding), metres per unit `t²`: how fast a local bound can
+    /// grow along the curve (see [`group_local_bounds`](Self::group_local_bounds)).
+    pub fn group_growth(&self, rate: &Joints) -> [f32; MAX_GROUPS] {
+        let mut b = [0.0; MAX_GROUPS];
+        for (bg, rg) in b.iter_mut().zip(self.group_radii()) {
+            let mut outer = 0.0;
+            for i in (0..DOF).rev() {
+                *bg += rate[i] * outer;
+                outer += rg[i] * rate[i];
+            }
+            *bg *= 0.5 * (1.0 + LOCAL_SLACK);
+        }
+        b
+    }
+
+    /// [`group_local_bounds`](Self::group_local_bounds) of group `g` from
+    /// the placed capsules and frames.
+    fn local_bound(&self, p: &Posed, f: &[Frame; DOF + 1], g: usize, rate: &Joints) -> f32 {
+        let last = if UR3_FRAME6_AXIAL { DOF - 1 } else { DOF };
+        let first = self.group_first[g] as usize;
+        // Per joint, the largest squared distance of a mover's endpoint.
+        let mut far2 = [0.0f32; DOF];
+        let mut movers = self.group_movers[g];
+        while movers != 0 {
+            let c = movers.trailing_zeros() as usize;
+            movers &= movers - 1;
+            let frame = if c == TOOL_INDEX {
+                DOF
+            } else {
+                UR3_CAPSULES[c].frame as usize
+            };
+            let cap = &p.caps[c];
+            for (k, f2) in far2
+                .iter_mut()
+                .enumerate()
+                .take(frame.min(last))
+                .skip(first)
+            {
+                let fr = &f[k];
+                let da = (cap.a - fr.origin).cross(fr.z).norm_squared();
+                let db = (cap.b - fr.origin).cross(fr.z).norm_squared();
+                *f2 = f2.max(da.max(db));
+            }
+        }
+        let mut a = 0.0;
+        for k in first..last {
+            if rate[k] != 0.0 {
+                a += rate[k] * (crate::math::sqrt(far2[k]) + AXIS_SLACK);
+            }
+        }
+        a * (1.0 + LOCAL_SLACK)
+    }
+
+    /// The query of [`group_clearances_and_bounds`](Self::group_clearances_and_bounds)
+    /// (without `rate`, no bounds: all `+∞`).
+    #[inline(never)]
+    fn group_query(
+        &self,
+        q: &Joints,
+        cap: &[f32; MAX_GROUPS],
+        stop: f32,
+        rate: Option<&Joints>,
+    ) -> ([f32; MAX_GROUPS], [f32; MAX_GROUPS]) {
+        let no_bounds = [f32::INFINITY; MAX_GROUPS];
+        if self.check_joints(q).is_err() {
+            return ([f32::NEG_INFINITY; MAX_GROUPS], no_bounds);
         }
         let m = self.margin;
         let n = self.groups as usize;
@@ -116,9 +252,11 @@ impl<const B: usize> Scene<B> {
             lim[g] = cap[g] + m;
         }
         let mut best = [f32::INFINITY; MAX_GROUPS];
-        let p = self.pose(q);
+        let frames = self.frames(q);
+        let p = self.place(&frames);
         let moving = UR3_STATIC_CAPSULES..self.capsule_count();
-        let stopped = |d: f32| -> [f32; MAX_GROUPS] { [d - m; MAX_GROUPS] };
+        let stopped =
+            |d: f32| -> ([f32; MAX_GROUPS], [f32; MAX_GROUPS]) { ([d - m; MAX_GROUPS], no_bounds) };
         for i in moving.clone() {
             let g = self.env_group[i] as usize;
             let d = p.caps[i].signed_distance_to_floor();
@@ -176,13 +314,21 @@ impl<const B: usize> Scene<B> {
             }
         }
         let mut v = [f32::INFINITY; MAX_GROUPS];
+        let mut local = no_bounds;
         for g in 0..n {
             // A capped group reports its cap itself (not `lim − m`, which
             // may round below it); every skipped pair is at least that far.
             let d = best[g] - m;
-            v[g] = if d < cap[g] { d } else { cap[g] };
+            v[g] = if d < cap[g] {
+                if let Some(rate) = rate {
+                    local[g] = self.local_bound(&p, &frames, g, rate);
+                }
+                d
+            } else {
+                cap[g]
+            };
         }
-        v
+        (v, local)
     }
 
     /// `clearance(q).distance >= 0`: collision-free with the margin, and within the limits.
@@ -200,14 +346,27 @@ impl<const B: usize> Scene<B> {
         Ok(())
     }
 
+    /// The capsules placed at `q` ([`Self::place`] of [`Self::frames`]).
     #[inline]
     fn pose(&self, q: &Joints) -> Posed {
-        let f = chain(
+        self.place(&self.frames(q))
+    }
+
+    /// The DH frames in the world at `q`: joint `i` (0-based) turns about
+    /// `f[i].z` through `f[i].origin`.
+    #[inline(always)]
+    fn frames(&self, q: &Joints) -> [Frame; DOF + 1] {
+        chain(
             &UR3.dh,
             &self.base,
             q,
             if UR3_FRAME6_AXIAL { DOF - 1 } else { DOF },
-        );
+        )
+    }
+
+    /// The capsules in the world on the frames `f`.
+    #[inline(always)]
+    fn place(&self, f: &[Frame; DOF + 1]) -> Posed {
         // Only the nonzero coordinates of the (constant) capsule endpoints
         // cost arithmetic: most endpoints lie on a frame axis.
         #[inline(always)]
@@ -592,6 +751,109 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Per group, `Σᵢ Rg[i]·rateᵢ` (what `JointSpace::group_bounds` gives).
+    fn global_bounds<const B: usize>(s: &Scene<B>, rate: &Joints) -> [f32; MAX_GROUPS] {
+        let mut l = [0.0; MAX_GROUPS];
+        for (lg, rg) in l.iter_mut().zip(s.group_radii()) {
+            *lg = (0..DOF).map(|i| rg[i] * rate[i]).sum();
+        }
+        l
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// The local bounds' proof, tested: along random joint lines (long
+        /// and short, with a tool, among boxes and a capsule), no group's
+        /// exact clearance at 65 points differs from its value at `t₀` by
+        /// more than `A_g(t₀)·τ + B_g·τ²`; and no local bound exceeds the
+        /// group's global one (beyond the allowances).
+        #[test]
+        fn local_bounds_bound_each_groups_change(
+            a in joints(),
+            d in proptest::array::uniform6(-1.5f32..1.5),
+            long in proptest::bool::ANY,
+            t0 in 0f32..=1.0,
+        ) {
+            let s = cluttered();
+            let t = core::f32::consts::TAU;
+            let b: Joints = core::array::from_fn(|i| {
+                let lim = if i == 2 { core::f32::consts::PI } else { t };
+                let x = if long { -a[i] + d[i] } else { a[i] + d[i] * 0.2 };
+                x.clamp(-lim, lim)
+            });
+            let rate: Joints = core::array::from_fn(|i| (b[i] - a[i]).abs());
+            let at = |t: f32| crate::space::lerp(&a, &b, t);
+            let inf = [f32::INFINITY; MAX_GROUPS];
+            let n = s.group_radii().len();
+            let q0 = at(t0);
+            let v0 = s.group_clearances(&q0, &inf, f32::NEG_INFINITY);
+            prop_assume!(v0[0] != f32::NEG_INFINITY);
+            let local = s.group_local_bounds(&q0, &rate);
+            let growth = s.group_growth(&rate);
+            let global = global_bounds(&s, &rate);
+            for g in 0..n {
+                let allowed = (global[g] + AXIS_SLACK * rate.iter().sum::<f32>()) * (1.0 + LOCAL_SLACK);
+                prop_assert!(local[g] <= allowed * (1.0 + 1e-6),
+                    "group {}: local {} above global {}", g, local[g], global[g]);
+            }
+            let p0 = s.pose(&q0);
+            for i in 0..=64 {
+                let t = i as f32 / 64.0;
+                // The proof's step itself: against the world, each mover's
+                // endpoints move at most that far.
+                let p = s.pose(&at(t));
+                let tau = (t - t0).abs();
+                for g in (0..n).filter(|&g| s.group_first[g] == 0) {
+                    for c in (0..MAX_CAPSULES).filter(|&c| s.group_movers[g] & (1 << c) != 0) {
+                        for (x, x0) in [(p.caps[c].a, p0.caps[c].a), (p.caps[c].b, p0.caps[c].b)] {
+                            let moved = (x - x0).norm();
+                            let bound = local[g] * tau + growth[g] * tau * tau;
+                            prop_assert!(moved <= bound + 2e-6,
+                                "group {} capsule {} at t {} from {}: moved {} > {}", g, c, t, t0, moved, bound);
+                        }
+                    }
+                }
+                let v = s.group_clearances(&at(t), &inf, f32::NEG_INFINITY);
+                if v[0] == f32::NEG_INFINITY {
+                    // Rounded past a joint limit: not a configuration.
+                    continue;
+                }
+                for g in 0..n {
+                    let moved = (v[g] - v0[g]).abs();
+                    let bound = local[g] * tau + growth[g] * tau * tau;
+                    prop_assert!(moved <= bound + 2e-6,
+                        "group {} at t {} from {}: changed {} > {}", g, t, t0, moved, bound);
+                }
+            }
+        }
+    }
+
+    /// The local bounds are what makes them worth measuring: on random
+    /// short steps they are well below the global ones on the whole.
+    #[test]
+    fn local_bounds_are_tighter_than_the_global_ones() {
+        use rand_core::{Rng, SeedableRng};
+        let s = cluttered();
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut u =
+            |lo: f32, hi: f32| lo + (hi - lo) * ((rng.next_u32() >> 8) as f32 / 16_777_216.0);
+        let (mut local, mut global) = (0.0f64, 0.0f64);
+        for _ in 0..2000 {
+            let q: Joints =
+                core::array::from_fn(|i| if i == 2 { u(-3.1, 3.1) } else { u(-6.2, 6.2) });
+            let rate: Joints = core::array::from_fn(|_| u(0.0, 0.2));
+            let (l, g) = (s.group_local_bounds(&q, &rate), global_bounds(&s, &rate));
+            for k in 0..s.group_radii().len() {
+                local += f64::from(l[k]);
+                global += f64::from(g[k]);
+            }
+        }
+        assert!(
+            local < 0.85 * global,
+            "local {local} against global {global}"
+        );
     }
 
     /// The groups of the UR3 model: five moving frames against the world,

@@ -37,6 +37,9 @@ pub const INVALID_JOINT_NAME: &str = "joint_limits";
 
 const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
 
+// `group_movers` holds one bit per capsule.
+const _: () = assert!(MAX_CAPSULES <= 16);
+
 use crate::space::MAX_GROUPS;
 
 /// What a capsule's clearance was measured against.
@@ -278,6 +281,12 @@ pub struct Scene<const B: usize> {
     env_group: [u8; MAX_CAPSULES],
     pair_group: [u8; MAX_PAIRS],
     group_radii: [[f32; DOF]; MAX_GROUPS],
+    /// Per group, the capsules (bit `c`) whose motion moves its distances
+    /// (for the capsule–world groups the group's capsules, for the self
+    /// pairs the outer capsule of each), and the first joint that moves
+    /// them relative to the group's inner frame (0 against the world).
+    group_movers: [u16; MAX_GROUPS],
+    group_first: [u8; MAX_GROUPS],
 }
 
 impl<const B: usize> Scene<B> {
@@ -315,6 +324,8 @@ impl<const B: usize> Scene<B> {
             env_group: [0; MAX_CAPSULES],
             pair_group: [0; MAX_PAIRS],
             group_radii: [[0.0; DOF]; MAX_GROUPS],
+            group_movers: [0; MAX_GROUPS],
+            group_first: [0; MAX_GROUPS],
         };
         s.set_tool(None)?;
         Ok(s)
@@ -478,7 +489,9 @@ impl<const B: usize> Scene<B> {
         // "self pairs whose inner frame is e".
         let mut keys: heapless::Vec<u8, MAX_GROUPS> = heapless::Vec::new();
         let mut radii = [[0.0f32; DOF]; MAX_GROUPS];
-        let mut join = |key: u8, inner: usize, outer: usize| -> u8 {
+        let mut movers = [0u16; MAX_GROUPS];
+        let mut first = [u8::MAX; MAX_GROUPS];
+        let mut join = |key: u8, inner: usize, outer: usize, mover: usize| -> u8 {
             let g = match keys.iter().position(|&k| k == key) {
                 Some(g) => g,
                 None if keys.push(key).is_ok() => keys.len() - 1,
@@ -495,6 +508,8 @@ impl<const B: usize> Scene<B> {
                 }
                 radii[g][k] = radii[g][k].max(by_frame[outer][k]);
             }
+            movers[g] |= 1 << mover;
+            first[g] = first[g].min(inner as u8);
             g as u8
         };
         let frame = |c: usize| -> usize {
@@ -508,20 +523,23 @@ impl<const B: usize> Scene<B> {
         for (c, g) in env_group.iter_mut().enumerate().take(self.capsule_count()) {
             let f = frame(c);
             if f != 0 {
-                *g = join(f as u8, 0, f);
+                *g = join(f as u8, 0, f, c);
             }
         }
         let mut pair_group = [0u8; MAX_PAIRS];
         for (n, &(i, j)) in self.pairs.iter().enumerate() {
             let (a, b) = (frame(i as usize), frame(j as usize));
             let (e, f) = (a.min(b), a.max(b));
+            let outer = if a <= b { j } else { i };
             let key = if e == 0 { f } else { DOF + 1 + e };
-            pair_group[n] = join(key as u8, e, f);
+            pair_group[n] = join(key as u8, e, f, outer as usize);
         }
         self.groups = keys.len() as u8;
         self.env_group = env_group;
         self.pair_group = pair_group;
         self.group_radii = radii;
+        self.group_movers = movers;
+        self.group_first = first;
     }
 
     /// Places the robot base (DH frame 0) at `pose` in the world: a rotation
@@ -824,9 +842,13 @@ mod tests {
             "size_of::<Scene<16>>() = {}",
             core::mem::size_of::<Scene<16>>()
         );
-        // 600 bytes of fixed state, and the query's pads (one `f32` per
-        // capsule and per self pair).
+        // 600 bytes of fixed state, the query's pads (one `f32` per
+        // capsule and per self pair), and each group's movers and first
+        // joint (a `u16` and a `u8`).
         let pads = 4 * (MAX_CAPSULES + MAX_PAIRS);
-        assert!(core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600 + pads);
+        let movers = 3 * MAX_GROUPS;
+        assert!(
+            core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600 + pads + movers
+        );
     }
 }
