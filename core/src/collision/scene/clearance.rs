@@ -300,9 +300,15 @@ impl<const B: usize> Scene<B> {
                 }
                 best[g] = fmin(d, best[g]);
             }
-            for &k in self.others.iter() {
-                let bx = &self.boxes[k as usize];
+            for &(ref hull, k) in self.others.iter() {
                 let t = fmin(best[g], lim[g]) + pad;
+                // The solid lies inside its hull: as far from the hull is
+                // at least as far from the solid.
+                let sq = point_aabb_distance_squared(ctr, hull);
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let bx = &self.boxes[k as usize];
                 if bx.point_at_least(ctr, t) {
                     continue;
                 }
@@ -498,10 +504,15 @@ impl<const B: usize> Scene<B> {
                 }
             }
             // Oriented boxes and capsule obstacles.
-            for &k in self.others.iter() {
+            for &(ref hull, k) in self.others.iter() {
                 let k = k as usize;
-                let bx = &self.boxes[k];
                 let t = fmin(upper, cut) + pad;
+                // The hull first, as in `group_query`.
+                let sq = point_aabb_distance_squared(ctr, hull);
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let bx = &self.boxes[k];
                 if bx.point_at_least(ctr, t) {
                     continue;
                 }

@@ -244,9 +244,10 @@ impl Solid {
 /// Capsules fixed to DH frame 0 (the static base, resting on its pedestal)
 /// are checked for self-collision only, never against boxes or the floor.
 ///
-/// Size: about `B · (94 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
+/// Size: about `B · (120 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
 /// 64 bytes: an oriented box's centre, axes and half sizes; an axis-aligned box is
-/// also kept apart with its index, 30 bytes, for the fast path) and their
+/// also kept apart with its index, 28 bytes, for the fast path, and any other
+/// solid's bounding box with its index, 28 bytes, for the first test) and their
 /// names plus ~600 bytes of fixed data, ~250 of them the clearance groups'
 /// tables (`core::mem::size_of::<Scene<16>>()`
 /// is checked in the tests).
@@ -256,8 +257,11 @@ pub struct Scene<const B: usize> {
     /// The axis-aligned boxes again, with their obstacle index: the
     /// clearance query's fast path walks these without a match on the kind.
     aabbs: heapless::Vec<(Aabb, u16), B>,
-    /// Obstacle indices of the oriented boxes and capsules.
-    others: heapless::Vec<u16, B>,
+    /// The oriented boxes and capsules: each one's axis-aligned bounding
+    /// box ([`Solid::bounding_aabb`]) with its obstacle index. The box is
+    /// the queries' cheap first test: a point that far from it is at least
+    /// that far from the solid inside it.
+    others: heapless::Vec<(Aabb, u16), B>,
     names: heapless::Vec<heapless::String<NAME_LEN>, B>,
     base: Frame,
     margin: f32,
@@ -419,7 +423,7 @@ impl<const B: usize> Scene<B> {
                 let _ = self.aabbs.push((b, ix));
             }
             _ => {
-                let _ = self.others.push(ix);
+                let _ = self.others.push((bx.bounding_aabb(), ix));
             }
         }
         let _ = self.boxes.push(bx);
@@ -848,7 +852,7 @@ mod tests {
         let pads = 4 * (MAX_CAPSULES + MAX_PAIRS);
         let movers = 3 * MAX_GROUPS;
         assert!(
-            core::mem::size_of::<Scene<16>>() <= 16 * (94 + NAME_LEN + 8) + 600 + pads + movers
+            core::mem::size_of::<Scene<16>>() <= 16 * (120 + NAME_LEN + 8) + 600 + pads + movers
         );
     }
 }
