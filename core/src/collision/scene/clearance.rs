@@ -203,19 +203,13 @@ impl<const B: usize> Scene<B> {
         while movers != 0 {
             let c = movers.trailing_zeros() as usize;
             movers &= movers - 1;
-            let frame = if c == TOOL_INDEX {
-                DOF
-            } else {
-                UR3_CAPSULES[c].frame as usize
+            let (Some(cap), Some(&end)) = (p.caps.get(c), self.mover_end.get(c)) else {
+                continue;
             };
-            let cap = &p.caps[c];
-            for (k, f2) in far2
-                .iter_mut()
-                .enumerate()
-                .take(frame.min(last))
-                .skip(first)
-            {
-                let fr = &f[k];
+            for k in first..end as usize {
+                let (Some(fr), Some(f2)) = (f.get(k), far2.get_mut(k)) else {
+                    break;
+                };
                 let da = (cap.a - fr.origin).cross(fr.z).norm_squared();
                 let db = (cap.b - fr.origin).cross(fr.z).norm_squared();
                 *f2 = f2.max(da.max(db));

@@ -291,6 +291,9 @@ pub struct Scene<const B: usize> {
     /// them relative to the group's inner frame (0 against the world).
     group_movers: [u16; MAX_GROUPS],
     group_first: [u8; MAX_GROUPS],
+    /// Per capsule, one past the last joint that turns it (its frame, at
+    /// most the last joint that moves a distance).
+    mover_end: [u8; MAX_CAPSULES],
 }
 
 impl<const B: usize> Scene<B> {
@@ -330,6 +333,7 @@ impl<const B: usize> Scene<B> {
             group_radii: [[0.0; DOF]; MAX_GROUPS],
             group_movers: [0; MAX_GROUPS],
             group_first: [0; MAX_GROUPS],
+            mover_end: [0; MAX_CAPSULES],
         };
         s.set_tool(None)?;
         Ok(s)
@@ -544,6 +548,10 @@ impl<const B: usize> Scene<B> {
         self.group_radii = radii;
         self.group_movers = movers;
         self.group_first = first;
+        let last = if UR3_FRAME6_AXIAL { DOF - 1 } else { DOF };
+        for (c, e) in self.mover_end.iter_mut().enumerate() {
+            *e = frame(c).min(last) as u8;
+        }
     }
 
     /// Places the robot base (DH frame 0) at `pose` in the world: a rotation
