@@ -229,7 +229,7 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
             // `check_settings` refuses such steps up front; this is the last word.
             return Err(Stop::StepTooSmall);
         }
-        let c = space.check_state(&q, counters);
+        let c = space.check_candidate(&q, counters);
         let cf = tree.clearance(near);
         let valid = c >= 0.0
             && if towards_root {

@@ -127,6 +127,11 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         self.scene.clearance(q).distance
     }
 
+    /// [`Scene::clearance_unless_below`].
+    fn clearance_unless_below(&self, q: &Joints, threshold: f32) -> f32 {
+        self.scene.clearance_unless_below(q, threshold)
+    }
+
     fn contact(&self, q: &Joints) -> super::Contact {
         let c = self.scene.clearance(q);
         super::Contact {

@@ -166,11 +166,29 @@ pub trait Space<const D: usize> {
         lerp(from, to, step / d)
     }
 
-    /// Clearance of a candidate state, counted as a state check.
+    /// The clearance of `q` exactly when it is at least `threshold`;
+    /// otherwise any value below `threshold` (a space may stop at the first
+    /// distance it finds below). By default [`clearance`](Self::clearance).
+    fn clearance_unless_below(&self, q: &[f32; D], threshold: f32) -> f32 {
+        let _ = threshold;
+        self.clearance(q)
+    }
+
+    /// Clearance of a state, counted as a state check.
     fn check_state(&self, q: &[f32; D], counters: &mut Counters) -> f32 {
         counters.state_checks += 1;
         counters.clearance_evals += 1;
         self.clearance(q)
+    }
+
+    /// [`check_state`](Self::check_state) of a candidate node: exact when
+    /// at least [`MOTION_EPS`], the least clearance a motion's end may have
+    /// ([`motion_valid`](Self::motion_valid) rejects below it), and otherwise
+    /// only some value below it, which rejects the node just as well.
+    fn check_candidate(&self, q: &[f32; D], counters: &mut Counters) -> f32 {
+        counters.state_checks += 1;
+        counters.clearance_evals += 1;
+        self.clearance_unless_below(q, MOTION_EPS)
     }
 
     /// Certifies the straight motion from `a` (clearance `ca`) to `b`

@@ -79,14 +79,23 @@ impl<const B: usize> Scene<B> {
     /// Cost: one FK chain (six `math::sincos`), then bounding-sphere lower bounds
     /// skip every exact distance that cannot be the minimum.
     pub fn clearance(&self, q: &Joints) -> Clearance {
-        self.evaluate(q, None)
+        self.evaluate(q, f32::NEG_INFINITY, f32::INFINITY)
     }
 
     /// `true` when `clearance(q).distance >= threshold` (exactly the same
     /// comparison), but stops at the first pair below the threshold and skips
     /// every pair whose lower bound is above it: the cheap test for state validity.
     pub fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
-        self.evaluate(q, Some(threshold)).distance >= threshold
+        self.evaluate(q, threshold, threshold).distance >= threshold
+    }
+
+    /// [`clearance(q).distance`](Self::clearance) bit for bit when it is at
+    /// least `threshold`; otherwise some value below `threshold` (the query
+    /// stops at the first distance it finds below it). What a candidate
+    /// state needs: its exact clearance if it can be a node, and only that
+    /// it cannot otherwise.
+    pub fn clearance_unless_below(&self, q: &Joints, threshold: f32) -> f32 {
+        self.evaluate(q, threshold, f32::INFINITY).distance
     }
 
     /// The clearance of `q` per group (see [`group_radii`](Self::group_radii)),
@@ -400,8 +409,11 @@ impl<const B: usize> Scene<B> {
         Posed { caps, center }
     }
 
-    /// The minimum (`threshold = None`), or with `Some(t)` any result whose
-    /// `distance < t` as soon as one is found, else the exact minimum.
+    /// The minimum, except: any result whose `distance < stop` as soon as
+    /// one is found; and a pair whose lower bound (before the margin) is at
+    /// least `cut + margin` is never computed exactly, so with a finite `cut`
+    /// a result at least `cut` is only known to be at least `cut`, not
+    /// exact. (`stop = −∞, cut = +∞`: the exact minimum.)
     ///
     /// Three passes. (1) Every pair gets a lower bound from bounding spheres
     /// (segment midpoint, half length + radius): the signed distance to a box
@@ -413,7 +425,7 @@ impl<const B: usize> Scene<B> {
     /// smallest upper bound (plus [`BOUND_SLACK`] for rounding), so a skipped
     /// pair can never be smaller than the result.
     #[inline]
-    fn evaluate(&self, q: &Joints, threshold: Option<f32>) -> Clearance {
+    fn evaluate(&self, q: &Joints, stop: f32, cut: f32) -> Clearance {
         if let Err(j) = self.check_joints(q) {
             return Clearance {
                 distance: f32::NEG_INFINITY,
@@ -423,11 +435,7 @@ impl<const B: usize> Scene<B> {
         }
         let m = self.margin;
         // Pairs whose lower bound (raw distance) is at least `cut` cannot matter.
-        let cut = match threshold {
-            Some(t) => t + m,
-            None => f32::INFINITY,
-        };
-        let stop = threshold.unwrap_or(f32::NEG_INFINITY);
+        let cut = cut + m;
         let p = self.pose(q);
         // Capsules 0..UR3_STATIC_CAPSULES sit on frame 0: self-collision only.
         let moving = UR3_STATIC_CAPSULES..self.capsule_count();
