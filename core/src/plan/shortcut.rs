@@ -2,7 +2,7 @@
 //! every new motion certified like any tree edge.
 
 use super::{Settings, Status};
-use crate::space::{Counters, MOTION_EPS, Space, lerp, unit};
+use crate::space::{Counters, MOTION_EPS, PLANNER_FLOOR, Space, lerp, unit};
 use heapless::Vec;
 use rand_core::Rng;
 
@@ -85,6 +85,19 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
     }
     Status::Solved
 }
+
+/// A motion whose midpoint has a clearance below this, metres, cannot be
+/// certified ([`PLANNER_FLOOR`] less 10⁻⁵ m, far more than the rounding of
+/// the certifier's reaches and of the midpoint itself): a certified motion
+/// keeps `PLANNER_FLOOR` at every point. So a probe of the midpoint, a
+/// query that stops at the first distance below this, rejects such a motion
+/// before its ends are measured and its interior bisected, with the verdict
+/// the certifier would give: the paths are those without the probe. Used
+/// for the random shortcuts, whose failures mostly cross an obstacle there
+/// (exp1 solve −1.4 % instructions, the suite's box and bookshelf_small
+/// −1.4 %). In the greedy pass it cost more than it saved on exp1 (+1.8 %;
+/// the suite −3.4 %): most of its failed jumps fail away from the midpoint.
+const PROBE_BELOW: f32 = PLANNER_FLOOR - 1e-5;
 
 /// Most points the greedy pass considers: each kept point may try every
 /// later one, so on a long path with many pieces the failed jumps cost more
@@ -177,7 +190,9 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
 /// `settings.shortcut_min_gain`, replaces the path between them when the
 /// three motions it makes, `path[i] -> a`, `a -> b` and `b -> path[j+1]`,
 /// are valid (certified in path order, `a -> b` first as the one most
-/// likely to fail, with `a` and `b` measured here).
+/// likely to fail, with `a` and `b` measured here; before them, a probe of
+/// the midpoint of `a -> b` turns down a pair no certificate would pass:
+/// see [`PROBE_BELOW`]).
 ///
 /// Choosing among drawn pairs by their saving, and skipping small savings,
 /// decides only which motions are asked for: every edge that enters the path
@@ -220,6 +235,9 @@ fn random_shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Sized>
     let Some((_, (i, a), (j, b))) = best else {
         return;
     };
+    if !space.probe(&lerp(&a, &b, 0.5), PROBE_BELOW, counters) {
+        return;
+    }
     let ca = space.check_state(&a, counters);
     let cb = space.check_state(&b, counters);
     // The pieces path[i] -> a and b -> path[j+1] lie on certified segments
@@ -295,6 +313,39 @@ fn locate<const D: usize>(path: &[[f32; D]], s: f32) -> (usize, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The probe's claim, tested: on random valid motions in exp1, every
+    /// motion whose midpoint the probe rejects the certifier rejects too.
+    #[test]
+    fn a_probed_midpoint_below_the_floor_is_never_certified() {
+        use crate::collision::Scene;
+        use crate::scenes::EXP1;
+        use crate::space::JointSpace;
+        use rand_core::SeedableRng;
+        let scene: Scene<8> = Scene::from_spec(&EXP1).unwrap();
+        let space = JointSpace::new(&scene);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let (mut probed_out, mut certified) = (0, 0);
+        for _ in 0..20_000 {
+            let a = space.sample(&mut rng);
+            let b = space.steer(&a, &space.sample(&mut rng), 2.0);
+            let mut c = Counters::default();
+            let (ca, cb) = (space.check_state(&a, &mut c), space.check_state(&b, &mut c));
+            if !(ca >= MOTION_EPS && cb >= MOTION_EPS) {
+                continue;
+            }
+            let valid = space.motion_valid(&a, ca, &b, cb, &mut c);
+            certified += usize::from(valid);
+            if !space.probe(&lerp(&a, &b, 0.5), PROBE_BELOW, &mut c) {
+                probed_out += 1;
+                assert!(!valid, "{a:?} -> {b:?} certified through a probed midpoint");
+            }
+        }
+        assert!(
+            probed_out > 200 && certified > 200,
+            "{probed_out} probed out, {certified} certified"
+        );
+    }
 
     #[test]
     fn saving_is_the_length_cut_off() {

@@ -127,6 +127,11 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         self.scene.clearance(q).distance
     }
 
+    /// [`Scene::clearance_at_least`].
+    fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
+        self.scene.clearance_at_least(q, threshold)
+    }
+
     /// [`Scene::clearance_unless_below`].
     fn clearance_unless_below(&self, q: &Joints, threshold: f32) -> f32 {
         self.scene.clearance_unless_below(q, threshold)

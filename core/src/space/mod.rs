@@ -174,6 +174,20 @@ pub trait Space<const D: usize> {
         self.clearance(q)
     }
 
+    /// Whether the clearance of `q` is at least `threshold` (a space may
+    /// stop at the first distance below it), counted as a clearance
+    /// evaluation. By default [`clearance`](Self::clearance)` >= threshold`.
+    fn probe(&self, q: &[f32; D], threshold: f32, counters: &mut Counters) -> bool {
+        counters.clearance_evals += 1;
+        self.clearance_at_least(q, threshold)
+    }
+
+    /// Whether the clearance of `q` is at least `threshold`, exactly as
+    /// `clearance(q) >= threshold` (the default).
+    fn clearance_at_least(&self, q: &[f32; D], threshold: f32) -> bool {
+        self.clearance(q) >= threshold
+    }
+
     /// Clearance of a state, counted as a state check.
     fn check_state(&self, q: &[f32; D], counters: &mut Counters) -> f32 {
         counters.state_checks += 1;
