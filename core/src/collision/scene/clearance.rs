@@ -268,20 +268,28 @@ impl<const B: usize> Scene<B> {
             }
             best[g] = fmin(d, best[g]);
         }
-        for (n, &(i, j)) in self.pairs.iter().enumerate() {
-            let g = self.pair_group[n] as usize;
-            let (i, j) = (i as usize, j as usize);
-            let sq = (p.center[i] - p.center[j]).norm_squared();
-            let (ci, cj) = (&p.caps[i], &p.caps[j]);
-            let t = fmin(best[g], lim[g]) + self.pair_pad[n];
-            if t <= 0.0 || sq >= t * t {
+        // Group by group: a group not asked for (cap −∞) is skipped whole.
+        for g in 0..n {
+            if lim[g] == f32::NEG_INFINITY {
                 continue;
             }
-            let d = segment_segment_distance(ci.a, ci.b, cj.a, cj.b) - ci.radius - cj.radius;
-            if d - m < stop {
-                return stopped(d);
+            let [lo, hi] = self.group_pairs[g];
+            for &pn in &self.pair_order[lo as usize..hi as usize] {
+                let pn = pn as usize;
+                let (i, j) = self.pairs[pn];
+                let (i, j) = (i as usize, j as usize);
+                let sq = (p.center[i] - p.center[j]).norm_squared();
+                let t = fmin(best[g], lim[g]) + self.pair_pad[pn];
+                if t <= 0.0 || sq >= t * t {
+                    continue;
+                }
+                let (ci, cj) = (&p.caps[i], &p.caps[j]);
+                let d = segment_segment_distance(ci.a, ci.b, cj.a, cj.b) - ci.radius - cj.radius;
+                if d - m < stop {
+                    return stopped(d);
+                }
+                best[g] = fmin(d, best[g]);
             }
-            best[g] = fmin(d, best[g]);
         }
         for i in moving {
             let g = self.env_group[i] as usize;

@@ -39,6 +39,8 @@ const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
 
 // `group_movers` holds one bit per capsule.
 const _: () = assert!(MAX_CAPSULES <= 16);
+// `pair_order` and `group_pairs` hold pair indices as `u8`.
+const _: () = assert!(MAX_PAIRS <= 255);
 
 use crate::space::MAX_GROUPS;
 
@@ -294,6 +296,11 @@ pub struct Scene<const B: usize> {
     /// Per capsule, one past the last joint that turns it (its frame, at
     /// most the last joint that moves a distance).
     mover_end: [u8; MAX_CAPSULES],
+    /// The self pairs (indices into `pairs`) ordered by group, and each
+    /// group's range in that order: the group query skips a group not
+    /// asked for without reading its pairs.
+    pair_order: [u8; MAX_PAIRS],
+    group_pairs: [[u8; 2]; MAX_GROUPS],
 }
 
 impl<const B: usize> Scene<B> {
@@ -334,6 +341,8 @@ impl<const B: usize> Scene<B> {
             group_movers: [0; MAX_GROUPS],
             group_first: [0; MAX_GROUPS],
             mover_end: [0; MAX_CAPSULES],
+            pair_order: [0; MAX_PAIRS],
+            group_pairs: [[0; 2]; MAX_GROUPS],
         };
         s.set_tool(None)?;
         Ok(s)
@@ -548,6 +557,17 @@ impl<const B: usize> Scene<B> {
         self.group_radii = radii;
         self.group_movers = movers;
         self.group_first = first;
+        let mut k = 0;
+        for g in 0..MAX_GROUPS {
+            let start = k;
+            for n in 0..self.pairs.len() {
+                if self.pair_group[n] as usize == g {
+                    self.pair_order[k] = n as u8;
+                    k += 1;
+                }
+            }
+            self.group_pairs[g] = [start as u8, k as u8];
+        }
         let last = if UR3_FRAME6_AXIAL { DOF - 1 } else { DOF };
         for (c, e) in self.mover_end.iter_mut().enumerate() {
             *e = frame(c).min(last) as u8;
@@ -855,10 +875,11 @@ mod tests {
             core::mem::size_of::<Scene<16>>()
         );
         // 600 bytes of fixed state, the query's pads (one `f32` per
-        // capsule and per self pair), and each group's movers and first
-        // joint (a `u16` and a `u8`).
+        // capsule and per self pair), each group's movers, first joint and
+        // pair range (a `u16` and three `u8`), each capsule's last joint and
+        // the pairs' order (a `u8` each).
         let pads = 4 * (MAX_CAPSULES + MAX_PAIRS);
-        let movers = 3 * MAX_GROUPS;
+        let movers = 5 * MAX_GROUPS + MAX_CAPSULES + MAX_PAIRS;
         assert!(
             core::mem::size_of::<Scene<16>>() <= 16 * (120 + NAME_LEN + 8) + 600 + pads + movers
         );
