@@ -19,5 +19,5 @@ pub use distance::{
     segment_obb_signed_distance, segment_segment_distance, segment_segment_distance_squared,
 };
 pub use shapes::{Aabb, Capsule, Obb};
-pub(crate) use vec3::fmin;
 pub use vec3::{Frame, Vec3};
+pub(crate) use vec3::{fmax, fmin};

@@ -4,8 +4,8 @@
 use super::{MAX_CAPSULES, MAX_GROUPS, MAX_PAIRS, Obstacle, Scene, Solid, TOOL_INDEX};
 use crate::collision::robot::{UR3_CAPSULES, UR3_FRAME6_AXIAL, UR3_STATIC_CAPSULES, chain};
 use crate::geometry::{
-    Capsule, Frame, Vec3, fmin, point_aabb_distance_squared, segment_aabb_signed_distance,
-    segment_segment_distance,
+    Aabb, Capsule, Frame, Vec3, fmax, fmin, point_aabb_distance_squared,
+    segment_aabb_signed_distance, segment_segment_distance,
 };
 use crate::kinematics::{DOF, Joints, UR3};
 
@@ -42,6 +42,28 @@ const LOCAL_SLACK: f32 = 1.0 / 1024.0;
 /// axes are unit and orthogonal only to ~5·10⁻⁷, and a point near an axis
 /// has a tiny distance whose relative rounding is large.
 const AXIS_SLACK: f32 = 1e-6;
+
+/// Whether the box `[lo, hi]` and `bx` are at least `u > 0` apart: the
+/// gap between a segment's bounding box and a box bounds the segment's
+/// distance to the box (and to any solid inside it) from below. The group
+/// query's second test, after the bounding sphere's: with `u` what could
+/// still lower the group (its `t` less the capsule's half length, so `u` is
+/// the wanted distance plus the radius and the rounding allowance), a pair
+/// that far apart is skipped as the first test skips it.
+#[inline(always)]
+fn boxes_apart(lo: Vec3, hi: Vec3, bx: &Aabb, u: f32) -> bool {
+    u > 0.0 && gap_squared(lo, hi, bx) >= u * u
+}
+
+/// The squared gap between the box `[lo, hi]` and `bx` (0 when they meet).
+#[inline(always)]
+fn gap_squared(lo: Vec3, hi: Vec3, bx: &Aabb) -> f32 {
+    let gap = |l: f32, h: f32, bl: f32, bh: f32| fmax(fmax(bl - h, l - bh), 0.0);
+    let gx = gap(lo.x, hi.x, bx.min.x, bx.max.x);
+    let gy = gap(lo.y, hi.y, bx.min.y, bx.max.y);
+    let gz = gap(lo.z, hi.z, bx.min.z, bx.max.z);
+    gx * gx + gy * gy + gz * gz
+}
 
 /// The exact distance of an oriented box or capsule obstacle, kept out of
 /// line so that the axis-aligned path of the clearance query is compiled as
@@ -299,10 +321,19 @@ impl<const B: usize> Scene<B> {
             }
             let c = &p.caps[i];
             let (ctr, r, pad) = (p.center[i], c.radius, self.env_pad[i]);
+            // The segment's own bounding box, for the second test (`boxes_apart`).
+            let (slo, shi) = (c.a.min(c.b), c.a.max(c.b));
+            let half = self.half[i];
             for (bx, _) in self.aabbs.iter() {
                 let sq = point_aabb_distance_squared(ctr, bx);
                 let t = fmin(best[g], lim[g]) + pad;
                 if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                // The gap between the segment's box and the box bounds the
+                // segment's distance from below: skip when it is at least
+                // what could still lower the group (`t` less the half length).
+                if boxes_apart(slo, shi, bx, t - half) {
                     continue;
                 }
                 let d = segment_aabb_signed_distance(c.a, c.b, bx) - r;
@@ -317,6 +348,9 @@ impl<const B: usize> Scene<B> {
                 // at least as far from the solid.
                 let sq = point_aabb_distance_squared(ctr, hull);
                 if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                if boxes_apart(slo, shi, hull, t - half) {
                     continue;
                 }
                 let bx = &self.boxes[k as usize];
