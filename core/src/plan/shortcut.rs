@@ -92,12 +92,45 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
 /// keeps `PLANNER_FLOOR` at every point. So a probe of the midpoint, a
 /// query that stops at the first distance below this, rejects such a motion
 /// before its ends are measured and its interior bisected, with the verdict
-/// the certifier would give: the paths are those without the probe. Used
-/// for the random shortcuts, whose failures mostly cross an obstacle there
-/// (exp1 solve −1.4 % instructions, the suite's box and bookshelf_small
-/// −1.4 %). In the greedy pass it cost more than it saved on exp1 (+1.8 %;
-/// the suite −3.4 %): most of its failed jumps fail away from the midpoint.
+/// the certifier would give: the paths are those without the probe. The
+/// probe looks at the floor and the obstacles only ([`Space::probe`]; a
+/// self-collision there is left to the certifier), which makes it cheaper
+/// than a clearance evaluation. Used for every random shortcut and, while
+/// it pays ([`Probes`]), for the greedy pass's jumps.
 const PROBE_BELOW: f32 = PLANNER_FLOOR - 1e-5;
+
+/// Whether the greedy pass still probes its jumps: a probe costs about a
+/// clearance evaluation and saves the end's measurement and the bisection
+/// only when it catches. In the suite's cells it catches about half of the
+/// failed jumps; in exp1 13 of 1 761 (they fail near an obstacle, not
+/// through it at the midpoint). So the pass stops probing once its probes
+/// have passed more than twice as often as they caught, plus [`MISSES`].
+/// Which motions are probed changes no verdict (see [`PROBE_BELOW`]).
+#[derive(Default)]
+struct Probes {
+    caught: u32,
+    passed: u32,
+}
+
+/// Probes of a greedy pass that may pass before the rule of [`Probes`]
+/// applies.
+const MISSES: u32 = 2;
+
+impl Probes {
+    fn worth_it(&self) -> bool {
+        self.passed < MISSES + 2 * self.caught
+    }
+
+    /// Records a probe's answer and returns it.
+    fn tell(&mut self, pass: bool) -> bool {
+        if pass {
+            self.passed += 1;
+        } else {
+            self.caught += 1;
+        }
+        pass
+    }
+}
 
 /// Most points the greedy pass considers: each kept point may try every
 /// later one, so on a long path with many pieces the failed jumps cost more
@@ -161,12 +194,24 @@ fn greedy<const D: usize, const P: usize, S: Space<D>>(
     if !(c0 >= MOTION_EPS) || path.push(raw[0]).is_err() || clearance.push(c0).is_err() {
         return Err(0);
     }
+    let mut probes = Probes::default();
     let mut i = 0;
     while i < last {
         let (pi, ci) = (path[path.len() - 1], clearance[clearance.len() - 1]);
         let mut j = if jump { last } else { i + 1 };
         let (pj, cj) = loop {
             let pj = point(j);
+            if jump
+                && probes.worth_it()
+                && !probes.tell(space.probe(&lerp(&pi, &pj, 0.5), PROBE_BELOW, counters))
+            {
+                // No certificate passes this motion (see PROBE_BELOW).
+                if j == i + 1 {
+                    return Err(i / k);
+                }
+                j -= 1;
+                continue;
+            }
             let cj = space.check_state(&pj, counters);
             if space.motion_valid(&pi, ci, &pj, cj, counters) {
                 break (pj, cj);
@@ -342,7 +387,7 @@ mod tests {
             }
         }
         assert!(
-            probed_out > 200 && certified > 200,
+            probed_out > 100 && certified > 200,
             "{probed_out} probed out, {certified} certified"
         );
     }

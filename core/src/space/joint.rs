@@ -1,6 +1,6 @@
 //! The UR3's joint space in a scene.
 
-use super::{MAX_GROUPS, Space};
+use super::{Counters, MAX_GROUPS, Space};
 use crate::collision::{Clearance, Scene};
 use crate::kinematics::{DOF, IkError, IkOptions, Joints, Pose, UR3, inverse};
 use core::fmt;
@@ -130,6 +130,12 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
     /// [`Scene::clearance_at_least`].
     fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
         self.scene.clearance_at_least(q, threshold)
+    }
+
+    /// Not [`Scene::world_closer_than`]: the floor and the obstacles only.
+    fn probe(&self, q: &Joints, threshold: f32, counters: &mut Counters) -> bool {
+        counters.clearance_evals += 1;
+        !self.scene.world_closer_than(q, threshold)
     }
 
     /// [`Scene::clearance_unless_below`].

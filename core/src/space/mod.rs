@@ -174,9 +174,11 @@ pub trait Space<const D: usize> {
         self.clearance(q)
     }
 
-    /// Whether the clearance of `q` is at least `threshold` (a space may
-    /// stop at the first distance below it), counted as a clearance
-    /// evaluation. By default [`clearance`](Self::clearance)` >= threshold`.
+    /// `false` only when the clearance of `q` is below `threshold`;
+    /// `true` when it is not, or when the space looked at only part of its
+    /// distances and found none below (a cheap probe may). Counted as a
+    /// clearance evaluation. By default
+    /// [`clearance_at_least`](Self::clearance_at_least).
     fn probe(&self, q: &[f32; D], threshold: f32, counters: &mut Counters) -> bool {
         counters.clearance_evals += 1;
         self.clearance_at_least(q, threshold)

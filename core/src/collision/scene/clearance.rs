@@ -111,6 +111,48 @@ impl<const B: usize> Scene<B> {
         self.evaluate(q, threshold, threshold).distance >= threshold
     }
 
+    /// `true` when some moving capsule is closer than `threshold` (minus
+    /// the margin, like [`clearance`](Self::clearance)) to the floor or an
+    /// obstacle at `q`, or `q` is not a valid configuration: then
+    /// `clearance(q).distance < threshold`. The self pairs are not looked
+    /// at, so `false` says nothing. A cheap probe: it stops at the first
+    /// such pair and skips every pair whose bounding sphere is that far.
+    pub fn world_closer_than(&self, q: &Joints, threshold: f32) -> bool {
+        if self.check_joints(q).is_err() {
+            return true;
+        }
+        let lim = threshold + self.margin;
+        let p = self.pose(q);
+        for i in UR3_STATIC_CAPSULES..self.capsule_count() {
+            let c = &p.caps[i];
+            if c.signed_distance_to_floor() < lim {
+                return true;
+            }
+            let (ctr, r, pad) = (p.center[i], c.radius, self.env_pad[i]);
+            let t = lim + pad;
+            for (bx, _) in self.aabbs.iter() {
+                let sq = point_aabb_distance_squared(ctr, bx);
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                if segment_aabb_signed_distance(c.a, c.b, bx) - r < lim {
+                    return true;
+                }
+            }
+            for &(ref hull, k) in self.others.iter() {
+                let sq = point_aabb_distance_squared(ctr, hull);
+                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
+                    continue;
+                }
+                let bx = &self.boxes[k as usize];
+                if !bx.point_at_least(ctr, t) && solid_distance(bx, c.a, c.b) - r < lim {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
     /// [`clearance(q).distance`](Self::clearance) bit for bit when it is at
     /// least `threshold`; otherwise some value below `threshold` (the query
     /// stops at the first distance it finds below it). What a candidate
@@ -804,6 +846,33 @@ mod tests {
                 if !below {
                     prop_assert_eq!(stopped, capped);
                 }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// The probe: it answers `true` exactly when some capsule is closer
+        /// than the threshold to the floor or an obstacle (the self pairs
+        /// left out), so `true` proves the clearance below it.
+        #[test]
+        fn world_closer_than_is_the_world_pairs_minimum(q in joints(), t in -0.1f32..0.3) {
+            let s = cluttered();
+            let caps = s.capsules(&q).unwrap();
+            let mut world = f32::INFINITY;
+            for c in caps.iter().skip(UR3_STATIC_CAPSULES) {
+                for k in 0..s.box_count() {
+                    world = world.min(s.solid(k).unwrap().segment_signed_distance(c.a, c.b) - c.radius);
+                }
+                world = world.min(c.signed_distance_to_floor());
+            }
+            let world = world - s.margin();
+            let closer = s.world_closer_than(&q, t);
+            if (world - t).abs() > 1e-5 {
+                prop_assert_eq!(closer, world < t, "world {} threshold {}", world, t);
+            }
+            if closer {
+                prop_assert!(s.clearance(&q).distance < t + 1e-5);
             }
         }
     }
