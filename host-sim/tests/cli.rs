@@ -347,15 +347,16 @@ fn bench_reports_the_clearance_evaluations_of_its_runs() {
 #[test]
 fn bench_reports_what_certifying_the_result_alone_costs() {
     // exp3's result is the straight start-goal edge, which the greedy pass
-    // certifies first and keeps: its shortcutting costs exactly what
-    // certifying the result from scratch does. exp1's shortcutting also
-    // certifies the jumps and corners it tries and drops.
+    // probes at its midpoint (one query), certifies first and keeps: its
+    // shortcutting costs what certifying the result from scratch does, plus
+    // that probe. exp1's shortcutting also certifies the jumps and corners
+    // it tries and drops.
     let b = json_ok(&["bench", "--scene", "exp3", "--runs", "3", "--json"]);
     let r = b["result_certify_evals"]["mean"]
         .as_f64()
         .expect("exp3 result_certify_evals");
     assert!(r > 2.0, "{b}");
-    assert_eq!(b["shortcut_evals"]["mean"].as_f64(), Some(r), "{b}");
+    assert_eq!(b["shortcut_evals"]["mean"].as_f64(), Some(r + 1.0), "{b}");
     let b = json_ok(&["bench", "--scene", "exp1", "--runs", "3", "--json"]);
     let r = b["result_certify_evals"]["mean"]
         .as_f64()
