@@ -160,6 +160,8 @@
 //! reject. The check is never wrongly valid; it may be wrongly invalid.
 
 use super::{Counters, MAX_GROUPS, MOTION_EPS, Space, lerp};
+// `f32::max` is a library call on the Cortex-M4F; reaches are never NaN.
+use crate::geometry::fmax;
 
 /// The floor at which the planner certifies its edges, metres: every point
 /// of a planned path keeps at least this clearance, and a measured clearance
@@ -323,7 +325,7 @@ impl Bounds {
             *c = if near.r[g] + ahead.r[g] >= len {
                 f32::NEG_INFINITY
             } else {
-                let need = (spans[0] - near.r[g]).max(spans[1] - ahead.r[g]);
+                let need = fmax(spans[0] - near.r[g], spans[1] - ahead.r[g]);
                 self.cap_group(g, need + slack)
             };
         }
@@ -346,7 +348,7 @@ impl Bounds {
         let mut r = [f32::INFINITY; MAX_GROUPS];
         for g in 0..self.n {
             if cap[g] == f32::NEG_INFINITY {
-                r[g] = (near.r[g] - spans[0]).max(ahead.r[g] - spans[1]);
+                r[g] = fmax(near.r[g] - spans[0], ahead.r[g] - spans[1]);
             } else if !(v[g] >= self.reject_below) {
                 return None;
             } else {
@@ -381,7 +383,8 @@ impl Bounds {
         let x = v - self.floor;
         let plain = x / l;
         if a < l {
-            self.local_stretch(g, x, a).max(plain)
+            let local = self.local_stretch(g, x, a);
+            if local > plain { local } else { plain }
         } else {
             plain
         }

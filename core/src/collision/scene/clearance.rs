@@ -285,7 +285,7 @@ impl<const B: usize> Scene<B> {
                 };
                 let da = (cap.a - fr.origin).cross(fr.z).norm_squared();
                 let db = (cap.b - fr.origin).cross(fr.z).norm_squared();
-                *f2 = f2.max(da.max(db));
+                *f2 = fmax(*f2, fmax(da, db));
             }
         }
         let mut a = 0.0;
@@ -364,7 +364,10 @@ impl<const B: usize> Scene<B> {
             let c = &p.caps[i];
             let (ctr, r, pad) = (p.center[i], c.radius, self.env_pad[i]);
             // The segment's own bounding box, for the second test (`boxes_apart`).
-            let (slo, shi) = (c.a.min(c.b), c.a.max(c.b));
+            let (slo, shi) = (
+                Vec3::new(fmin(c.a.x, c.b.x), fmin(c.a.y, c.b.y), fmin(c.a.z, c.b.z)),
+                Vec3::new(fmax(c.a.x, c.b.x), fmax(c.a.y, c.b.y), fmax(c.a.z, c.b.z)),
+            );
             let half = self.half[i];
             for (bx, _) in self.aabbs.iter() {
                 let sq = point_aabb_distance_squared(ctr, bx);
