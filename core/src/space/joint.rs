@@ -127,11 +127,6 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         self.scene.clearance(q).distance
     }
 
-    /// [`Scene::clearance_at_least`].
-    fn clearance_at_least(&self, q: &Joints, threshold: f32) -> bool {
-        self.scene.clearance_at_least(q, threshold)
-    }
-
     /// Not [`Scene::world_closer_than`]: the floor and the obstacles only.
     fn probe(&self, q: &Joints, threshold: f32, counters: &mut Counters) -> bool {
         counters.clearance_evals += 1;

@@ -177,16 +177,9 @@ pub trait Space<const D: usize> {
     /// `false` only when the clearance of `q` is below `threshold`;
     /// `true` when it is not, or when the space looked at only part of its
     /// distances and found none below (a cheap probe may). Counted as a
-    /// clearance evaluation. By default
-    /// [`clearance_at_least`](Self::clearance_at_least).
+    /// clearance evaluation. By default `clearance(q) >= threshold`.
     fn probe(&self, q: &[f32; D], threshold: f32, counters: &mut Counters) -> bool {
         counters.clearance_evals += 1;
-        self.clearance_at_least(q, threshold)
-    }
-
-    /// Whether the clearance of `q` is at least `threshold`, exactly as
-    /// `clearance(q) >= threshold` (the default).
-    fn clearance_at_least(&self, q: &[f32; D], threshold: f32) -> bool {
         self.clearance(q) >= threshold
     }
 

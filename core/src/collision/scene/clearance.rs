@@ -211,10 +211,9 @@ impl<const B: usize> Scene<B> {
     /// capsule segment whose motion moves the group's distances (for a self
     /// pair, the outer capsule), over the joints that move it relative to
     /// the group's inner frame (plus 10⁻⁶ m a distance and 2⁻¹⁰ of the sum
-    /// for rounding):
-    /// the speed at
-    /// which the group's distances can change at `q` itself, where
-    /// [`group_radii`](Self::group_radii) bounds it over every configuration.
+    /// for rounding): the speed at which the group's distances can change at
+    /// `q` itself, where [`group_radii`](Self::group_radii) bounds it over
+    /// every configuration.
     /// `+∞` for an invalid configuration.
     ///
     /// With [`group_growth`](Self::group_growth) `B_g` it bounds a group's
