@@ -113,44 +113,23 @@ impl<const B: usize> Scene<B> {
 
     /// `true` when some moving capsule is closer than `threshold` (minus
     /// the margin, like [`clearance`](Self::clearance)) to the floor or an
-    /// obstacle at `q`, or `q` is not a valid configuration: then
-    /// `clearance(q).distance < threshold`. The self pairs are not looked
-    /// at, so `false` says nothing. A cheap probe: it stops at the first
-    /// such pair and skips every pair whose bounding sphere is that far.
+    /// obstacle at `q` (or to a base capsule: those self pairs share the
+    /// capsule's group), or `q` is not a valid configuration: then
+    /// `clearance(q).distance < threshold`. The other self pairs are not
+    /// looked at, so `false` says nothing. A cheap probe: the group query
+    /// asked about the capsule–world groups only, capped at `threshold` and
+    /// stopping at the first distance below it.
     pub fn world_closer_than(&self, q: &Joints, threshold: f32) -> bool {
+        let mut cap = [f32::NEG_INFINITY; MAX_GROUPS];
+        for i in UR3_STATIC_CAPSULES..self.capsule_count() {
+            cap[self.env_group[i] as usize] = threshold;
+        }
         if self.check_joints(q).is_err() {
             return true;
         }
-        let lim = threshold + self.margin;
-        let p = self.pose(q);
-        for i in UR3_STATIC_CAPSULES..self.capsule_count() {
-            let c = &p.caps[i];
-            if c.signed_distance_to_floor() < lim {
-                return true;
-            }
-            let (ctr, r, pad) = (p.center[i], c.radius, self.env_pad[i]);
-            let t = lim + pad;
-            for (bx, _) in self.aabbs.iter() {
-                let sq = point_aabb_distance_squared(ctr, bx);
-                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
-                    continue;
-                }
-                if segment_aabb_signed_distance(c.a, c.b, bx) - r < lim {
-                    return true;
-                }
-            }
-            for &(ref hull, k) in self.others.iter() {
-                let sq = point_aabb_distance_squared(ctr, hull);
-                if sq > 0.0 && (t <= 0.0 || sq >= t * t) {
-                    continue;
-                }
-                let bx = &self.boxes[k as usize];
-                if !bx.point_at_least(ctr, t) && solid_distance(bx, c.a, c.b) - r < lim {
-                    return true;
-                }
-            }
-        }
-        false
+        // A group not asked for reports −∞: only the asked ones count.
+        let (v, _) = self.group_query(q, &cap, threshold, None);
+        (0..self.groups as usize).any(|g| cap[g] == threshold && v[g] < threshold)
     }
 
     /// [`clearance(q).distance`](Self::clearance) bit for bit when it is at
@@ -854,9 +833,9 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
-        /// The probe: it answers `true` exactly when some capsule is closer
-        /// than the threshold to the floor or an obstacle (the self pairs
-        /// left out), so `true` proves the clearance below it.
+        /// The probe: it answers `true` whenever some capsule is closer than
+        /// the threshold to the floor or an obstacle, and only when the
+        /// clearance is below it.
         #[test]
         fn world_closer_than_is_the_world_pairs_minimum(q in joints(), t in -0.1f32..0.3) {
             let s = cluttered();
@@ -870,9 +849,11 @@ mod tests {
             }
             let world = world - s.margin();
             let closer = s.world_closer_than(&q, t);
-            if (world - t).abs() > 1e-5 {
-                prop_assert_eq!(closer, world < t, "world {} threshold {}", world, t);
+            // Every world pair below the threshold is found.
+            if world < t - 1e-5 {
+                prop_assert!(closer, "world {} threshold {}", world, t);
             }
+            // And `true` proves the clearance below it.
             if closer {
                 prop_assert!(s.clearance(&q).distance < t + 1e-5);
             }
