@@ -93,8 +93,8 @@ pub(super) fn shortcut<const D: usize, const P: usize, S: Space<D>, R: Rng + ?Si
 /// query that stops at the first distance below this, rejects such a motion
 /// before its ends are measured and its interior bisected, with the verdict
 /// the certifier would give: the paths are those without the probe. The
-/// probe looks at the floor and the obstacles only ([`Space::probe`]; a
-/// self-collision there is left to the certifier), which makes it cheaper
+/// probe looks at the floor, the obstacles and the base ([`Space::probe`]; a
+/// self-collision between arm links is left to the certifier), which makes it cheaper
 /// than a clearance evaluation. Used for every random shortcut and, while
 /// it pays ([`Probes`]), for the greedy pass's jumps.
 const PROBE_BELOW: f32 = PLANNER_FLOOR - 1e-5;

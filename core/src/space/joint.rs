@@ -127,7 +127,7 @@ impl<const B: usize> Space<DOF> for JointSpace<'_, B> {
         self.scene.clearance(q).distance
     }
 
-    /// Not [`Scene::world_closer_than`]: the floor and the obstacles only.
+    /// The negation of [`Scene::world_closer_than`] (the floor, the obstacles and the base).
     fn probe(&self, q: &Joints, threshold: f32, counters: &mut Counters) -> bool {
         counters.clearance_evals += 1;
         !self.scene.world_closer_than(q, threshold)
