@@ -58,6 +58,15 @@ pub struct Settings {
     /// on exp1-3: 150/150 solved with ∞, 71-91 % within 4096 nodes at 0.5 rad).
     pub goal_radius: f32,
     /// Samples drawn before giving up ([`Status::IterationLimit`]).
+    ///
+    /// Default 200 000: a plan solved within fewer samples is the same plan
+    /// under any larger budget, so the budget decides only how long a hard
+    /// or impossible problem is tried. Measured on the workcell suite
+    /// (`urplan bench suite`, 700 problems, seed 0, 4096 nodes a tree):
+    /// 20 000 samples solve 674, 200 000 solve 683, 500 000 solve 686 and
+    /// 10⁶ solve 687; the 17 that fail at 200 000 take 0.2–0.4 s each on
+    /// the host (4 of them `CapacityExhausted`). Every run of the thesis
+    /// scenes (150 seeds, both algorithms) needs at most 389.
     pub max_iterations: u32,
     /// RRT-Connect only: the trees take turns extending towards the
     /// samples, except that a tree holding more than twice the other's
@@ -118,7 +127,7 @@ const MIN_GAIN: f32 = 5e-3;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 20 000 samples, RRT-Connect trees balanced when far
+    /// tries the goal, 200 000 samples, RRT-Connect trees balanced when far
     /// apart, greedy pass over sixths of the edges plus 12 random shortcut
     /// attempts, each the best of 4 drawn pairs that saves at least 5 mrad.
     fn default() -> Self {
@@ -126,7 +135,7 @@ impl Default for Settings {
             step: 0.5,
             goal_bias: 0.05,
             goal_radius: f32::INFINITY,
-            max_iterations: 20_000,
+            max_iterations: 200_000,
             balance_trees: true,
             greedy_shortcut: true,
             greedy_pieces: PIECES,
