@@ -198,6 +198,49 @@ impl JointLimits {
         self.check(q).is_ok()
     }
 
+    /// Calls `f` with every configuration that equals `q` modulo 2π in the
+    /// joints marked in `turn` (the others as in `q`) and lies within the
+    /// limits: `q` itself first when it does.
+    ///
+    /// A UR joint's range is two turns (±2π), so one flange pose is reached
+    /// with the base turned either way round, or the shoulder over the top
+    /// or under: the same configuration in the world, but different motions
+    /// to get there, which a planner given only the nearest one never tries.
+    /// Each marked joint takes `q[j] + k·2π` for `k` in 0, -1, 1, -2, 2
+    /// (every turn within a range of up to ±4π).
+    ///
+    /// ```
+    /// use urplan_core::kinematics::UR3;
+    /// let q = [0.5, -1.0, 0.3, 0.0, 0.0, 0.0];
+    /// let mut all = Vec::new();
+    /// UR3.limits.for_each_turn(&q, [true, true, false, false, false, false], &mut |v| all.push(*v));
+    /// assert_eq!(all.len(), 4); // base and shoulder each at q and q ∓ 2π
+    /// assert_eq!(all[0], q);
+    /// ```
+    pub fn for_each_turn(&self, q: &Joints, turn: [bool; DOF], f: &mut impl FnMut(&Joints)) {
+        self.turns_from(*q, 0, &turn, f);
+    }
+
+    fn turns_from(&self, q: Joints, j: usize, turn: &[bool; DOF], f: &mut impl FnMut(&Joints)) {
+        if j == DOF {
+            if self.contains(&q) {
+                f(&q);
+            }
+            return;
+        }
+        if !turn[j] {
+            return self.turns_from(q, j + 1, turn, f);
+        }
+        let [lower, upper] = self.position[j];
+        for k in [0.0, -1.0, 1.0, -2.0, 2.0] {
+            let mut v = q;
+            v[j] = q[j] + k * core::f32::consts::TAU;
+            if v[j] >= lower && v[j] <= upper {
+                self.turns_from(v, j + 1, turn, f);
+            }
+        }
+    }
+
     /// These limits with the position range of `joint` narrowed to
     /// `[lower, upper]` (intersected with the current range).
     pub fn with_position(mut self, joint: usize, lower: f32, upper: f32) -> Self {
@@ -372,6 +415,43 @@ mod tests {
     }
 
     proptest! {
+        /// Every turn is within the limits, differs from `q` by whole turns
+        /// in the marked joints only, reaches the same flange pose, and
+        /// none is missed or repeated: each marked joint has as many as
+        /// `q[j] + k·2π` (|k| ≤ 2) fall within its range.
+        #[test]
+        fn turns_are_every_in_limits_equivalent_once(
+            q in proptest::array::uniform6(-6.2f32..6.2),
+            turn in proptest::array::uniform6(proptest::bool::ANY),
+        ) {
+            let tau = core::f32::consts::TAU;
+            let mut all: std::vec::Vec<Joints> = std::vec::Vec::new();
+            UR3.limits.for_each_turn(&q, turn, &mut |v| all.push(*v));
+            let expected: usize = (0..DOF)
+                .map(|j| {
+                    let [lo, hi] = UR3.limits.position[j];
+                    let ks: &[i32] = if turn[j] { &[-2, -1, 0, 1, 2] } else { &[0] };
+                    ks.iter().filter(|&&k| (lo..=hi).contains(&(q[j] + k as f32 * tau))).count()
+                })
+                .product();
+            prop_assert_eq!(all.len(), expected);
+            if UR3.limits.contains(&q) {
+                prop_assert_eq!(all[0], q);
+            }
+            let p = crate::kinematics::forward(&UR3.dh, &q);
+            for (i, v) in all.iter().enumerate() {
+                prop_assert!(UR3.limits.contains(v));
+                for j in 0..DOF {
+                    let k = (v[j] - q[j]) / tau;
+                    prop_assert!((k - k.round()).abs() < 1e-5, "joint {j}: {k} turns");
+                    prop_assert!(turn[j] || v[j] == q[j], "joint {j} moved");
+                }
+                let pv = crate::kinematics::forward(&UR3.dh, v);
+                prop_assert!((pv.translation.vector - p.translation.vector).norm() < 1e-4);
+                prop_assert!(all[..i].iter().all(|w| w != v), "repeated {v:?}");
+            }
+        }
+
         #[test]
         fn sines_and_cosines_match_the_twists(alpha in proptest::array::uniform6(-7.0f32..7.0)) {
             let dh = DhParams::new([0.1; DOF], [0.2; DOF], alpha).unwrap();
