@@ -9,9 +9,9 @@ default 10^6, no shortcutting), from each end of the problem to the UR3's
 upright home [0, -pi/2, 0, -pi/2, 0, 0], which is free in every suite cell:
 
 - the start: `start_q` -> home;
-- the goal: every collision-free IK solution of the grasp pose (the goal set
-  of `urplan bench suite --goal pose`, each the 2pi-equivalent nearest to
-  `start_q`) -> home.
+- the goal: every collision-free IK solution of the grasp pose, each the
+  2pi-equivalent nearest to `start_q` (the first stage's goal set of
+  `urplan bench suite`, without the turns of its second stage) -> home.
 
 An end that fails with `IterationLimit` while its tree stays small (a few
 hundred to a few thousand nodes after 10^6 samples) sits in a pocket that

@@ -42,6 +42,11 @@ pub struct SuiteBenchArgs {
     /// and at every other valid IK solution of the same flange pose.
     #[arg(long, value_enum, default_value = "pose")]
     pub goal: GoalKind,
+    /// The start: `problem`, the problem's `start_q` (another member's grasp
+    /// configuration), or `home`, the UR3's upright home [0, -π/2, 0, -π/2,
+    /// 0, 0], as MotionBenchMaker starts from the robot's default state.
+    #[arg(long, value_enum, default_value = "problem")]
+    pub start: StartKind,
     /// Plan with the firmware's capacities (1024 nodes a tree, 64 waypoints)
     /// instead of the host's (4096, 128).
     #[arg(long)]
@@ -57,28 +62,82 @@ pub enum GoalKind {
     Pose,
 }
 
-/// The goal configurations of a suite problem: `goal_q` first, then (for
-/// [`GoalKind::Pose`]) every other collision-free IK solution of the goal
-/// pose, nearest-equivalent to the start.
-pub fn goals(loaded: &LoadedScene, kind: GoalKind) -> Result<Vec<Joints>, String> {
+/// Where a suite run starts (see [`SuiteBenchArgs::start`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StartKind {
+    /// The problem's `start_q`.
+    Problem,
+    /// The upright home, [`HOME`].
+    Home,
+}
+
+/// The UR3's upright home: the arm straight up (shoulder lift and wrist 1
+/// at -90°, every other joint at 0).
+pub const HOME: Joints = [
+    0.0,
+    -core::f32::consts::FRAC_PI_2,
+    0.0,
+    -core::f32::consts::FRAC_PI_2,
+    0.0,
+    0.0,
+];
+
+/// Samples the first stage of a suite run may draw, planning to the goals
+/// nearest the start alone, before the other turns join the goal set.
+pub const NEAR_STAGE: u32 = 20_000;
+
+/// The goal set of a suite problem, in the order a run tries it.
+#[derive(Clone, Debug)]
+pub struct Goals {
+    /// `goal_q`, then (for [`GoalKind::Pose`]) every other collision-free IK
+    /// solution of the goal pose, nearest-equivalent to the start, then the
+    /// other turns of the base and shoulder joints of each within the joint
+    /// limits ([`urplan_core::kinematics::JointLimits::for_each_turn`]): the
+    /// base turned the other way round, the shoulder over the top instead
+    /// of under: the same grasp in the world, reached by other motions.
+    pub all: Vec<Joints>,
+    /// How many of [`all`](Self::all) come before the turns.
+    pub near: usize,
+}
+
+impl Goals {
+    /// `true` when `q` is one of the goals.
+    pub fn contains(&self, q: &Joints) -> bool {
+        self.all.contains(q)
+    }
+}
+
+/// The goal set of a suite problem (see [`Goals`]; for [`GoalKind::Q`],
+/// `goal_q` alone and no turns).
+pub fn goals(loaded: &LoadedScene, kind: GoalKind) -> Result<Goals, String> {
     let goal = loaded.goal_q.ok_or("the problem has no goal_q")?;
-    let mut out = vec![goal];
-    if kind == GoalKind::Pose {
-        let world = pose_from_parts(loaded.goal_position, loaded.goal_rotation);
-        let space = JointSpace::new(&loaded.scene);
-        if let Ok(sols) = space.goal_configurations(&world, &loaded.start_q) {
-            for q in sols {
-                let far = (0..6)
-                    .map(|i| (q[i] - goal[i]).abs())
-                    .fold(0.0f32, f32::max)
-                    > 1e-3;
-                if far {
-                    out.push(q);
-                }
+    let mut all = vec![goal];
+    if kind == GoalKind::Q {
+        return Ok(Goals { all, near: 1 });
+    }
+    let new = |all: &[Joints], q: &Joints| {
+        all.iter()
+            .all(|g| (0..6).map(|i| (q[i] - g[i]).abs()).fold(0.0f32, f32::max) > 1e-3)
+    };
+    let world = pose_from_parts(loaded.goal_position, loaded.goal_rotation);
+    let space = JointSpace::new(&loaded.scene);
+    if let Ok(sols) = space.goal_configurations(&world, &loaded.start_q) {
+        for q in sols {
+            if new(&all, &q) {
+                all.push(q);
             }
         }
     }
-    Ok(out)
+    let near = all.len();
+    let limits = loaded.scene.limits();
+    for q in all.clone() {
+        limits.for_each_turn(&q, [true, true, false, false, false, false], &mut |v| {
+            if new(&all, v) {
+                all.push(*v);
+            }
+        });
+    }
+    Ok(Goals { all, near })
 }
 
 /// One planning run on a suite problem.
@@ -86,7 +145,8 @@ pub fn goals(loaded: &LoadedScene, kind: GoalKind) -> Result<Vec<Joints>, String
 pub struct Run {
     /// How it ended.
     pub status: Status,
-    /// The planner's statistics.
+    /// The planner's statistics (both stages' samples and evaluations
+    /// summed; the trees and lengths of the last).
     pub stats: Stats,
     /// Planning and shortcutting time, seconds.
     pub time_s: f64,
@@ -99,32 +159,71 @@ pub struct Run {
 pub fn run_one<const N: usize, const P: usize>(
     planner: &mut Planner<6, N, P>,
     loaded: &LoadedScene,
-    goals: &[Joints],
+    goals: &Goals,
     seed: u64,
 ) -> Result<Run, String> {
     run_with(planner, loaded, goals, seed, &Settings::default())
 }
 
-/// [`run_one`] with other settings.
+/// [`run_one`] with other settings, in two stages: RRT-Connect to the goals
+/// before the turns ([`Goals::near`]) for up to [`NEAR_STAGE`] samples;
+/// if that runs out of samples or tree capacity, a fresh RRT-Connect to
+/// every goal with the rest of `settings.max_iterations`, drawing on the
+/// same random stream. A problem solved within [`NEAR_STAGE`] samples
+/// gets the same path as without the turns; one whose goal set has no
+/// turns (`--goal q`) has one stage with the whole budget. Measured
+/// (`urplan bench suite --runs-per-problem 3`, 700 problems, 200 000
+/// samples): 2 050 of 2 100 runs solved without the turns, 2 066 with them
+/// in the second stage, 2 066 with them from the first sample, whose paths
+/// are longer (median 5.03 rad against 4.93 for seed 0; bookshelf_small
+/// 6.71 against 5.20), because a turned goal is further from the start.
 pub fn run_with<const N: usize, const P: usize>(
     planner: &mut Planner<6, N, P>,
     loaded: &LoadedScene,
-    goals: &[Joints],
+    goals: &Goals,
     seed: u64,
     settings: &Settings,
 ) -> Result<Run, String> {
     use rand_core::SeedableRng;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let space = JointSpace::new(&loaded.scene);
+    let staged = goals.all.len() > goals.near && settings.max_iterations > NEAR_STAGE;
+    let first = Settings {
+        max_iterations: if staged {
+            NEAR_STAGE
+        } else {
+            settings.max_iterations
+        },
+        ..*settings
+    };
     let t0 = Instant::now();
-    let out = planner.solve(
-        &space,
-        Algorithm::RrtConnect,
-        &loaded.start_q,
-        goals,
-        settings,
-        &mut rng,
-    );
+    let solve = |planner: &mut Planner<6, N, P>, goals: &[Joints], s: &Settings, rng: &mut _| {
+        planner.solve(
+            &space,
+            Algorithm::RrtConnect,
+            &loaded.start_q,
+            goals,
+            s,
+            rng,
+        )
+    };
+    let mut out = solve(planner, &goals.all[..goals.near], &first, &mut rng);
+    if staged
+        && matches!(
+            out.status,
+            Status::IterationLimit | Status::CapacityExhausted(_)
+        )
+    {
+        let rest = Settings {
+            max_iterations: settings.max_iterations - out.stats.iterations,
+            ..*settings
+        };
+        let before = out.stats;
+        out = solve(planner, &goals.all, &rest, &mut rng);
+        out.stats.iterations += before.iterations;
+        out.stats.state_checks += before.state_checks;
+        out.stats.clearance_evals += before.clearance_evals;
+    }
     let time_s = t0.elapsed().as_secs_f64();
     Ok(Run {
         status: out.status,
@@ -306,6 +405,17 @@ pub fn bench_suite(
             ..Default::default()
         };
         for (_, name, loaded) in &problems[i..i + n] {
+            let home;
+            let loaded = match a.start {
+                StartKind::Problem => loaded,
+                StartKind::Home => {
+                    home = LoadedScene {
+                        start_q: HOME,
+                        ..loaded.clone()
+                    };
+                    &home
+                }
+            };
             let g = goals(loaded, a.goal).map_err(|e| err(format!("{name}: {e}")))?;
             for seed in 0..a.runs_per_problem {
                 let r = if a.firmware_capacities {
@@ -355,12 +465,20 @@ pub fn bench_suite(
             GoalKind::Q => "goal_q",
             GoalKind::Pose => "every valid IK solution of the goal pose",
         });
+        v["start"] = json!(match a.start {
+            StartKind::Problem => "start_q",
+            StartKind::Home => "home",
+        });
         print_json(&v);
         return Ok(());
     }
     println!(
-        "RRT-Connect, joint space, default settings, {nodes} nodes a tree, {} run(s) a problem, goal: {}",
+        "RRT-Connect, joint space, default settings, {nodes} nodes a tree, {} run(s) a problem, start: {}, goal: {}",
         a.runs_per_problem,
+        match a.start {
+            StartKind::Problem => "start_q",
+            StartKind::Home => "the upright home",
+        },
         match a.goal {
             GoalKind::Q => "goal_q",
             GoalKind::Pose => "goal_q and the other valid IK solutions of the grasp pose",

@@ -309,6 +309,39 @@ mod plan_tests {
     use super::*;
     use urplan_core::plan::{Planner, Status};
 
+    /// The goal set: `goal_q` first; for the pose, the other IK solutions,
+    /// then the turns of the base and shoulder of each (whole turns of
+    /// joints 1 and 2 only, within the limits, none repeated); for `--goal
+    /// q`, `goal_q` alone.
+    #[test]
+    fn goal_sets_hold_the_turns_after_the_nearest() {
+        let tau = core::f32::consts::TAU;
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/suite/cage/cage_000.json");
+        let loaded = scene_file::load(path.to_str().unwrap()).unwrap();
+        let q = goals(&loaded, GoalKind::Q).unwrap();
+        assert_eq!(
+            (q.all.as_slice(), q.near),
+            (&[loaded.goal_q.unwrap()][..], 1)
+        );
+        let g = goals(&loaded, GoalKind::Pose).unwrap();
+        assert_eq!(g.all[0], loaded.goal_q.unwrap());
+        assert!(g.all.len() > g.near, "no turns: {g:?}");
+        for (i, t) in g.all.iter().enumerate() {
+            assert!(loaded.scene.limits().contains(t));
+            assert!(g.all[..i].iter().all(|u| u != t), "{t:?} repeated");
+            if i < g.near {
+                continue;
+            }
+            let turned_from = g.all[..g.near].iter().any(|n| {
+                (0..6).all(|j| {
+                    let k = (t[j] - n[j]) / tau;
+                    (k - k.round()).abs() < 1e-5 && (j < 2 || t[j] == n[j])
+                })
+            });
+            assert!(turned_from, "{t:?} is no turn of a nearest goal");
+        }
+    }
+
     /// Plans every committed problem and re-checks each solved path
     /// densely with the scene's clearance (every 2 mrad of the largest joint
     /// step), not with the planner's certifier; the path ends at one of the
