@@ -1,6 +1,6 @@
 //! UR model data: DH parameters and joint limits, as constants.
 
-use core::f32::consts::{PI, TAU};
+use core::f32::consts::{FRAC_PI_2, PI, TAU};
 use core::fmt;
 
 /// Number of joints of every UR arm.
@@ -266,6 +266,10 @@ pub struct RobotModel {
 const fn deg(x: f32) -> f32 {
     x * PI / 180.0
 }
+
+/// The upright configuration: the arm straight up from its base (shoulder
+/// lift and wrist 1 at -π/2, every other joint at 0), the UR's usual home.
+pub const UPRIGHT: Joints = [0.0, -FRAC_PI_2, 0.0, -FRAC_PI_2, 0.0, 0.0];
 
 /// Position limits of the UR family: ±2π on every joint except the elbow,
 /// which UR's ROS description limits to ±π because the arm blocks itself beyond.

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use clap::Args;
 use serde_json::{Value, json};
-use urplan_core::kinematics::{Joints, pose_from_parts};
+use urplan_core::kinematics::{Joints, UPRIGHT, pose_from_parts};
 use urplan_core::plan::{Algorithm, Planner, Settings, Stats, Status};
 use urplan_core::space::JointSpace;
 
@@ -67,20 +67,9 @@ pub enum GoalKind {
 pub enum StartKind {
     /// The problem's `start_q`.
     Problem,
-    /// The upright home, [`HOME`].
+    /// The upright home, [`UPRIGHT`].
     Home,
 }
-
-/// The UR3's upright home: the arm straight up (shoulder lift and wrist 1
-/// at -90°, every other joint at 0).
-pub const HOME: Joints = [
-    0.0,
-    -core::f32::consts::FRAC_PI_2,
-    0.0,
-    -core::f32::consts::FRAC_PI_2,
-    0.0,
-    0.0,
-];
 
 /// Samples the first stage of a suite run may draw, planning to the goals
 /// nearest the start alone, before the other turns join the goal set.
@@ -410,7 +399,7 @@ pub fn bench_suite(
                 StartKind::Problem => loaded,
                 StartKind::Home => {
                     home = LoadedScene {
-                        start_q: HOME,
+                        start_q: UPRIGHT,
                         ..loaded.clone()
                     };
                     &home

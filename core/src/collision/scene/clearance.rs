@@ -1031,14 +1031,7 @@ mod tests {
         let mut s: Scene<2> = Scene::new([0.0, 0.0, 0.02], 0.0).unwrap();
         s.add_box("around_base", [-0.1, -0.1, 0.0], [0.1, 0.12, 0.06])
             .unwrap();
-        let q = [
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            0.0,
-        ];
+        let q = crate::kinematics::UPRIGHT;
         let c = s.clearance(&q);
         assert!(c.capsule >= UR3_STATIC_CAPSULES);
         // The shoulder (frame 1) does reach into that box.

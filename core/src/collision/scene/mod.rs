@@ -706,14 +706,7 @@ mod tests {
 
     #[test]
     fn base_pose_moves_the_arm() {
-        let q = [
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            -core::f32::consts::FRAC_PI_2,
-            0.0,
-            0.0,
-        ];
+        let q = crate::kinematics::UPRIGHT;
         let low: Scene<1> = Scene::new([0.0, 0.0, -0.12], 0.0).unwrap();
         let high: Scene<1> = Scene::new([0.0, 0.0, 1.0], 0.0).unwrap();
         // Sunk 12 cm into the floor, the shoulder (0.152 m up, radius 0.047 m) dips below z = 0.
