@@ -39,7 +39,9 @@ pub struct SuiteBenchArgs {
     pub runs_per_problem: u64,
     /// The goal: `q`, the problem's `goal_q` alone (MotionBenchMaker's joint
     /// goal), or `pose`, the grasp pose: the goal tree is rooted at `goal_q`
-    /// and at every other valid IK solution of the same flange pose.
+    /// and at every other valid IK solution of the same flange pose, and if
+    /// that fails within 20 000 samples, also at their base and shoulder
+    /// turns (see [`run_with`]).
     #[arg(long, value_enum, default_value = "pose")]
     pub goal: GoalKind,
     /// The start: `problem`, the problem's `start_q` (another member's grasp
@@ -58,7 +60,8 @@ pub struct SuiteBenchArgs {
 pub enum GoalKind {
     /// `goal_q` only.
     Q,
-    /// `goal_q` and the other valid IK solutions of the grasp pose.
+    /// `goal_q` and the other valid IK solutions of the grasp pose, then
+    /// their base and shoulder turns.
     Pose,
 }
 
@@ -452,7 +455,8 @@ pub fn bench_suite(
         v["algorithm"] = json!("RrtConnect");
         v["goal"] = json!(match a.goal {
             GoalKind::Q => "goal_q",
-            GoalKind::Pose => "every valid IK solution of the goal pose",
+            GoalKind::Pose =>
+                "every valid IK solution of the goal pose; then their base and shoulder turns",
         });
         v["start"] = json!(match a.start {
             StartKind::Problem => "start_q",
@@ -470,7 +474,8 @@ pub fn bench_suite(
         },
         match a.goal {
             GoalKind::Q => "goal_q",
-            GoalKind::Pose => "goal_q and the other valid IK solutions of the grasp pose",
+            GoalKind::Pose =>
+                "goal_q and the other valid IK solutions of the grasp pose, then their base and shoulder turns",
         }
     );
     println!(
