@@ -234,7 +234,7 @@ impl JointLimits {
         let [lower, upper] = self.position[j];
         for k in [0.0, -1.0, 1.0, -2.0, 2.0] {
             let mut v = q;
-            v[j] = q[j] + k * core::f32::consts::TAU;
+            v[j] = q[j] + k * TAU;
             if v[j] >= lower && v[j] <= upper {
                 self.turns_from(v, j + 1, turn, f);
             }
@@ -428,7 +428,7 @@ mod tests {
             q in proptest::array::uniform6(-6.2f32..6.2),
             turn in proptest::array::uniform6(proptest::bool::ANY),
         ) {
-            let tau = core::f32::consts::TAU;
+            let tau = TAU;
             let mut all: std::vec::Vec<Joints> = std::vec::Vec::new();
             UR3.limits.for_each_turn(&q, turn, &mut |v| all.push(*v));
             let expected: usize = (0..DOF)

@@ -63,9 +63,10 @@ pub struct Settings {
     /// under any larger budget, so the budget decides only how long a hard
     /// or impossible problem is tried. Measured on the workcell suite
     /// (`urplan bench suite`, 700 problems, seed 0, 4096 nodes a tree,
-    /// before the suite's turned goals): 20 000 samples solve 674, 200 000 solve 683, 500 000 solve 686 and
-    /// 10⁶ solve 687; the 17 that fail at 200 000 take 0.2–0.4 s each on
-    /// the host (4 of them `CapacityExhausted`). Every run of the thesis
+    /// before the suite's turned goals): 20 000 samples solve 674, 200 000
+    /// solve 683, 500 000 solve 686 and 10⁶ solve 687; the 17 that fail at
+    /// 200 000 take 0.2–0.4 s each on the host (4 of them
+    /// `CapacityExhausted`). Every run of the thesis
     /// scenes (150 seeds, both algorithms) needs at most 389.
     pub max_iterations: u32,
     /// RRT-Connect only: the trees take turns extending towards the
