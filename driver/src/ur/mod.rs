@@ -2,7 +2,8 @@
 //! that streams joint targets to urplan's URScript program
 //! ([`reverse`]), the RTDE packets the robot reports its state with
 //! ([`rtde`]), and the [`ServoStreamer`] that turns a setpoint stream into
-//! reverse-interface messages at the robot's period ([`streamer`]).
+//! reverse-interface messages at the robot's period ([`streamer`]), and
+//! urplan's URScript program that the robot runs ([`script`]).
 //!
 //! Nothing here opens a socket or reads a clock: callers hand in bytes and
 //! the time in µs, as with [`crate::Receiver`]. `driver/UR.md` gives every
@@ -18,6 +19,7 @@
 
 pub mod reverse;
 pub mod rtde;
+pub mod script;
 pub mod streamer;
 
 pub use reverse::{ControlMode, REVERSE_MSG_LEN, ReverseError, ReverseMsg};
