@@ -13,6 +13,7 @@ use urplan_core::collision::{Clearance, SceneError};
 use urplan_core::kinematics::{IkError, LimitError};
 use urplan_core::space::GoalError;
 use urplan_core::traj::TrajError;
+use urplan_driver::ur::script::ScriptError;
 use urplan_driver::{SenderState, SetpointError};
 
 /// An `f32` shown as its bits, `f32:0x........`.
@@ -241,6 +242,24 @@ impl Display for MaybeSender {
         match self.0 {
             Some(s) => write!(f, "Some({})", Sender(s)),
             None => f.write_str("None"),
+        }
+    }
+}
+
+/// A URScript parameter error, floats as bits.
+pub struct Script(pub ScriptError);
+
+impl Display for Script {
+    fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            ScriptError::Rate { rate } => write!(f, "Rate rate={rate}"),
+            ScriptError::Lookahead { lookahead } => {
+                write!(f, "Lookahead lookahead=f64:{:#018x}", lookahead.to_bits())
+            }
+            ScriptError::Gain { gain } => write!(f, "Gain gain=f64:{:#018x}", gain.to_bits()),
+            ScriptError::Host => f.write_str("Host"),
+            ScriptError::Write => f.write_str("Write"),
+            _ => f.write_str("(a ScriptError variant this firmware does not know)"),
         }
     }
 }

@@ -3,6 +3,13 @@
 //! on an in-memory link, every byte copied to UART0; see `workload`), and reports by
 //! semihosting. Runs on QEMU's mps2-an386 (`cargo xtask firmware`).
 //!
+//! With the semihosting command line `<name> ethernet key=value...` (see `cmdline`) the
+//! same image runs the Ethernet application instead (`cargo xtask firmware --ethernet`,
+//! see `ethernet`): it reads the robot's joints by RTDE, plans from them with the same
+//! planning function, sends urplan's URScript program and streams `servoj` targets to
+//! it over TCP (LAN9118 + smoltcp). Its output is the plan line (as below, with
+//! `"start_bits"`) and one `{"ethernet":{...}}` line.
+//!
 //! Output (semihosting stdout), one JSON object per line:
 //! 1. the plan: `{"status","seed","iterations","path_bits":[[q1..q6],...],"setpoints","frames_sent"}`,
 //!    each waypoint's joints as the IEEE-754 bit patterns of their `f32` radians (JSON
@@ -20,7 +27,11 @@
 #![no_std]
 #![no_main]
 
+mod alarm;
+mod cmdline;
 mod describe;
+mod ethernet;
+mod lan9118;
 mod measure;
 mod uart;
 mod workload;
@@ -269,14 +280,12 @@ fn main() -> ! {
     let cp = cortex_m::Peripherals::take().expect("first and only take");
     let counter = InsnCounter::start(cp.SYST);
     let mut out = Out(hio::hstdout().expect("semihosting stdout"));
-    let mut uart = uart::Uart0::take().expect("first and only take");
-
-    let calibration = measure::calibrate(&counter, CALIBRATION_LOOPS);
-
-    let sqrt = sqrt_check(&counter);
-    let r = workload::run(&counter, &mut uart);
-    print_report(&mut out, &r, &sqrt, calibration, uart.bytes_written());
-    let ok = r.error.is_none() && r.executed == r.setpoints as u64 && sqrt.mismatches == 0;
+    let mut words = cmdline::read().unwrap_or("").split_whitespace().skip(1);
+    let ok = if words.next() == Some("ethernet") {
+        ethernet_main(&counter, &mut out, words)
+    } else {
+        uart_main(&counter, &mut out)
+    };
     debug::exit(if ok {
         debug::EXIT_SUCCESS
     } else {
@@ -286,4 +295,152 @@ fn main() -> ! {
     loop {
         cortex_m::asm::wfi();
     }
+}
+
+/// The UART application: plan, stream to the in-memory box, report; whether it all worked.
+fn uart_main(counter: &InsnCounter, out: &mut Out) -> bool {
+    let mut uart = uart::Uart0::take().expect("first and only take");
+    let calibration = measure::calibrate(counter, CALIBRATION_LOOPS);
+    let sqrt = sqrt_check(counter);
+    let r = workload::run(counter, &mut uart);
+    print_report(out, &r, &sqrt, calibration, uart.bytes_written());
+    r.error.is_none() && r.executed == r.setpoints as u64 && sqrt.mismatches == 0
+}
+
+/// An `f32`'s bits for each joint, `[b1,...,b6]`.
+struct Bits6<'a>(&'a [f32; 6]);
+
+impl core::fmt::Display for Bits6<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let b = self.0.map(f32::to_bits);
+        write!(f, "[{},{},{},{},{},{}]", b[0], b[1], b[2], b[3], b[4], b[5])
+    }
+}
+
+/// An `f64`'s bits for each joint.
+struct Bits6f64<'a>(&'a [f64; 6]);
+
+impl core::fmt::Display for Bits6f64<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let b = self.0.map(f64::to_bits);
+        write!(f, "[{},{},{},{},{},{}]", b[0], b[1], b[2], b[3], b[4], b[5])
+    }
+}
+
+/// Any `Display` as the inside of a JSON string.
+struct JsonText<T>(Option<T>);
+
+impl<T: core::fmt::Display> core::fmt::Display for JsonText<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match &self.0 {
+            Some(e) => write!(JsonEscape(f), "{e}"),
+            None => Ok(()),
+        }
+    }
+}
+
+/// What a stream end carries, as text.
+struct EndDetail(Option<ethernet::StreamEnd>);
+
+impl core::fmt::Display for EndDetail {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        use ethernet::StreamEnd::*;
+        match self.0 {
+            Some(ProtectiveStop(m)) => write!(f, "safety_mode {m}"),
+            Some(Overrun(us)) => write!(f, "{us} us after its due time"),
+            // StreamError's Display holds integers only.
+            Some(Refused(e)) => write!(f, "{e}"),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The Ethernet application (see `ethernet`); whether the motion completed.
+#[inline(never)]
+fn ethernet_main<'a>(
+    counter: &InsnCounter,
+    out: &mut Out,
+    words: impl Iterator<Item = &'a str>,
+) -> bool {
+    let cfg = match cmdline::EthConfig::parse(words) {
+        Ok(c) => c,
+        Err(cmdline::BadArg(w)) => {
+            let _ = writeln!(
+                out,
+                "{{\"ethernet\":{{\"error\":\"bad command-line word '{}'\"}}}}",
+                JsonText(Some(w))
+            );
+            return false;
+        }
+    };
+    let mut plan = workload::empty_report();
+    let r = ethernet::run(counter, &cfg, &mut plan);
+    let s = plan.outcome.stats;
+    let _ = write!(
+        out,
+        "{{\"status\":\"{}\",\"seed\":{},\"iterations\":{},\"start_bits\":{},\"path_bits\":",
+        plan.outcome.status.name(),
+        workload::SEED,
+        s.iterations,
+        Bits6(&r.start),
+    );
+    let _ = write_path(out, plan.path);
+    let _ = writeln!(
+        out,
+        ",\"setpoints\":{},\"path_length_bits\":{}}}",
+        r.setpoints,
+        s.path_length.to_bits()
+    );
+    let stack = measure::stack_high_water();
+    let st = &r.last_state;
+    let _ = writeln!(
+        out,
+        "{{\"ethernet\":{{\"error\":\"{}\",\"end\":\"{}\",\"end_detail\":\"{}\",\"stopped_sent\":{},\
+         \"rate_hz\":{},\"controller\":[{},{},{},{}],\"goal_bits\":{},\"setpoints\":{},\"setpoints_sent\":{},\
+         \"messages_sent\":{},\"worst_period_error_ns\":{},\"worst_lateness_ns\":{},\"worst_lateness_index\":{},\"late_messages\":{},\"overrun_us\":{},\
+         \"plan_ns\":{},\"traj_ns\":{},\"goal_insns\":{},\"plan_insns\":{},\"traj_insns\":{},\
+         \"rtde_samples\":{},\"rtde_texts\":{},\"final_q_bits\":{},\"final_safety_mode\":{},\
+         \"final_runtime_state\":{},\"program_ended\":{},\"nic\":{{\"rx\":{},\"rx_dropped\":{},\"tx\":{},\
+         \"tx_errors\":{},\"tx_full\":{}}},\"net_bytes\":{},\"planner_bytes\":{},\"stack_bytes\":{},\
+         \"stack_high_water_bytes\":{}}}}}",
+        JsonText(r.error.as_ref()),
+        r.end.map_or("", |e| e.name()),
+        EndDetail(r.end),
+        r.stopped_sent,
+        cfg.rate,
+        r.controller[0],
+        r.controller[1],
+        r.controller[2],
+        r.controller[3],
+        Bits6(&r.goal),
+        r.setpoints,
+        r.targets_sent,
+        r.messages_sent,
+        r.worst_period_error_ns,
+        r.worst_lateness_ns,
+        r.worst_lateness_index,
+        r.late_messages,
+        cfg.overrun_us,
+        r.plan_ns,
+        r.traj_ns,
+        plan.goal_insns,
+        plan.plan_insns,
+        plan.traj_insns,
+        r.rtde_samples,
+        r.rtde_texts,
+        Bits6f64(&st.actual_q),
+        st.safety_mode,
+        st.runtime_state,
+        r.program_ended,
+        r.nic.rx_frames,
+        r.nic.rx_dropped,
+        r.nic.tx_frames,
+        r.nic.tx_errors,
+        r.nic.tx_full,
+        ethernet::NET_BYTES,
+        workload::PlannerT::BYTES,
+        stack.size,
+        stack.high_water,
+    );
+    r.error.is_none() && r.end == Some(ethernet::StreamEnd::Completed) && r.program_ended
 }

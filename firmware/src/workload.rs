@@ -173,10 +173,9 @@ pub fn joint_setpoint(p: &traj::Setpoint, period_us: u32) -> JointSetpoint {
     }
 }
 
-/// Plans, parameterises and streams; see the module docs.
-#[inline(never)]
-pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
-    let mut report = Report {
+/// A report with nothing done yet.
+pub fn empty_report() -> Report<'static> {
+    Report {
         outcome: Outcome {
             status: Status::IterationLimit,
             stats: Default::default(),
@@ -195,30 +194,28 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         link_rounds: 0,
         clearance_eval_insns: 0,
         core_sincos_per_eval_insns: 0,
-    };
-    let Some(planner) = take_planner() else {
-        report.error = Some(Failure::PlannerTaken);
-        return report;
-    };
-    let scene = match Scene::<SCENE_BOXES>::from_spec(&EXP1) {
-        Ok(s) => s,
-        Err(e) => {
-            report.error = Some(Failure::Scene(e));
-            return report;
-        }
-    };
+    }
+}
+
+/// Plans exp1 (compiled in) from `start`: the scene, its goal configurations
+/// (counted), `Planner::solve` with RRT-Connect and the default settings from
+/// the fixed seed (counted, between the profile markers). The one planning
+/// function of both applications (the UART one plans from exp1's start, the
+/// Ethernet one from the robot's `actual_q`). Fills `report`'s outcome, path
+/// and counts; on success returns the scene and the shortcut path.
+#[inline(never)]
+pub fn plan(
+    counter: &InsnCounter,
+    start: &Joints,
+    report: &mut Report<'static>,
+) -> Result<(Scene<SCENE_BOXES>, &'static [Joints]), Failure> {
+    let planner = take_planner().ok_or(Failure::PlannerTaken)?;
+    let scene = Scene::<SCENE_BOXES>::from_spec(&EXP1).map_err(Failure::Scene)?;
     let space = JointSpace::new(&scene);
     let goal_pose = pose_from_parts(EXP1.goal_position, EXP1.goal_rotation);
-    let (goal_insns, goals) =
-        counter.count(|| space.goal_configurations(&goal_pose, &EXP1.start_q));
+    let (goal_insns, goals) = counter.count(|| space.goal_configurations(&goal_pose, start));
     report.goal_insns = goal_insns;
-    let goals = match goals {
-        Ok(g) => g,
-        Err(e) => {
-            report.error = Some(Failure::Goal(e));
-            return report;
-        }
-    };
+    let goals = goals.map_err(Failure::Goal)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);
     let settings = Settings::default();
     urplan_profile_plan();
@@ -226,7 +223,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
         planner.solve(
             &space,
             Algorithm::RrtConnect,
-            &EXP1.start_q,
+            start,
             &goals,
             &settings,
             &mut rng,
@@ -236,29 +233,58 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     report.plan_insns = plan_insns;
     report.outcome = outcome;
     if outcome.status != Status::Solved {
-        report.error = Some(Failure::NotSolved);
-        return report;
+        return Err(Failure::NotSolved);
     }
     let path: &'static [Joints] = planner.path();
     report.path = path;
-    eval_costs(counter, &scene, path, &mut report);
+    Ok((scene, path))
+}
 
-    let tsettings = traj::Settings::default();
+/// Time-parameterises `path` at the control period `period` (s) with the
+/// default settings otherwise (the host's `traj_cmd::settings` for that
+/// rate), counted, between the profile markers.
+pub fn trajectory<'p>(
+    counter: &InsnCounter,
+    scene: &Scene<SCENE_BOXES>,
+    path: &'p [Joints],
+    period: f32,
+    report: &mut Report<'_>,
+) -> Result<Trajectory<'p, PATH_POINTS>, Failure> {
+    let tsettings = traj::Settings {
+        period,
+        ..traj::Settings::default()
+    };
     urplan_profile_trajectory();
     let (traj_insns, trajectory) = counter.count(|| {
-        Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &JointSpace::new(&scene))
+        Trajectory::<PATH_POINTS>::new(path, &UR3.limits, &tsettings, &JointSpace::new(scene))
     });
     urplan_profile_end();
     report.traj_insns = traj_insns;
-    let trajectory = match trajectory {
-        Ok(t) => t,
+    let trajectory = trajectory.map_err(Failure::Trajectory)?;
+    report.setpoints = trajectory.setpoint_count();
+    report.traj_clearance_evals = trajectory.stats().clearance_evals;
+    Ok(trajectory)
+}
+
+/// Plans, parameterises and streams; see the module docs.
+#[inline(never)]
+pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
+    let mut report = empty_report();
+    let (scene, path) = match plan(counter, &EXP1.start_q, &mut report) {
+        Ok(p) => p,
         Err(e) => {
-            report.error = Some(Failure::Trajectory(e));
+            report.error = Some(e);
             return report;
         }
     };
-    report.setpoints = trajectory.setpoint_count();
-    report.traj_clearance_evals = trajectory.stats().clearance_evals;
+    eval_costs(counter, &scene, path, &mut report);
+    let trajectory = match trajectory(counter, &scene, path, traj::PERIOD_CB3, &mut report) {
+        Ok(t) => t,
+        Err(e) => {
+            report.error = Some(e);
+            return report;
+        }
+    };
     let (stream_insns, ()) = counter.count(|| stream(&trajectory, uart, &mut report));
     report.stream_insns = stream_insns;
     report

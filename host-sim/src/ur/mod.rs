@@ -17,6 +17,7 @@ pub mod rtde_client;
 pub mod run;
 pub mod script;
 pub mod sim;
+pub mod sim_faults;
 pub mod state;
 
 /// Arguments of `urplan ur`.

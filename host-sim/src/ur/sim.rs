@@ -21,6 +21,9 @@
 //!   (no deceleration ramp).
 //! - `--log FILE`: one CSV row `t,q1..q6` (controller seconds, radians)
 //!   per executed control period.
+//! - Test hooks (`super::sim_faults`): `--fault-close-reverse-after N`,
+//!   `--fault-protective-stop-after N`, and one JSON line on stdout per
+//!   program end with the wall-clock period error of the messages it took.
 
 use clap::Args;
 use serde_json::json;
@@ -42,6 +45,7 @@ use urplan_driver::ur::{ControlMode, ReverseMsg};
 use super::parse_rate;
 use super::rtde_client::resolve;
 use super::script::{self, FIRST_TIMEOUT_S, SPEED_SLACK_RAD, ScriptParams};
+use super::sim_faults::{self, Arrivals, FaultAction, Faults, HaltEnd};
 use crate::kin_cmd::parse_joints;
 use crate::output::{CliResult, err};
 
@@ -67,6 +71,12 @@ pub struct SimArgs {
     /// Write every executed control period as CSV `t,q1..q6`.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
+    /// Test hook: close the reverse socket after N targets (ends the program).
+    #[arg(long, value_name = "N")]
+    pub fault_close_reverse_after: Option<u64>,
+    /// Test hook: a protective stop after N targets (RTDE safety_mode 3, the arm halts).
+    #[arg(long, value_name = "N")]
+    pub fault_protective_stop_after: Option<u64>,
 }
 
 /// How a simulated robot is set up.
@@ -84,6 +94,8 @@ pub struct SimConfig {
     pub start_q: [f64; DOF],
     /// CSV log of executed periods.
     pub log: Option<PathBuf>,
+    /// Injected faults (test hooks, `super::sim_faults`).
+    pub faults: Faults,
 }
 
 impl SimConfig {
@@ -96,6 +108,7 @@ impl SimConfig {
             secondary_port: 0,
             start_q,
             log: None,
+            faults: Faults::default(),
         }
     }
 }
@@ -130,6 +143,10 @@ pub struct ProgramReport {
     pub silence_s: f64,
     /// Largest `|x − target|` of any joint over the executed periods, radians.
     pub max_model_error: f64,
+    /// `SERVOJ` targets that arrived after an injected protective stop.
+    pub targets_after_fault: u64,
+    /// When the program took each `SERVOJ` message (wall clock).
+    pub arrivals: Arrivals,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -543,6 +560,8 @@ fn serve_secondary(mut s: TcpStream, shared: Arc<Shared>) {
             periods: 0,
             silence_s: 0.0,
             max_model_error: 0.0,
+            targets_after_fault: 0,
+            arrivals: Arrivals::default(),
         });
     };
     let text = match String::from_utf8(text) {
@@ -626,6 +645,8 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
         periods: 0,
         silence_s: 0.0,
         max_model_error: 0.0,
+        targets_after_fault: 0,
+        arrivals: Arrivals::default(),
     };
     let conn = resolve(&params.host, params.port).and_then(|a| {
         TcpStream::connect_timeout(&a, Duration::from_secs(2)).map_err(|e| e.to_string())
@@ -715,6 +736,7 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
                         break ProgramEnd::ProtectiveStop(why);
                     }
                     report.targets.push(m.q);
+                    report.arrivals.record();
                     target = q;
                     prev = q;
                 }
@@ -749,6 +771,29 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
             }
             let _ = writeln!(w);
         }
+        match shared.cfg.faults.after_target(report.targets.len() as u64) {
+            FaultAction::None => {}
+            FaultAction::CloseReverse => {
+                break ProgramEnd::Stopped(format!(
+                    "fault injection: closed the reverse socket after {} targets",
+                    report.targets.len()
+                ));
+            }
+            FaultAction::ProtectiveStop => {
+                lock(&shared.robot).safety_mode = rtde::SAFETY_MODE_PROTECTIVE_STOP;
+                let (how, after) = sim_faults::halted(&mut s, Duration::from_secs_f64(timeout));
+                report.targets_after_fault = after;
+                break ProgramEnd::ProtectiveStop(format!(
+                    "fault injection: protective stop after {} targets, then {}",
+                    report.targets.len(),
+                    match how {
+                        HaltEnd::StoppedByPc => "stopped by the PC",
+                        HaltEnd::Closed => "the PC closed the connection",
+                        HaltEnd::Silent => "no message within the read timeout",
+                    }
+                ));
+            }
+        }
         let now = Instant::now();
         if now < deadline {
             thread::sleep(deadline - now);
@@ -780,6 +825,10 @@ pub fn sim(a: SimArgs) -> CliResult {
         secondary_port: a.secondary_port,
         start_q: start_q.map(f64::from),
         log: a.log.clone(),
+        faults: Faults {
+            close_reverse_after: a.fault_close_reverse_after,
+            protective_stop_after: a.fault_protective_stop_after,
+        },
     };
     let h = start(cfg).map_err(|e| err(format!("ur sim: {e}")))?;
     println!(
@@ -803,6 +852,7 @@ pub fn sim(a: SimArgs) -> CliResult {
                 r.targets.len(),
                 r.max_model_error
             );
+            sim_faults::print_program_end(r, a.rate);
         }
         seen = p.len();
     }
