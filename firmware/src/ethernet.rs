@@ -15,8 +15,10 @@
 //!    host side of the port forward).
 //! 5. Accept the program's connection and stream with the driver's
 //!    [`ServoStreamer`]: each message at its due time, `t₀ + k·T`, from the
-//!    board's own timer ([`crate::alarm`]); the last target held for
-//!    [`HOLD_S`], then `IDLE`.
+//!    board's own timer ([`crate::alarm`]); a message that left late delays
+//!    the rest by as much (`ServoStreamer::slip_to`: the robot takes one
+//!    message a period, so a burst would only queue up there); the last
+//!    target held for [`HOLD_S`], then `IDLE`.
 //! 6. Stop safely: RTDE reporting a protective stop (or any safety mode but
 //!    NORMAL), or a target the streamer refuses, or a message that would
 //!    leave later than `overrun_us` after its due time (the board could not
@@ -42,7 +44,9 @@ use urplan_driver::ur::rtde::{
     names_csv,
 };
 use urplan_driver::ur::script::{self, ScriptError, ScriptLimits, ScriptParams};
-use urplan_driver::ur::{Emit, ServoStreamer, StreamError, StreamerConfig, StreamerError};
+use urplan_driver::ur::{
+    ControlMode, Emit, ReverseMsg, ServoStreamer, StreamError, StreamerConfig, StreamerError,
+};
 
 use crate::alarm;
 use crate::cmdline::EthConfig;
@@ -795,6 +799,12 @@ fn session(
                 }
                 net.poll(counter);
                 let at = counter.now();
+                // Late: the rest follows it a period apart (no burst the robot would queue).
+                streamer.slip_to(at / 1000);
+                // After IDLE the program ends and closes: that is no disconnect.
+                if ReverseMsg::decode(&b).is_ok_and(|m| m.mode == ControlMode::Idle) {
+                    break StreamEnd::Completed;
+                }
                 let late = (at / 1000).saturating_sub(due) * 1000;
                 if late > r.worst_lateness_ns {
                     r.worst_lateness_ns = late;

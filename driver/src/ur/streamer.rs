@@ -193,6 +193,21 @@ impl ServoStreamer {
             .map(|t0| t0 + u64::from(k) * u64::from(self.cfg.period_us))
     }
 
+    /// Delays the schedule after a late message: when the last message sent
+    /// was due before `sent_at_us` (the time it actually left), every later
+    /// message becomes due that much later too, so the next one follows it a
+    /// whole period after, not in a burst that would queue up at the robot
+    /// (its program takes one message per control period). No effect when it
+    /// was on time, or before the first poll.
+    pub fn slip_to(&mut self, sent_at_us: u64) {
+        if let (Some(t0), Some(k)) = (self.t0_us, self.sent.checked_sub(1)) {
+            let due = t0 + u64::from(k) * u64::from(self.cfg.period_us);
+            if sent_at_us > due {
+                self.t0_us = Some(t0 + (sent_at_us - due));
+            }
+        }
+    }
+
     /// The next thing to do at `now_us`; takes the next target from `stream` when one is due.
     pub fn poll<I: Iterator<Item = [f32; DOF]>>(
         &mut self,
@@ -330,6 +345,21 @@ mod tests {
             s.poll(0, &mut it),
             Err(StreamError::NotFinite { index: 0, joint: 2 })
         );
+    }
+
+    #[test]
+    fn a_late_message_delays_the_rest_instead_of_a_burst() {
+        let mut s = ServoStreamer::new(cfg(8_000)).unwrap();
+        let t = [[0.0; DOF]; 4];
+        let mut it = t.iter().copied();
+        assert!(matches!(s.poll(1_000, &mut it), Ok(Emit::Send(_))));
+        s.slip_to(1_000); // on time: nothing moves
+        assert_eq!(s.due_us(1), Some(9_000));
+        // Message 1 leaves 5 ms late: message 2 is due a period after it.
+        assert!(matches!(s.poll(14_000, &mut it), Ok(Emit::Send(_))));
+        s.slip_to(14_000);
+        assert_eq!(s.due_us(2), Some(22_000));
+        assert_eq!(s.poll(15_000, &mut it), Ok(Emit::Wait { until_us: 22_000 }));
     }
 
     #[test]

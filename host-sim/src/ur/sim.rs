@@ -145,6 +145,8 @@ pub struct ProgramReport {
     pub max_model_error: f64,
     /// `SERVOJ` targets that arrived after an injected protective stop.
     pub targets_after_fault: u64,
+    /// Messages that arrived after the PC's `STOPPED` in an injected protective stop.
+    pub messages_after_stop: u64,
     /// When the program took each `SERVOJ` message (wall clock).
     pub arrivals: Arrivals,
 }
@@ -561,6 +563,7 @@ fn serve_secondary(mut s: TcpStream, shared: Arc<Shared>) {
             silence_s: 0.0,
             max_model_error: 0.0,
             targets_after_fault: 0,
+            messages_after_stop: 0,
             arrivals: Arrivals::default(),
         });
     };
@@ -646,6 +649,7 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
         silence_s: 0.0,
         max_model_error: 0.0,
         targets_after_fault: 0,
+        messages_after_stop: 0,
         arrivals: Arrivals::default(),
     };
     let conn = resolve(&params.host, params.port).and_then(|a| {
@@ -781,8 +785,10 @@ fn execute(params: &ScriptParams, shared: &Shared) -> ProgramReport {
             }
             FaultAction::ProtectiveStop => {
                 lock(&shared.robot).safety_mode = rtde::SAFETY_MODE_PROTECTIVE_STOP;
-                let (how, after) = sim_faults::halted(&mut s, Duration::from_secs_f64(timeout));
+                let (how, after, after_stop) =
+                    sim_faults::halted(&mut s, Duration::from_secs_f64(timeout));
                 report.targets_after_fault = after;
+                report.messages_after_stop = after_stop;
                 break ProgramEnd::ProtectiveStop(format!(
                     "fault injection: protective stop after {} targets, then {}",
                     report.targets.len(),

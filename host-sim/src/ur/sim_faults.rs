@@ -13,9 +13,12 @@
 //!   connection open and keeps reading, executing nothing, and counts every
 //!   `SERVOJ` that still arrives ([`ProgramReport::targets_after_fault`]),
 //!   until the PC sends `STOPPED`, closes, or falls silent for the read
-//!   timeout; it ends as `ProtectiveStop("fault injection: ...")`.
+//!   timeout; after `STOPPED` it counts whatever still arrives until the PC
+//!   closes or 0.5 s pass ([`ProgramReport::messages_after_stop`], which
+//!   must be 0); it ends as `ProtectiveStop("fault injection: ...")`.
 //!
 //! [`ProgramReport::targets_after_fault`]: super::sim::ProgramReport::targets_after_fault
+//! [`ProgramReport::messages_after_stop`]: super::sim::ProgramReport::messages_after_stop
 
 use std::io::{ErrorKind, Read};
 use std::net::TcpStream;
@@ -69,23 +72,34 @@ pub enum HaltEnd {
 }
 
 /// In an injected protective stop: reads messages without executing any,
-/// until `STOPPED`, a close, or `timeout` of silence; returns how it ended
-/// and the `SERVOJ` targets that arrived meanwhile.
-pub fn halted(s: &mut TcpStream, timeout: Duration) -> (HaltEnd, u64) {
+/// until `STOPPED`, a close, or `timeout` of silence; returns how it ended,
+/// the `SERVOJ` targets that arrived meanwhile, and the messages that still
+/// arrived after `STOPPED` (read until the PC closes, at most 0.5 s).
+pub fn halted(s: &mut TcpStream, timeout: Duration) -> (HaltEnd, u64, u64) {
     let mut buf = [0u8; 32];
     let mut have = 0usize;
     let mut servoj = 0u64;
+    let mut after_stop = 0u64;
+    let mut stopped: Option<Instant> = None;
     let mut last = Instant::now();
     loop {
+        let end = match stopped {
+            Some(_) => HaltEnd::StoppedByPc,
+            None => HaltEnd::Closed,
+        };
         match s.read(&mut buf[have..]) {
-            Ok(0) => return (HaltEnd::Closed, servoj),
+            Ok(0) => return (end, servoj, after_stop),
             Ok(n) => {
                 have += n;
                 last = Instant::now();
                 if have == 32 {
                     have = 0;
+                    if stopped.is_some() {
+                        after_stop += 1;
+                        continue;
+                    }
                     match ReverseMsg::decode(&buf).map(|m| m.mode) {
-                        Ok(ControlMode::Stopped) => return (HaltEnd::StoppedByPc, servoj),
+                        Ok(ControlMode::Stopped) => stopped = Some(Instant::now()),
                         Ok(ControlMode::Servoj) => servoj += 1,
                         _ => {}
                     }
@@ -93,12 +107,15 @@ pub fn halted(s: &mut TcpStream, timeout: Duration) -> (HaltEnd, u64) {
             }
             Err(e) if e.kind() == ErrorKind::Interrupted => {}
             Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                if last.elapsed() > timeout {
-                    return (HaltEnd::Silent, servoj);
+                if stopped.is_some_and(|t| t.elapsed() > Duration::from_millis(500)) {
+                    return (HaltEnd::StoppedByPc, servoj, after_stop);
+                }
+                if stopped.is_none() && last.elapsed() > timeout {
+                    return (HaltEnd::Silent, servoj, after_stop);
                 }
                 thread::sleep(Duration::from_micros(200));
             }
-            Err(_) => return (HaltEnd::Closed, servoj),
+            Err(_) => return (end, servoj, after_stop),
         }
     }
 }
@@ -155,6 +172,7 @@ pub fn print_program_end(r: &super::sim::ProgramReport, rate: u32) {
             "targets": r.targets.len(),
             "periods": r.periods,
             "targets_after_fault": r.targets_after_fault,
+            "messages_after_stop": r.messages_after_stop,
             "worst_period_error_s": r.arrivals.worst_period_error_s(period),
             "late_gaps": r.arrivals.late_gaps(period),
         }})
