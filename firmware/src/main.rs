@@ -398,7 +398,7 @@ fn ethernet_main<'a>(
         "{{\"ethernet\":{{\"error\":\"{}\",\"end\":\"{}\",\"end_detail\":\"{}\",\"stopped_sent\":{},\
          \"rate_hz\":{},\"controller\":[{},{},{},{}],\"goal_bits\":{},\"setpoints\":{},\"setpoints_sent\":{},\
          \"messages_sent\":{},\"worst_period_error_ns\":{},\"worst_lateness_ns\":{},\"worst_lateness_index\":{},\"late_messages\":{},\"overrun_us\":{},\
-         \"plan_ns\":{},\"traj_ns\":{},\"goal_insns\":{},\"plan_insns\":{},\"traj_insns\":{},\
+         \"plan_ns\":{},\"traj_ns\":{},\
          \"rtde_samples\":{},\"rtde_texts\":{},\"final_q_bits\":{},\"final_safety_mode\":{},\
          \"final_runtime_state\":{},\"program_ended\":{},\"nic\":{{\"rx\":{},\"rx_dropped\":{},\"tx\":{},\
          \"tx_errors\":{},\"tx_full\":{}}},\"net_bytes\":{},\"planner_bytes\":{},\"stack_bytes\":{},\
@@ -423,9 +423,6 @@ fn ethernet_main<'a>(
         cfg.overrun_us,
         r.plan_ns,
         r.traj_ns,
-        plan.goal_insns,
-        plan.plan_insns,
-        plan.traj_insns,
         r.rtde_samples,
         r.rtde_texts,
         Bits6f64(&st.actual_q),

@@ -110,6 +110,7 @@ fn test() -> Result<(), String> {
         )?;
     }
     firmware::firmware(&[])?;
+    firmware::ethernet_suite()?;
     python::python()?;
     run(
         "clippy",
@@ -133,7 +134,7 @@ fn main() -> ExitCode {
         Some("firmware") => firmware::firmware(&args[1..]),
         Some("python") => python::python(),
         _ => Err(
-            "usage: cargo xtask test | cargo xtask firmware [--bless] [--profile] | cargo xtask python"
+            "usage: cargo xtask test | cargo xtask firmware [--bless] [--profile] | cargo xtask firmware --ethernet [--rate 125|500] [--fault close-reverse|protective-stop|overrun] | cargo xtask python"
                 .into(),
         ),
     };

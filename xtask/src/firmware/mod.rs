@@ -14,9 +14,12 @@
 //! RAM = every allocated section in the RAM region (`.data`, `.bss`, `.uninit`), without
 //! the stack, which is measured separately (painted at reset, scanned at the end).
 //!
+//! `--ethernet [--rate 125|500] [--fault close-reverse|protective-stop|overrun]` runs
+//! the same ELF's Ethernet application against `urplan ur sim` instead (`ethernet.rs`).
+//!
 //! The parts: `build.rs` (cargo in `firmware/`), `qemu.rs` (the run), `sizes.rs`
 //! (the figures and their check), `profile.rs` (`--profile`), `checks.rs` (the
-//! path and the UART stream against the host's).
+//! path and the UART stream against the host's), `ethernet.rs` (the Ethernet run).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -25,6 +28,7 @@ use super::{EMBEDDED_TARGET, ensure_target, root};
 
 mod build;
 mod checks;
+mod ethernet;
 mod profile;
 mod qemu;
 mod sizes;
@@ -58,17 +62,45 @@ pub struct RunOutput {
 
 /// `cargo xtask firmware`.
 pub fn firmware(args: &[String]) -> Result<(), String> {
-    let (mut bless, mut want_profile) = (false, false);
-    for a in args {
+    let (mut bless, mut want_profile, mut want_ethernet) = (false, false, false);
+    let (mut rate, mut fault) = (125u32, None);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
         match a.as_str() {
             "--bless" => bless = true,
             "--profile" => want_profile = true,
+            "--ethernet" => want_ethernet = true,
+            "--rate" => {
+                rate = match it.next().map(String::as_str) {
+                    Some("125") => 125,
+                    Some("500") => 500,
+                    other => return Err(format!("--rate {other:?}: 125 or 500")),
+                }
+            }
+            "--fault" => {
+                fault = Some(ethernet::Fault::parse(
+                    it.next().map_or("", String::as_str),
+                )?)
+            }
             other => {
                 return Err(format!(
-                    "firmware: unknown option {other:?} (usage: cargo xtask firmware [--bless] [--profile])"
+                    "firmware: unknown option {other:?} (usage: cargo xtask firmware [--bless] [--profile] \
+                     | cargo xtask firmware --ethernet [--rate 125|500] [--fault close-reverse|protective-stop|overrun])"
                 ));
             }
         }
+    }
+    if want_ethernet {
+        ensure_target()?;
+        ensure_qemu()?;
+        build()?;
+        ethernet::build_sim()?;
+        let log = crate::root().join("target").join("firmware-ethernet.csv");
+        ethernet::ethernet_once(&elf_path(), rate, fault, &log)?;
+        eprintln!("xtask: the sim's log is {}", log.display());
+        return Ok(());
+    } else if fault.is_some() {
+        return Err("--fault needs --ethernet".into());
     }
     ensure_target()?;
     ensure_qemu()?;
@@ -110,4 +142,45 @@ pub fn firmware(args: &[String]) -> Result<(), String> {
         profile(&elf_path())?;
     }
     check_determinism(&out.stdout, &path, f32::from_bits(length_bits))
+}
+
+/// The Ethernet checks of `cargo xtask test`: the run completes at 125 and
+/// 500 Hz, and each fault ends in the stop it must (the ELF is built already).
+/// The 125 Hz run's sim log is left at `target/firmware-ethernet.csv`.
+pub fn ethernet_suite() -> Result<(), String> {
+    ethernet::build_sim()?;
+    let dir = crate::root().join("target");
+    let cases: [(u32, Option<ethernet::Fault>, &str); 5] = [
+        (500, None, "firmware-ethernet-500.csv"),
+        (
+            500,
+            Some(ethernet::Fault::CloseReverse),
+            "firmware-ethernet-close-reverse.csv",
+        ),
+        (
+            125,
+            Some(ethernet::Fault::ProtectiveStop),
+            "firmware-ethernet-protective-stop.csv",
+        ),
+        (
+            125,
+            Some(ethernet::Fault::Overrun),
+            "firmware-ethernet-overrun.csv",
+        ),
+        (125, None, "firmware-ethernet.csv"),
+    ];
+    for (rate, fault, log) in cases {
+        let s = ethernet::ethernet_once(&elf_path(), rate, fault, &dir.join(log))?;
+        eprintln!(
+            "xtask: Ethernet {rate} Hz{}: {} ({} of {} setpoints sent, {} targets executed); worst period error: sim {:.4} s, board {:.4} s",
+            fault.map_or(String::new(), |f| format!(", fault {f:?}")),
+            s["end"],
+            s["setpoints_sent"],
+            s["setpoints"],
+            s["executed"],
+            s["worst_period_error_s"].as_f64().unwrap_or(f64::NAN),
+            s["mcu_worst_period_error_s"].as_f64().unwrap_or(f64::NAN),
+        );
+    }
+    Ok(())
 }
