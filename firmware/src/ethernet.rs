@@ -31,6 +31,7 @@
 //! paces its control periods by (see `docs/firmware-ethernet.md`).
 
 use core::fmt::Write as _;
+use core::mem::MaybeUninit;
 
 use smoltcp::iface::{Config, Interface, SocketHandle, SocketSet, SocketStorage};
 use smoltcp::socket::tcp::{self, State};
@@ -86,9 +87,8 @@ const PROGRAM_END_US: u64 = 3_000_000;
 /// RTDE samples read after the program ended, for the final joints.
 const FINAL_SAMPLES: u32 = 5;
 
-/// Every socket buffer, in `.bss`.
+/// Every socket's bytes, in `.bss`.
 struct Buffers {
-    storage: [SocketStorage<'static>; 3],
     rtde_rx: [u8; RTDE_RX],
     rtde_tx: [u8; RTDE_TX],
     secondary_rx: [u8; SECONDARY_RX],
@@ -98,7 +98,6 @@ struct Buffers {
 }
 
 static mut BUFFERS: Buffers = Buffers {
-    storage: [SocketStorage::EMPTY; 3],
     rtde_rx: [0; RTDE_RX],
     rtde_tx: [0; RTDE_TX],
     secondary_rx: [0; SECONDARY_RX],
@@ -107,13 +106,16 @@ static mut BUFFERS: Buffers = Buffers {
     reverse_tx: [0; REVERSE_TX],
 };
 
-/// The network state, in `.bss` (not on the stack under the planner).
-static mut NET: Option<Net> = None;
-static mut RTDE: RtdeClient = RtdeClient::new();
+// The rest is written at run time: their constant forms are not all-zero
+// bytes and would sit in `.data`, costing their size in flash too.
+static mut STORAGE: MaybeUninit<[SocketStorage<'static>; 3]> = MaybeUninit::uninit();
+static mut NET: MaybeUninit<Option<Net>> = MaybeUninit::uninit();
+static mut RTDE: MaybeUninit<RtdeClient> = MaybeUninit::uninit();
 
 /// Bytes of the network state: the socket buffers, the stack's interface
 /// and sockets, the driver's frame buffers and the RTDE client.
 pub const NET_BYTES: usize = core::mem::size_of::<Buffers>()
+    + core::mem::size_of::<[SocketStorage<'static>; 3]>()
     + core::mem::size_of::<Option<Net>>()
     + core::mem::size_of::<RtdeClient>();
 
@@ -510,11 +512,11 @@ pub fn run(counter: &InsnCounter, cfg: &EthConfig<'_>, plan: &mut Report<'static
         program_ended: false,
         nic: lan9118::Counters::default(),
     };
-    let Some((buffers, slot, rtde)) = take_state() else {
+    let Some((buffers, storage, slot, rtde)) = take_state() else {
         r.error = Some(EthError::Taken);
         return r;
     };
-    match session(counter, cfg, plan, buffers, slot, rtde, &mut r) {
+    match session(counter, cfg, plan, (buffers, storage), slot, rtde, &mut r) {
         Ok(()) => {}
         Err(e) => r.error = Some(e),
     }
@@ -530,6 +532,7 @@ pub fn run(counter: &InsnCounter, cfg: &EthConfig<'_>, plan: &mut Report<'static
 /// The network statics, handed out once.
 type Statics = (
     &'static mut Buffers,
+    &'static mut [SocketStorage<'static>; 3],
     &'static mut Option<Net>,
     &'static mut RtdeClient,
 );
@@ -539,16 +542,32 @@ fn take_state() -> Option<Statics> {
     if TAKEN.swap(true, core::sync::atomic::Ordering::AcqRel) {
         return None;
     }
-    let (b, n, c) = (&raw mut BUFFERS, &raw mut NET, &raw mut RTDE);
+    let (b, st, n, c) = (
+        &raw mut BUFFERS,
+        &raw mut STORAGE,
+        &raw mut NET,
+        &raw mut RTDE,
+    );
     // SAFETY: the flag lets this line run at most once, so these are the only
-    // references to the three statics the program ever makes.
-    Some(unsafe { (&mut *b, &mut *n, &mut *c) })
+    // references to the four statics the program ever makes; the uninitialised
+    // ones are written before they are handed out.
+    unsafe {
+        Some((
+            &mut *b,
+            (*st).write([SocketStorage::EMPTY; 3]),
+            (*n).write(None),
+            (*c).write(RtdeClient::new()),
+        ))
+    }
 }
 
 fn take_net<'n>(
     counter: &InsnCounter,
     cfg: &EthConfig<'_>,
-    b: &'static mut Buffers,
+    (b, storage): (
+        &'static mut Buffers,
+        &'static mut [SocketStorage<'static>; 3],
+    ),
     slot: &'n mut Option<Net>,
 ) -> Result<&'n mut Net, EthError> {
     let mut nic = Lan9118::take().ok_or(EthError::Taken)?;
@@ -560,7 +579,7 @@ fn take_net<'n>(
         let _ = a.push(IpCidr::new(IpAddress::Ipv4(cfg.ip), 24));
     });
     let _ = iface.routes_mut().add_default_ipv4_route(cfg.gateway);
-    let mut sockets = SocketSet::new(&mut b.storage[..]);
+    let mut sockets = SocketSet::new(&mut storage[..]);
     let socket = |rx: &'static mut [u8], tx: &'static mut [u8]| {
         let mut s = tcp::Socket::new(tcp::SocketBuffer::new(rx), tcp::SocketBuffer::new(tx));
         s.set_nagle_enabled(false);
@@ -611,7 +630,10 @@ fn session(
     counter: &InsnCounter,
     cfg: &EthConfig<'_>,
     plan: &mut Report<'static>,
-    buffers: &'static mut Buffers,
+    buffers: (
+        &'static mut Buffers,
+        &'static mut [SocketStorage<'static>; 3],
+    ),
     slot: &mut Option<Net>,
     rtde: &mut RtdeClient,
     r: &mut EthReport,

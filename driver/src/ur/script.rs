@@ -156,9 +156,11 @@ impl fmt::Display for Fixed6 {
     }
 }
 
-/// `n / 10^decimals` with exactly `decimals` digits after the point.
+/// `n / 10^decimals` with exactly `decimals` digits after the point (`n`
+/// below 2^64: `u64` arithmetic only, which is cheap on a 32-bit MCU).
 fn write_decimal(f: &mut impl Write, negative: bool, n: u128, decimals: u32) -> fmt::Result {
-    let scale = 10u128.pow(decimals);
+    let n = u64::try_from(n).map_err(|_| fmt::Error)?;
+    let scale = 10u64.checked_pow(decimals).ok_or(fmt::Error)?;
     if negative {
         f.write_char('-')?;
     }
@@ -255,7 +257,7 @@ fn shortest(x: f64) -> Option<(bool, u128, u32)> {
     if m == 0 {
         return Some((negative, 0, 0));
     }
-    for decimals in 0..=20u32 {
+    for decimals in 0..=19u32 {
         let (_, near) = rounded(x, decimals)?;
         if near >= 1_000_000_000_000_000 {
             // 16 or more significant digits.

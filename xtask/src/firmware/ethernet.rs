@@ -498,7 +498,11 @@ pub fn ethernet_once(
     log: &Path,
 ) -> Result<Value, String> {
     let run = run_ethernet(elf, rate, fault, log)?;
-    let summary = check(&run, rate, fault)?;
+    let mut summary = check(&run, rate, fault)?;
+    // The sizes are the ELF's: the UART and the Ethernet application are one image.
+    let (figures, _) = super::sizes::sizes(elf)?;
+    summary["flash_bytes"] = json!(figures.get("flash"));
+    summary["ram_static_bytes"] = json!(figures.get("ram"));
     println!("{summary}");
     Ok(summary)
 }
