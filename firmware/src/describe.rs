@@ -257,6 +257,7 @@ impl Display for Script {
                 write!(f, "Lookahead lookahead=f64:{:#018x}", lookahead.to_bits())
             }
             ScriptError::Gain { gain } => write!(f, "Gain gain=f64:{:#018x}", gain.to_bits()),
+            ScriptError::Digits { parameter } => write!(f, "Digits parameter={parameter}"),
             ScriptError::Host => f.write_str("Host"),
             ScriptError::Write => f.write_str("Write"),
             _ => f.write_str("(a ScriptError variant this firmware does not know)"),

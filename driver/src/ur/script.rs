@@ -62,16 +62,21 @@ pub enum ScriptError {
         /// The rate given, Hz.
         rate: u32,
     },
-    /// The lookahead is outside servoj's [0.03, 0.2] s, or has more than
-    /// 15 significant digits (the generator prints at most that many).
+    /// The lookahead is outside servoj's [0.03, 0.2] s.
     Lookahead {
         /// The value given, s.
         lookahead: f64,
     },
-    /// The gain is outside servoj's [100, 2000], or has more than 15 significant digits.
+    /// The gain is outside servoj's [100, 2000].
     Gain {
         /// The value given.
         gain: f64,
+    },
+    /// A parameter has more than 15 significant digits (the generator prints
+    /// at most that many): `"lookahead"` or `"gain"`.
+    Digits {
+        /// The parameter.
+        parameter: &'static str,
     },
     /// The host is empty or has a character other than ASCII letters,
     /// digits, `.`, `-` and `:` (it is written into a URScript string).
@@ -84,14 +89,13 @@ impl fmt::Display for ScriptError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             ScriptError::Rate { rate } => write!(f, "rate {rate} Hz: must be 125 or 500"),
-            ScriptError::Lookahead { lookahead } => write!(
-                f,
-                "lookahead {lookahead} s: servoj takes [0.03, 0.2] (at most 15 significant digits)"
-            ),
-            ScriptError::Gain { gain } => write!(
-                f,
-                "gain {gain}: servoj takes [100, 2000] (at most 15 significant digits)"
-            ),
+            ScriptError::Lookahead { lookahead } => {
+                write!(f, "lookahead {lookahead} s: servoj takes [0.03, 0.2]")
+            }
+            ScriptError::Gain { gain } => write!(f, "gain {gain}: servoj takes [100, 2000]"),
+            ScriptError::Digits { parameter } => {
+                write!(f, "{parameter}: more than 15 significant digits")
+            }
             ScriptError::Host => f.write_str(
                 "host: must be an IP address or a host name (letters, digits, '.', '-', ':')",
             ),
@@ -109,13 +113,18 @@ impl ScriptParams<'_> {
         if self.rate != 125 && self.rate != 500 {
             return Err(ScriptError::Rate { rate: self.rate });
         }
-        if !(0.03..=0.2).contains(&self.lookahead) || shortest(self.lookahead).is_none() {
+        if !(0.03..=0.2).contains(&self.lookahead) {
             return Err(ScriptError::Lookahead {
                 lookahead: self.lookahead,
             });
         }
-        if !(100.0..=2000.0).contains(&self.gain) || shortest(self.gain).is_none() {
+        if !(100.0..=2000.0).contains(&self.gain) {
             return Err(ScriptError::Gain { gain: self.gain });
+        }
+        for (parameter, v) in [("lookahead", self.lookahead), ("gain", self.gain)] {
+            if shortest(v).is_none() {
+                return Err(ScriptError::Digits { parameter });
+            }
         }
         if self.host.is_empty()
             || !self
@@ -264,10 +273,7 @@ fn shortest(x: f64) -> Option<(bool, u128, u32)> {
             return None;
         }
         // The nearest candidate first, then its other neighbour.
-        let scaled_floor = {
-            let (_, f) = rounded_floor(m, e, decimals)?;
-            f
-        };
+        let scaled_floor = floor_scaled(m, e, decimals)?;
         let other = if near == scaled_floor {
             near + 1
         } else {
@@ -282,18 +288,18 @@ fn shortest(x: f64) -> Option<(bool, u128, u32)> {
     None
 }
 
-/// `⌊m·2^e·10^decimals⌋` and whether it is exact.
-fn rounded_floor(m: u64, e: i32, decimals: u32) -> Option<(bool, u128)> {
+/// `⌊m·2^e·10^decimals⌋`.
+fn floor_scaled(m: u64, e: i32, decimals: u32) -> Option<u128> {
     let scaled = u128::from(m).checked_mul(10u128.checked_pow(decimals)?)?;
     if e >= 0 {
         let n = scaled.checked_shl(e as u32)?;
-        return (n >> e == scaled).then_some((true, n));
+        return (n >> e == scaled).then_some(n);
     }
     let k = (-e) as u32;
     if k >= 128 {
-        return Some((scaled == 0, 0));
+        return Some(0);
     }
-    Some((scaled & ((1u128 << k) - 1) == 0, scaled >> k))
+    Some(scaled >> k)
 }
 
 /// `[a, b, c]` of the limits, each `{:.6}`.
