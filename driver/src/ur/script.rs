@@ -566,16 +566,11 @@ mod tests {
     use std::format;
     use std::string::String;
 
+    use core::f32::consts::{PI, TAU};
+
     const UR3: ScriptLimits = ScriptLimits {
-        position: [[-6.283_185_5, 6.283_185_5]; DOF],
-        velocity: [
-            3.141_592_7,
-            3.141_592_7,
-            3.141_592_7,
-            6.283_185_5,
-            6.283_185_5,
-            6.283_185_5,
-        ],
+        position: [[-TAU, TAU]; DOF],
+        velocity: [PI, PI, PI, TAU, TAU, TAU],
     };
 
     fn params() -> ScriptParams<'static> {
