@@ -303,6 +303,38 @@ pub fn hull_volume(points: &[Point3<f64>]) -> f64 {
     }
 }
 
+/// The union volume of capsules by quasi-Monte Carlo (Halton, bases 2, 3, 5) in their bounding box.
+pub fn union_volume(caps: &[Capsule], n: usize) -> f64 {
+    if caps.is_empty() {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for c in caps {
+        for e in [c.p, c.q] {
+            lo = lo.inf(&(e.coords - Vector3::repeat(c.radius)));
+            hi = hi.sup(&(e.coords + Vector3::repeat(c.radius)));
+        }
+    }
+    let halton = |mut i: usize, b: usize| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while i > 0 {
+            f /= b as f64;
+            r += f * (i % b) as f64;
+            i /= b;
+        }
+        r
+    };
+    let size = hi - lo;
+    let mut inside = 0usize;
+    for i in 1..=n {
+        let x = Point3::new(lo.x + size.x * halton(i, 2), lo.y + size.y * halton(i, 3), lo.z + size.z * halton(i, 5));
+        if caps.iter().any(|c| c.signed_distance(&x) <= 0.0) {
+            inside += 1;
+        }
+    }
+    size.x * size.y * size.z * inside as f64 / n as f64
+}
+
 /// One group of triangles and its capsule.
 #[derive(Clone, Debug)]
 struct Group {
@@ -337,7 +369,7 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
     let dirs: Vec<Vector3<f64>> = match axis {
         Some(a) => {
             let (e1, e2) = basis(&a);
-            vec![a, e1, e2, pa[0], pa[1]]
+            vec![a, e1, e2]
         }
         None => pa.to_vec(),
     };
@@ -348,7 +380,7 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
         if hi - lo < 1e-9 {
             continue;
         }
-        for f in [0.2, 0.35, 0.5, 0.65, 0.8] {
+        for f in [0.15, 0.3, 0.5, 0.7, 0.85] {
             let cut = lo + (hi - lo) * f;
             let (mut a, mut b) = (Vec::new(), Vec::new());
             for (k, &x) in s.iter().enumerate() {
@@ -357,9 +389,9 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
             if a.is_empty() || b.is_empty() {
                 continue;
             }
-            let va = fit_group(tris, a.clone(), Effort::Quick).volume;
-            let vb = fit_group(tris, b.clone(), Effort::Quick).volume;
-            let sum = va + vb;
+            let ca = fit_group(tris, a.clone(), Effort::Quick).cap;
+            let cb = fit_group(tris, b.clone(), Effort::Quick).cap;
+            let sum = union_volume(&[ca, cb], 4000);
             if best.as_ref().is_none_or(|x| sum < x.0) {
                 best = Some((sum, [a, b]));
             }
@@ -367,7 +399,8 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
     }
     let (_, [a, b]) = best?;
     let (ga, gb) = (fit_group(tris, a, Effort::Full), fit_group(tris, b, Effort::Full));
-    Some((g.volume - ga.volume - gb.volume, [ga, gb]))
+    let v = union_volume(&[ga.cap, gb.cap], 20_000);
+    Some((g.volume - v, [ga, gb]))
 }
 
 /// The geometry of one link to fit.
@@ -390,9 +423,11 @@ pub struct LinkFit {
 
 /// Fits the links of one budget: at most `budget` capsules in all (at least
 /// one a link), splitting while a split saves at least `min_gain` of the
-/// link's hull volume.
-pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64) -> Vec<LinkFit> {
-    // Subdivide each link's triangles to edges of at most 1/10 of its size.
+/// link's hull volume. Triangles are first cut to edges of at most
+/// `edge_share` of the link's size (3 mm to 5 cm), so that splits can
+/// follow the shape.
+pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_share: f64) -> Vec<LinkFit> {
+    // Subdivide each link's triangles to edges of at most `edge_share` of its size.
     let subs: Vec<Vec<Triangle>> = links
         .iter()
         .map(|l| {
@@ -402,7 +437,7 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64) -> Vec<Li
                 |(a, b), p| (a.inf(&p.coords), b.sup(&p.coords)),
             );
             let size = (hi - lo).max();
-            let h = (size / 10.0).clamp(0.003, 0.05);
+            let h = (size * edge_share).clamp(0.003, 0.05);
             let mut out = Vec::new();
             subdivide(&l.tris, h, &mut out);
             out
@@ -481,8 +516,8 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64) -> Vec<Li
                 break;
             }
             let new: Vec<Group> = parts.into_iter().map(|p| fit_group(&subs[l], p, Effort::Full)).collect();
-            let old_v: f64 = gs.iter().map(|g| g.volume).sum();
-            let new_v: f64 = new.iter().map(|g| g.volume).sum();
+            let old_v = union_volume(&gs.iter().map(|g| g.cap).collect::<Vec<_>>(), 20_000);
+            let new_v = union_volume(&new.iter().map(|g| g.cap).collect::<Vec<_>>(), 20_000);
             if new_v < old_v * (1.0 - 1e-4) {
                 *gs = new;
             } else {
@@ -563,8 +598,8 @@ mod tests {
             .map(|t| t.map(|v| v + Vector3::new(0.18, 0.0, 0.17)))
             .collect();
         let tris: Vec<Triangle> = a.into_iter().chain(b).collect();
-        let one = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 1, 0.1);
-        let two = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 4, 0.1);
+        let one = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 1, 0.1, 0.1);
+        let two = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 4, 0.1, 0.1);
         assert_eq!(one[0].capsules.len(), 1);
         assert!(two[0].capsules.len() >= 2);
         let vol = |f: &LinkFit| f.capsules.iter().map(|c| c.as_f32().volume()).sum::<f64>();

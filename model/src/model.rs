@@ -10,7 +10,7 @@ use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 
 use crate::Error;
-use crate::capsules::{LinkFit, LinkGeometry, Stored, fit_links, hull_volume, outside};
+use crate::capsules::{LinkFit, LinkGeometry, Stored, fit_links, hull_volume, outside, union_volume};
 use crate::chain::{Chain, DOF, Dh};
 use crate::geom::Capsule;
 use crate::mesh::{MeshPaths, Triangle, collision_triangles};
@@ -68,10 +68,10 @@ impl FitOptions {
             continuous_limit: None,
             acceleration: None,
             tool_name: "tool".into(),
-            arm_capsules: 14,
-            tool_capsules: 10,
-            arm_min_gain: 0.12,
-            tool_min_gain: 0.04,
+            arm_capsules: 12,
+            tool_capsules: 12,
+            arm_min_gain: 0.15,
+            tool_min_gain: 0.02,
             fk_samples: 1000,
             pair_samples: 20_000,
         }
@@ -416,7 +416,7 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     let extra: Vec<usize> = (0..units.len()).filter(|&k| units[k].part == "arm" && !units[k].on_path).collect();
     let geo = |ks: &[usize]| -> Vec<LinkGeometry> { ks.iter().map(|&k| LinkGeometry { link: units[k].name.clone(), tris: units[k].tris.clone() }).collect() };
     let budget = opts.arm_capsules.saturating_sub(extra.len()).max(first.len());
-    for (&k, f) in first.iter().zip(fit_links(&geo(&first), budget, opts.arm_min_gain)) {
+    for (&k, f) in first.iter().zip(fit_links(&geo(&first), budget, opts.arm_min_gain, 0.1)) {
         fits.push((k, f));
     }
     let mut covered: HashMap<usize, String> = HashMap::new();
@@ -446,12 +446,12 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     if !later.is_empty() {
         let used: usize = fits.iter().map(|(_, f)| f.capsules.len()).sum();
         let budget = opts.arm_capsules.saturating_sub(used).max(later.len());
-        for (&k, f) in later.iter().zip(fit_links(&geo(&later), budget, opts.arm_min_gain)) {
+        for (&k, f) in later.iter().zip(fit_links(&geo(&later), budget, opts.arm_min_gain, 0.1)) {
             fits.push((k, f));
         }
     }
     if let Some(k) = units.iter().position(|u| u.part == "tool") {
-        let f = fit_links(&geo(&[k]), opts.tool_capsules.max(1), opts.tool_min_gain).remove(0);
+        let f = fit_links(&geo(&[k]), opts.tool_capsules.max(1), opts.tool_min_gain, 0.025).remove(0);
         fits.push((k, f));
     }
     // Names and order: frame-0 capsules first (core's convention), then by frame.
@@ -585,38 +585,6 @@ fn capsule_surface(c: &Capsule, spacing: f64, out: &mut Vec<Point3<f64>>) {
     }
 }
 
-/// The union volume of capsules by quasi-Monte Carlo (Halton, bases 2, 3, 5) in their bounding box.
-fn union_volume(caps: &[Capsule], n: usize) -> f64 {
-    if caps.is_empty() {
-        return 0.0;
-    }
-    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
-    for c in caps {
-        for e in [c.p, c.q] {
-            lo = lo.inf(&(e.coords - Vector3::repeat(c.radius)));
-            hi = hi.sup(&(e.coords + Vector3::repeat(c.radius)));
-        }
-    }
-    let halton = |mut i: usize, b: usize| {
-        let (mut f, mut r) = (1.0, 0.0);
-        while i > 0 {
-            f /= b as f64;
-            r += f * (i % b) as f64;
-            i /= b;
-        }
-        r
-    };
-    let size = hi - lo;
-    let mut inside = 0usize;
-    for i in 1..=n {
-        let x = Point3::new(lo.x + size.x * halton(i, 2), lo.y + size.y * halton(i, 3), lo.z + size.z * halton(i, 5));
-        if caps.iter().any(|c| c.signed_distance(&x) <= 0.0) {
-            inside += 1;
-        }
-    }
-    size.x * size.y * size.z * inside as f64 / n as f64
-}
-
 fn trimesh(tris: &[Triangle]) -> Option<parry3d_f64::shape::TriMesh> {
     use parry3d_f64::math::Vector;
     let verts: Vec<Vector> = tris.iter().flat_map(|t| t.iter().map(|v| Vector::new(v.x, v.y, v.z))).collect();
@@ -628,10 +596,12 @@ fn trimesh(tris: &[Triangle]) -> Option<parry3d_f64::shape::TriMesh> {
 /// outside distance and volume ratio, every link's over-coverage, the
 /// pairs (classified by the policy), and core's sweep radii.
 ///
-/// A link on frame k counts as held by the capsules on frame k and by the
-/// capsules of frame k − 1 that lie on joint k's axis (z of frame k − 1):
-/// those hold it at every angle of joint k if they hold it at one (today's
-/// UR3 model covers the wrist 1 link so).
+/// A link on frame k counts as held by the capsules on frame k, by the
+/// capsules of frame k − 1 that lie on joint k's axis (z of frame k − 1)
+/// and by those of frame k + 1 on joint k + 1's axis (z of frame k): those
+/// hold it at every angle of that joint if they hold it at one (today's
+/// hand-fitted UR3 model covers the wrist 1 and wrist 2 links so). The
+/// fitted models put every link's capsules on its own frame.
 pub fn measure_model(model: &Model, prep: &Prepared) -> Result<FitReport, Error> {
     let chain = &prep.chain;
     let units = &prep.units;
@@ -672,13 +642,25 @@ fn measure(
     let own_caps = |frame: usize| -> Vec<Capsule> { all.iter().filter(|c| c.frame == frame).map(|c| c.stored.as_f32()).collect() };
     let body_caps = |frame: usize| -> Vec<Capsule> {
         let mut v = own_caps(frame);
+        let on_z = |p: &Point3<f64>| p.x.abs() < 1e-9 && p.y.abs() < 1e-9;
         if frame > 0 {
-            // Frame k-1's capsules on joint k's axis, in frame k (any angle).
+            // Frame k-1's capsules on joint k's axis (z of frame k-1), in frame k.
             let to_k = dh0[frame].inverse() * dh0[frame - 1];
             for c in all.iter().filter(|c| c.frame == frame - 1) {
                 let f = c.stored.as_f32();
-                if f.p.x == 0.0 && f.p.y == 0.0 && f.q.x == 0.0 && f.q.y == 0.0 {
+                if on_z(&f.p) && on_z(&f.q) {
                     v.push(Capsule { p: to_k * f.p, q: to_k * f.q, radius: f.radius });
+                }
+            }
+        }
+        if frame < DOF {
+            // Frame k+1's capsules on joint k+1's axis (z of frame k), in frame k.
+            let to_k = dh0[frame].inverse() * dh0[frame + 1];
+            for c in all.iter().filter(|c| c.frame == frame + 1) {
+                let f = c.stored.as_f32();
+                let (p, q) = (to_k * f.p, to_k * f.q);
+                if on_z(&p) && on_z(&q) {
+                    v.push(Capsule { p, q, radius: f.radius });
                 }
             }
         }

@@ -33,7 +33,7 @@ mod num;
 mod robot;
 mod scene;
 
-pub use robot::{CapsuleFile, DhFile, RobotFile};
+pub use robot::{CapsuleFile, DhFile, LimitsFile, MountFile, RobotFile, ToolFile};
 pub use scene::{BoxFile, BoxShape, CapsuleObstacleFile, IDENTITY, SceneFile};
 
 /// The largest scene or robot file read, bytes (1 MiB). The built-in scenes

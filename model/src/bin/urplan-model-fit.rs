@@ -57,10 +57,10 @@ enum Cmd {
         #[arg(long, default_value = "tool")]
         tool_name: String,
         /// Most capsules on the arm.
-        #[arg(long, default_value_t = 14)]
+        #[arg(long, default_value_t = 12)]
         arm_capsules: usize,
         /// Most capsules on the tool.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 12)]
         tool_capsules: usize,
     },
     /// Regenerate the built-in models (core/data/models/NAME.json) from
