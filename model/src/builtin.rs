@@ -11,10 +11,10 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::Error;
 use crate::capsules::Stored;
 use crate::model::{FitOptions, Model, ModelCapsule, PAIRS_RULE, fit};
 use crate::report::FitReport;
-use crate::Error;
 
 /// One built-in model.
 #[derive(Clone, Copy, Debug)]
@@ -36,21 +36,89 @@ pub struct Builtin {
     pub tool: &'static str,
 }
 
-const fn ur(id: &'static str, name: &'static str, urdf: &'static str, limits: &'static str, continuous: bool) -> Builtin {
-    Builtin { id, name, urdf, package_root: "ur-description", joint_limits: limits, continuous, tool: "tool" }
+const fn ur(
+    id: &'static str,
+    name: &'static str,
+    urdf: &'static str,
+    limits: &'static str,
+    continuous: bool,
+) -> Builtin {
+    Builtin {
+        id,
+        name,
+        urdf,
+        package_root: "ur-description",
+        joint_limits: limits,
+        continuous,
+        tool: "tool",
+    }
 }
 
 /// Every built-in model, in the order `--robot` lists them.
 pub const BUILTINS: [Builtin; 10] = [
-    ur("ur3", "UR3 (CB3)", "ur-description/urdf/ur3.urdf", "ur-description/config/ur3/joint_limits.yaml", true),
-    ur("ur3e", "UR3e", "ur-description/urdf/ur3e.urdf", "ur-description/config/ur3e/joint_limits.yaml", true),
-    ur("ur5", "UR5 (CB3)", "ur-description/urdf/ur5.urdf", "ur-description/config/ur5/joint_limits.yaml", false),
-    ur("ur5e", "UR5e", "ur-description/urdf/ur5e.urdf", "ur-description/config/ur5e/joint_limits.yaml", false),
-    ur("ur10", "UR10 (CB3)", "ur-description/urdf/ur10.urdf", "ur-description/config/ur10/joint_limits.yaml", false),
-    ur("ur10e", "UR10e", "ur-description/urdf/ur10e.urdf", "ur-description/config/ur10e/joint_limits.yaml", false),
-    ur("ur16e", "UR16e", "ur-description/urdf/ur16e.urdf", "ur-description/config/ur16e/joint_limits.yaml", false),
-    ur("ur20", "UR20", "ur-description/urdf/ur20.urdf", "ur-description/config/ur20/joint_limits.yaml", false),
-    ur("ur30", "UR30", "ur-description/urdf/ur30.urdf", "ur-description/config/ur30/joint_limits.yaml", false),
+    ur(
+        "ur3",
+        "UR3 (CB3)",
+        "ur-description/urdf/ur3.urdf",
+        "ur-description/config/ur3/joint_limits.yaml",
+        true,
+    ),
+    ur(
+        "ur3e",
+        "UR3e",
+        "ur-description/urdf/ur3e.urdf",
+        "ur-description/config/ur3e/joint_limits.yaml",
+        true,
+    ),
+    ur(
+        "ur5",
+        "UR5 (CB3)",
+        "ur-description/urdf/ur5.urdf",
+        "ur-description/config/ur5/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur5e",
+        "UR5e",
+        "ur-description/urdf/ur5e.urdf",
+        "ur-description/config/ur5e/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur10",
+        "UR10 (CB3)",
+        "ur-description/urdf/ur10.urdf",
+        "ur-description/config/ur10/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur10e",
+        "UR10e",
+        "ur-description/urdf/ur10e.urdf",
+        "ur-description/config/ur10e/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur16e",
+        "UR16e",
+        "ur-description/urdf/ur16e.urdf",
+        "ur-description/config/ur16e/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur20",
+        "UR20",
+        "ur-description/urdf/ur20.urdf",
+        "ur-description/config/ur20/joint_limits.yaml",
+        false,
+    ),
+    ur(
+        "ur30",
+        "UR30",
+        "ur-description/urdf/ur30.urdf",
+        "ur-description/config/ur30/joint_limits.yaml",
+        false,
+    ),
     Builtin {
         id: "mbm-ur5",
         name: "MotionBenchMaker UR5 + Robotiq FT300 + 2F-85",
@@ -66,12 +134,17 @@ pub const BUILTINS: [Builtin; 10] = [
 
 /// The repository root (where `core/` is).
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 /// Where the built-in model `id` is committed.
 pub fn model_path(id: &str) -> PathBuf {
-    repo_root().join("core/data/models").join(format!("{id}.json"))
+    repo_root()
+        .join("core/data/models")
+        .join(format!("{id}.json"))
 }
 
 /// `shared/robots`: `$URPLAN_ROBOTS`, else the first `shared/robots` beside
@@ -108,9 +181,15 @@ pub fn options(b: &Builtin, robots: &Path) -> FitOptions {
 
 /// Generates the model file of built-in `id`: its text, and the fit report.
 pub fn generate(id: &str, robots: &Path) -> Result<(String, Option<FitReport>), Error> {
-    let b = BUILTINS.iter().find(|b| b.id == id).ok_or_else(|| Error::Fit {
-        message: format!("no built-in model '{id}' (there are {})", BUILTINS.map(|b| b.id).join(", ")),
-    })?;
+    let b = BUILTINS
+        .iter()
+        .find(|b| b.id == id)
+        .ok_or_else(|| Error::Fit {
+            message: format!(
+                "no built-in model '{id}' (there are {})",
+                BUILTINS.map(|b| b.id).join(", ")
+            ),
+        })?;
     let opts = options(b, robots);
     if id == "ur3" {
         let (m, r) = ur3(&opts)?;
@@ -124,7 +203,10 @@ pub fn generate(id: &str, robots: &Path) -> Result<(String, Option<FitReport>), 
     model.limits_note = model.limits_note.replace(
         &format!(
             "{} (max_velocity)",
-            Path::new(b.joint_limits).file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+            Path::new(b.joint_limits)
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default()
         ),
         &format!("shared/robots/{} (max_velocity)", b.joint_limits),
     );
@@ -138,19 +220,35 @@ fn ur3(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
         path: path.clone(),
         message: e.to_string(),
     })?;
-    let bad = |m: &str| Error::File { path: path.clone(), message: m.to_string() };
+    let bad = |m: &str| Error::File {
+        path: path.clone(),
+        message: m.to_string(),
+    };
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(&e.to_string()))?;
     let (mut model, prepared) = crate::model::prepare_chain_model(opts)?;
     let num3 = |x: &serde_json::Value| -> Option<[f64; 3]> {
         let a = x.as_array()?;
-        Some([a.first()?.as_f64()?, a.get(1)?.as_f64()?, a.get(2)?.as_f64()?])
+        Some([
+            a.first()?.as_f64()?,
+            a.get(1)?.as_f64()?,
+            a.get(2)?.as_f64()?,
+        ])
     };
     let mut caps = Vec::new();
     for c in v["capsules"].as_array().ok_or_else(|| bad("no capsules"))? {
         let frame = c["frame"].as_u64().ok_or_else(|| bad("capsule frame"))? as usize;
-        let link = prepared.chain.path_links.iter().find(|l| prepared.chain.body.get(*l) == Some(&frame) && prepared.has_geometry(l)).cloned().unwrap_or_default();
+        let link = prepared
+            .chain
+            .path_links
+            .iter()
+            .find(|l| prepared.chain.body.get(*l) == Some(&frame) && prepared.has_geometry(l))
+            .cloned()
+            .unwrap_or_default();
         caps.push(ModelCapsule {
-            name: c["name"].as_str().ok_or_else(|| bad("capsule name"))?.to_string(),
+            name: c["name"]
+                .as_str()
+                .ok_or_else(|| bad("capsule name"))?
+                .to_string(),
             frame,
             link,
             stored: Stored {
@@ -161,10 +259,19 @@ fn ur3(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
         });
     }
     let dh = &v["dh"];
-    for (field, ours) in [("d", model.dh.d), ("a", model.dh.a), ("alpha", model.dh.alpha)] {
-        let theirs: Vec<f64> = dh[field].as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).collect()).unwrap_or_default();
+    for (field, ours) in [
+        ("d", model.dh.d),
+        ("a", model.dh.a),
+        ("alpha", model.dh.alpha),
+    ] {
+        let theirs: Vec<f64> = dh[field]
+            .as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default();
         if theirs != ours {
-            return Err(bad(&format!("dh.{field} {theirs:?} is not the DH of UR's ur3.urdf, {ours:?}")));
+            return Err(bad(&format!(
+                "dh.{field} {theirs:?} is not the DH of UR's ur3.urdf, {ours:?}"
+            )));
         }
     }
     model.name = v["robot"].as_str().unwrap_or("UR3").to_string();
@@ -176,7 +283,10 @@ fn ur3(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
         .iter()
         .filter_map(|p| Some([p[0].as_str()?.to_string(), p[1].as_str()?.to_string()]))
         .collect();
-    model.ignore_pairs_rule = v["ignore_pairs_rule"].as_str().unwrap_or(PAIRS_RULE).to_string();
+    model.ignore_pairs_rule = v["ignore_pairs_rule"]
+        .as_str()
+        .unwrap_or(PAIRS_RULE)
+        .to_string();
     for key in ["frame0_capsules", "joint_limits_note"] {
         if let Some(s) = v[key].as_str() {
             model.notes.push((key.to_string(), s.to_string()));
@@ -184,7 +294,10 @@ fn ur3(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     }
     model.limits_note = format!(
         "{}; the UR3's wrist 3 turns without end stop (continuous in UR's URDF) and gets +-2pi",
-        model.limits_note.replace("joint_limits.yaml (max_velocity)", "shared/robots/ur-description/config/ur3/joint_limits.yaml (max_velocity)")
+        model.limits_note.replace(
+            "joint_limits.yaml (max_velocity)",
+            "shared/robots/ur-description/config/ur3/joint_limits.yaml (max_velocity)"
+        )
     );
     let report = crate::model::measure_model(&model, &prepared)?;
     Ok((model, report))

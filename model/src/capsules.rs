@@ -52,7 +52,8 @@ pub struct Stored {
 impl Stored {
     /// The capsule as core will hold it: every value through f32.
     pub fn as_f32(&self) -> Capsule {
-        let f = |v: [f64; 3]| Point3::new(v[0] as f32 as f64, v[1] as f32 as f64, v[2] as f32 as f64);
+        let f =
+            |v: [f64; 3]| Point3::new(v[0] as f32 as f64, v[1] as f32 as f64, v[2] as f32 as f64);
         Capsule {
             p: f(self.p),
             q: f(self.q),
@@ -69,7 +70,10 @@ pub fn store(c: &Capsule, points: &[Point3<f64>]) -> Stored {
     let q = [grid(c.q.x), grid(c.q.y), grid(c.q.z)];
     let mut s = Stored { p, q, radius: 0.0 };
     let f = s.as_f32();
-    let need = points.iter().map(|x| f.axis_distance(x)).fold(0.0f64, f64::max);
+    let need = points
+        .iter()
+        .map(|x| f.axis_distance(x))
+        .fold(0.0f64, f64::max);
     let mut k = (need / GRID - 1e-9).ceil().max(1.0);
     loop {
         s.radius = k / (1.0 / GRID);
@@ -81,7 +85,11 @@ pub fn store(c: &Capsule, points: &[Point3<f64>]) -> Stored {
 }
 
 fn basis(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let a = if d.x.abs() < 0.6 { Vector3::x() } else { Vector3::y() };
+    let a = if d.x.abs() < 0.6 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = d.cross(&a).normalize();
     let e2 = d.cross(&e1);
     (e1, e2)
@@ -92,7 +100,8 @@ fn basis(d: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 fn min_circle(pts: &[[f64; 2]]) -> ([f64; 2], f64) {
     let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
     let inside = |c: [f64; 2], r2: f64, p: [f64; 2]| d2(c, p) <= r2 * (1.0 + 1e-12) + 1e-24;
-    let two = |a: [f64; 2], b: [f64; 2]| ([(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0], d2(a, b) / 4.0);
+    let two =
+        |a: [f64; 2], b: [f64; 2]| ([(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0], d2(a, b) / 4.0);
     let three = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
         let (bx, by) = (b[0] - a[0], b[1] - a[1]);
         let (cx, cy) = (c[0] - a[0], c[1] - a[1]);
@@ -100,7 +109,9 @@ fn min_circle(pts: &[[f64; 2]]) -> ([f64; 2], f64) {
         if den.abs() < 1e-30 {
             // Collinear: the circle on the farthest pair.
             let cand = [two(a, b), two(a, c), two(b, c)];
-            return cand.into_iter().fold(cand[0], |m, x| if x.1 > m.1 { x } else { m });
+            return cand
+                .into_iter()
+                .fold(cand[0], |m, x| if x.1 > m.1 { x } else { m });
         }
         let ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / den;
         let uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / den;
@@ -134,11 +145,21 @@ fn min_circle(pts: &[[f64; 2]]) -> ([f64; 2], f64) {
 /// The best capsule with axis direction `d`: (volume, capsule).
 fn along(points: &[Point3<f64>], d: &Vector3<f64>) -> (f64, Capsule) {
     let (e1, e2) = basis(d);
-    let uv: Vec<[f64; 2]> = points.iter().map(|p| [p.coords.dot(&e1), p.coords.dot(&e2)]).collect();
+    let uv: Vec<[f64; 2]> = points
+        .iter()
+        .map(|p| [p.coords.dot(&e1), p.coords.dot(&e2)])
+        .collect();
     let t: Vec<f64> = points.iter().map(|p| p.coords.dot(d)).collect();
     let (c, r0) = min_circle(&uv);
-    let rho2: Vec<f64> = uv.iter().map(|p| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).collect();
-    let (tmin, tmax) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let rho2: Vec<f64> = uv
+        .iter()
+        .map(|p| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2))
+        .collect();
+    let (tmin, tmax) = t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
     let ends = |r: f64| -> (f64, f64) {
         let mut hi = f64::NEG_INFINITY;
         let mut lo = f64::INFINITY;
@@ -175,9 +196,17 @@ fn along(points: &[Point3<f64>], d: &Vector3<f64>) -> (f64, Capsule) {
             a = x1;
         }
     }
-    let r = if vol((a + b) / 2.0) < best.0 { (a + b) / 2.0 } else { best.1 };
+    let r = if vol((a + b) / 2.0) < best.0 {
+        (a + b) / 2.0
+    } else {
+        best.1
+    };
     let (lo, hi) = ends(r);
-    let (lo, hi) = if hi < lo { ((lo + hi) / 2.0, (lo + hi) / 2.0) } else { (lo, hi) };
+    let (lo, hi) = if hi < lo {
+        ((lo + hi) / 2.0, (lo + hi) / 2.0)
+    } else {
+        (lo, hi)
+    };
     let center = e1 * c[0] + e2 * c[1];
     let cap = Capsule {
         p: Point3::from(center + d * lo),
@@ -201,7 +230,11 @@ fn principal_axes(points: &[Point3<f64>]) -> [Vector3<f64>; 3] {
     idx.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
     idx.map(|i| {
         let v: Vector3<f64> = eig.eigenvectors.column(i).into();
-        if v.norm() > 0.0 { v.normalize() } else { Vector3::z() }
+        if v.norm() > 0.0 {
+            v.normalize()
+        } else {
+            Vector3::z()
+        }
     })
 }
 
@@ -240,7 +273,9 @@ pub fn fit_one(points: &[Point3<f64>], effort: Effort) -> Capsule {
     // A spread-out subset for the search (hull points come in no order
     // that would bias a stride).
     let sub: Vec<Point3<f64>> = if points.len() > SEARCH_POINTS {
-        (0..SEARCH_POINTS).map(|i| points[i * points.len() / SEARCH_POINTS]).collect()
+        (0..SEARCH_POINTS)
+            .map(|i| points[i * points.len() / SEARCH_POINTS])
+            .collect()
     } else {
         points.to_vec()
     };
@@ -274,7 +309,11 @@ pub fn fit_one(points: &[Point3<f64>], effort: Effort) -> Capsule {
             best = Some((v, c));
         }
     }
-    best.map(|b| b.1).unwrap_or(Capsule { p: Point3::origin(), q: Point3::origin(), radius: 0.0 })
+    best.map(|b| b.1).unwrap_or(Capsule {
+        p: Point3::origin(),
+        q: Point3::origin(),
+        radius: 0.0,
+    })
 }
 
 /// The convex hull's vertices of `points` (all points when the hull is
@@ -283,7 +322,9 @@ pub fn hull_points(points: &[Point3<f64>]) -> Vec<Point3<f64>> {
     use parry3d_f64::math::Vector;
     let v: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
     match parry3d_f64::transformation::try_convex_hull(&v) {
-        Ok((verts, _)) if verts.len() >= 4 => verts.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect(),
+        Ok((verts, _)) if verts.len() >= 4 => {
+            verts.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect()
+        }
         _ => points.to_vec(),
     }
 }
@@ -308,7 +349,10 @@ pub fn union_volume(caps: &[Capsule], n: usize) -> f64 {
     if caps.is_empty() {
         return 0.0;
     }
-    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
     for c in caps {
         for e in [c.p, c.q] {
             lo = lo.inf(&(e.coords - Vector3::repeat(c.radius)));
@@ -327,7 +371,11 @@ pub fn union_volume(caps: &[Capsule], n: usize) -> f64 {
     let size = hi - lo;
     let mut inside = 0usize;
     for i in 1..=n {
-        let x = Point3::new(lo.x + size.x * halton(i, 2), lo.y + size.y * halton(i, 3), lo.z + size.z * halton(i, 5));
+        let x = Point3::new(
+            lo.x + size.x * halton(i, 2),
+            lo.y + size.y * halton(i, 3),
+            lo.z + size.z * halton(i, 5),
+        );
         if caps.iter().any(|c| c.signed_distance(&x) <= 0.0) {
             inside += 1;
         }
@@ -350,12 +398,19 @@ fn vertices(tris: &[Triangle], idx: &[usize]) -> Vec<Point3<f64>> {
 fn fit_group(tris: &[Triangle], idx: Vec<usize>, effort: Effort) -> Group {
     let pts = hull_points(&vertices(tris, &idx));
     let cap = fit_one(&pts, effort);
-    Group { tris: idx, volume: cap.volume(), cap }
+    Group {
+        tris: idx,
+        volume: cap.volume(),
+        cap,
+    }
 }
+
+/// A split of a group: the volume it saves, and the two halves fitted.
+type Split = (f64, [Group; 2]);
 
 /// The best split of a group: (volume saved, the two halves fitted).
 /// Candidates are compared with quick fits; the best is fitted in full.
-fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
+fn best_split(tris: &[Triangle], g: &Group) -> Option<Split> {
     if g.tris.len() < 2 {
         return None;
     }
@@ -376,7 +431,11 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
     let mut best: Option<(f64, [Vec<usize>; 2])> = None;
     for d in dirs {
         let s: Vec<f64> = cents.iter().map(|c| c.coords.dot(&d)).collect();
-        let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let (lo, hi) = s
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
         if hi - lo < 1e-9 {
             continue;
         }
@@ -384,7 +443,11 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
             let cut = lo + (hi - lo) * f;
             let (mut a, mut b) = (Vec::new(), Vec::new());
             for (k, &x) in s.iter().enumerate() {
-                if x < cut { a.push(g.tris[k]) } else { b.push(g.tris[k]) }
+                if x < cut {
+                    a.push(g.tris[k])
+                } else {
+                    b.push(g.tris[k])
+                }
             }
             if a.is_empty() || b.is_empty() {
                 continue;
@@ -398,7 +461,10 @@ fn best_split(tris: &[Triangle], g: &Group) -> Option<(f64, [Group; 2])> {
         }
     }
     let (_, [a, b]) = best?;
-    let (ga, gb) = (fit_group(tris, a, Effort::Full), fit_group(tris, b, Effort::Full));
+    let (ga, gb) = (
+        fit_group(tris, a, Effort::Full),
+        fit_group(tris, b, Effort::Full),
+    );
     let v = union_volume(&[ga.cap, gb.cap], 20_000);
     Some((g.volume - v, [ga, gb]))
 }
@@ -426,14 +492,22 @@ pub struct LinkFit {
 /// link's hull volume. Triangles are first cut to edges of at most
 /// `edge_share` of the link's size (3 mm to 5 cm), so that splits can
 /// follow the shape.
-pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_share: f64) -> Vec<LinkFit> {
+pub fn fit_links(
+    links: &[LinkGeometry],
+    budget: usize,
+    min_gain: f64,
+    edge_share: f64,
+) -> Vec<LinkFit> {
     // Subdivide each link's triangles to edges of at most `edge_share` of its size.
     let subs: Vec<Vec<Triangle>> = links
         .iter()
         .map(|l| {
             let pts: Vec<Point3<f64>> = l.tris.iter().flat_map(|t| t.iter().copied()).collect();
             let (lo, hi) = pts.iter().fold(
-                (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+                (
+                    Vector3::repeat(f64::INFINITY),
+                    Vector3::repeat(f64::NEG_INFINITY),
+                ),
                 |(a, b), p| (a.inf(&p.coords), b.sup(&p.coords)),
             );
             let size = (hi - lo).max();
@@ -445,7 +519,9 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
         .collect();
     let hull_vol: Vec<f64> = subs
         .iter()
-        .map(|t| hull_volume(&t.iter().flat_map(|t| t.iter().copied()).collect::<Vec<_>>()).max(1e-12))
+        .map(|t| {
+            hull_volume(&t.iter().flat_map(|t| t.iter().copied()).collect::<Vec<_>>()).max(1e-12)
+        })
         .collect();
     if std::env::var_os("URPLAN_FIT_DEBUG").is_some() {
         for (l, t) in links.iter().zip(&subs) {
@@ -453,14 +529,21 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
             let h = hull_points(&t.iter().flat_map(|t| t.iter().copied()).collect::<Vec<_>>());
             let t1 = t0.elapsed().as_secs_f64();
             let _ = fit_one(&h, Effort::Full);
-            eprintln!("{}: {} triangles ({} subdivided), hull {} points in {t1:.3} s, full fit {:.3} s", l.link, l.tris.len(), t.len(), h.len(), t0.elapsed().as_secs_f64() - t1);
+            eprintln!(
+                "{}: {} triangles ({} subdivided), hull {} points in {t1:.3} s, full fit {:.3} s",
+                l.link,
+                l.tris.len(),
+                t.len(),
+                h.len(),
+                t0.elapsed().as_secs_f64() - t1
+            );
         }
     }
     let mut groups: Vec<Vec<Group>> = subs
         .iter()
         .map(|t| vec![fit_group(t, (0..t.len()).collect(), Effort::Full)])
         .collect();
-    let mut splits: Vec<Vec<Option<(f64, [Group; 2])>>> = groups
+    let mut splits: Vec<Vec<Option<Split>>> = groups
         .iter()
         .zip(&subs)
         .map(|(gs, t)| gs.iter().map(|g| best_split(t, g)).collect())
@@ -481,12 +564,17 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
         }
         let Some((rel, l, g)) = pick else { break };
         if std::env::var_os("URPLAN_FIT_DEBUG").is_some() {
-            eprintln!("split? link {} group {g}: saves {rel:.3} of hull {:.3e} m3 (count {count})", links[l].link, hull_vol[l]);
+            eprintln!(
+                "split? link {} group {g}: saves {rel:.3} of hull {:.3e} m3 (count {count})",
+                links[l].link, hull_vol[l]
+            );
         }
         if rel < min_gain {
             break;
         }
-        let Some((_, [ga, gb])) = splits[l][g].take() else { break };
+        let Some((_, [ga, gb])) = splits[l][g].take() else {
+            break;
+        };
         groups[l].swap_remove(g);
         splits[l].swap_remove(g);
         for ng in [ga, gb] {
@@ -504,7 +592,11 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
             let caps: Vec<Capsule> = gs.iter().map(|g| g.cap).collect();
             let mut parts: Vec<Vec<usize>> = vec![Vec::new(); caps.len()];
             for (k, t) in subs[l].iter().enumerate() {
-                let excess = |c: &Capsule| t.iter().map(|v| c.signed_distance(v)).fold(f64::NEG_INFINITY, f64::max);
+                let excess = |c: &Capsule| {
+                    t.iter()
+                        .map(|v| c.signed_distance(v))
+                        .fold(f64::NEG_INFINITY, f64::max)
+                };
                 let (best, _) = caps
                     .iter()
                     .enumerate()
@@ -515,7 +607,10 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
             if parts.iter().any(Vec::is_empty) {
                 break;
             }
-            let new: Vec<Group> = parts.into_iter().map(|p| fit_group(&subs[l], p, Effort::Full)).collect();
+            let new: Vec<Group> = parts
+                .into_iter()
+                .map(|p| fit_group(&subs[l], p, Effort::Full))
+                .collect();
             let old_v = union_volume(&gs.iter().map(|g| g.cap).collect::<Vec<_>>(), 20_000);
             let new_v = union_volume(&new.iter().map(|g| g.cap).collect::<Vec<_>>(), 20_000);
             if new_v < old_v * (1.0 - 1e-4) {
@@ -532,7 +627,10 @@ pub fn fit_links(links: &[LinkGeometry], budget: usize, min_gain: f64, edge_shar
         .zip(links)
         .map(|((gs, t), l)| LinkFit {
             link: l.link.clone(),
-            capsules: gs.iter().map(|g| store(&g.cap, &vertices(t, &g.tris))).collect(),
+            capsules: gs
+                .iter()
+                .map(|g| store(&g.cap, &vertices(t, &g.tris)))
+                .collect(),
         })
         .collect()
 }
@@ -548,7 +646,10 @@ pub fn outside(caps: &[Capsule], tris: &[Triangle], spacing: f64) -> (f64, usize
         pts.clear();
         crate::geom::sample_triangle(t, spacing, 20_000, &mut pts);
         for x in &pts {
-            let d = caps.iter().map(|c| c.signed_distance(x)).fold(f64::INFINITY, f64::min);
+            let d = caps
+                .iter()
+                .map(|c| c.signed_distance(x))
+                .fold(f64::INFINITY, f64::min);
             worst = worst.max(d);
         }
         n += pts.len();
@@ -563,7 +664,11 @@ mod tests {
     fn cube(n: usize, size: [f64; 3]) -> Vec<Triangle> {
         let b = crate::mesh::primitive(&crate::urdf::Geometry::Box { size }).unwrap();
         let mut out = Vec::new();
-        subdivide(&b, size.iter().cloned().fold(f64::INFINITY, f64::min) / n as f64, &mut out);
+        subdivide(
+            &b,
+            size.iter().cloned().fold(f64::INFINITY, f64::min) / n as f64,
+            &mut out,
+        );
         out
     }
 
@@ -598,12 +703,33 @@ mod tests {
             .map(|t| t.map(|v| v + Vector3::new(0.18, 0.0, 0.17)))
             .collect();
         let tris: Vec<Triangle> = a.into_iter().chain(b).collect();
-        let one = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 1, 0.1, 0.1);
-        let two = fit_links(&[LinkGeometry { link: "l".into(), tris: tris.clone() }], 4, 0.1, 0.1);
+        let one = fit_links(
+            &[LinkGeometry {
+                link: "l".into(),
+                tris: tris.clone(),
+            }],
+            1,
+            0.1,
+            0.1,
+        );
+        let two = fit_links(
+            &[LinkGeometry {
+                link: "l".into(),
+                tris: tris.clone(),
+            }],
+            4,
+            0.1,
+            0.1,
+        );
         assert_eq!(one[0].capsules.len(), 1);
         assert!(two[0].capsules.len() >= 2);
         let vol = |f: &LinkFit| f.capsules.iter().map(|c| c.as_f32().volume()).sum::<f64>();
-        assert!(vol(&two[0]) < 0.5 * vol(&one[0]), "{} vs {}", vol(&two[0]), vol(&one[0]));
+        assert!(
+            vol(&two[0]) < 0.5 * vol(&one[0]),
+            "{} vs {}",
+            vol(&two[0]),
+            vol(&one[0])
+        );
         for f in [&one[0], &two[0]] {
             let caps: Vec<Capsule> = f.capsules.iter().map(Stored::as_f32).collect();
             let (out, _) = outside(&caps, &tris, 0.002);
@@ -613,7 +739,11 @@ mod tests {
 
     #[test]
     fn stored_values_round_outward() {
-        let c = Capsule { p: Point3::new(0.012345, 0.0, 0.0), q: Point3::new(0.1, 0.00004, 0.0), radius: 0.01 };
+        let c = Capsule {
+            p: Point3::new(0.012345, 0.0, 0.0),
+            q: Point3::new(0.1, 0.00004, 0.0),
+            radius: 0.01,
+        };
         let pts = [Point3::new(0.05, 0.01, 0.0), Point3::new(0.1, -0.01, 0.0)];
         let s = store(&c, &pts);
         assert_eq!(s.p, [0.0123, 0.0, 0.0]);

@@ -107,7 +107,10 @@ impl fmt::Display for ChainError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ChainError::UnknownLink { joint, link, at } => {
-                write!(f, "URDF {at}: joint '{joint}' names link '{link}', which the URDF does not have")
+                write!(
+                    f,
+                    "URDF {at}: joint '{joint}' names link '{link}', which the URDF does not have"
+                )
             }
             ChainError::TwoParents { link, joints } => write!(
                 f,
@@ -124,17 +127,37 @@ impl fmt::Display for ChainError {
                 roots.join(", ")
             ),
             ChainError::NoTip { tip } => write!(f, "tip link '{tip}' is not in the URDF (--tip)"),
-            ChainError::JointType { joint, kind, at, message } => {
-                write!(f, "URDF {at}: joint '{joint}' is {}: {message}", kind.as_str())
+            ChainError::JointType {
+                joint,
+                kind,
+                at,
+                message,
+            } => {
+                write!(
+                    f,
+                    "URDF {at}: joint '{joint}' is {}: {message}",
+                    kind.as_str()
+                )
             }
             ChainError::JointCount { joints, tip } => write!(
                 f,
                 "the chain from the root to '{tip}' has {} movable joints ({}); a UR arm has 6",
                 joints.len(),
-                if joints.is_empty() { "none".to_string() } else { joints.join(", ") }
+                if joints.is_empty() {
+                    "none".to_string()
+                } else {
+                    joints.join(", ")
+                }
             ),
-            ChainError::NotUr { element, message } => write!(f, "not a UR-shaped chain at {element}: {message}"),
-            ChainError::Disagree { joint, position, rotation, q } => write!(
+            ChainError::NotUr { element, message } => {
+                write!(f, "not a UR-shaped chain at {element}: {message}")
+            }
+            ChainError::Disagree {
+                joint,
+                position,
+                rotation,
+                q,
+            } => write!(
                 f,
                 "FK of the URDF and of the derived DH disagree from joint '{joint}' on: {position:.3e} m, {rotation:.3e} rad at q = {q:?}"
             ),
@@ -174,7 +197,9 @@ impl Dh {
     }
 
     /// Core's f32 parameters.
-    pub fn to_core(&self) -> Result<urplan_core::kinematics::DhParams, urplan_core::kinematics::DhError> {
+    pub fn to_core(
+        &self,
+    ) -> Result<urplan_core::kinematics::DhParams, urplan_core::kinematics::DhError> {
         urplan_core::kinematics::DhParams::new(
             self.d.map(|x| x as f32),
             self.a.map(|x| x as f32),
@@ -245,7 +270,11 @@ impl Chain {
         for (k, j) in urdf.joints.iter().enumerate() {
             for l in [&j.parent, &j.child] {
                 if urdf.link(l).is_none() {
-                    return Err(ChainError::UnknownLink { joint: j.name.clone(), link: l.clone(), at: j.at });
+                    return Err(ChainError::UnknownLink {
+                        joint: j.name.clone(),
+                        link: l.clone(),
+                        at: j.at,
+                    });
                 }
             }
             if let Some(&other) = parent_of.get(j.child.as_str()) {
@@ -267,7 +296,9 @@ impl Chain {
         }
         let root = roots[0].clone();
         if urdf.link(tip).is_none() {
-            return Err(ChainError::NoTip { tip: tip.to_string() });
+            return Err(ChainError::NoTip {
+                tip: tip.to_string(),
+            });
         }
         // Path tip → root (a cycle cannot reach the root: one root and
         // one parent each means every walk up ends there or loops, and a
@@ -364,7 +395,17 @@ impl Chain {
         let mut path_links = vec![root.clone()];
         path_links.extend(path_joints.iter().map(|&k| urdf.joints[k].child.clone()));
         let (dh, mount) = derive_dh(urdf, &joints, &pose0, tip)?;
-        let chain = Chain { root, tip: tip.to_string(), joints, position_limits, body, pose0, path_links, dh, mount };
+        let chain = Chain {
+            root,
+            tip: tip.to_string(),
+            joints,
+            position_limits,
+            body,
+            pose0,
+            path_links,
+            dh,
+            mount,
+        };
         Ok(chain)
     }
 
@@ -388,7 +429,10 @@ impl Chain {
             t *= j.origin;
             if let Some(i) = self.joints.iter().position(|&m| m == k) {
                 let axis = nalgebra::Unit::new_normalize(j.axis);
-                t *= Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&axis, q[i]));
+                t *= Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&axis, q[i]),
+                );
             }
         }
         Some(t)
@@ -406,9 +450,17 @@ impl Chain {
     /// against DH frame `k`, and the tip. Returns the largest position (m)
     /// and rotation (rad) error of the tip; refuses (naming the first joint
     /// whose frame differs) beyond `tol_m`, `tol_rad`.
-    pub fn check_fk(&self, urdf: &Urdf, samples: usize, tol_m: f64, tol_rad: f64) -> Result<(f64, f64), ChainError> {
+    pub fn check_fk(
+        &self,
+        urdf: &Urdf,
+        samples: usize,
+        tol_m: f64,
+        tol_rad: f64,
+    ) -> Result<(f64, f64), ChainError> {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_f00d);
-        let body_links: Vec<&str> = (1..=DOF).map(|k| urdf.joints[self.joints[k - 1]].child.as_str()).collect();
+        let body_links: Vec<&str> = (1..=DOF)
+            .map(|k| urdf.joints[self.joints[k - 1]].child.as_str())
+            .collect();
         let offsets: Vec<Isometry3<f64>> = (1..=DOF)
             .map(|k| self.pose0[body_links[k - 1]].inverse() * self.frame0(k))
             .collect();
@@ -417,8 +469,14 @@ impl Chain {
             let q = self.random_q(&mut rng);
             let dh = self.dh.frames(&q);
             for k in 1..=DOF {
-                let link = if k == DOF { self.tip.as_str() } else { body_links[k - 1] };
-                let Some(u) = self.urdf_pose(urdf, link, &q) else { continue };
+                let link = if k == DOF {
+                    self.tip.as_str()
+                } else {
+                    body_links[k - 1]
+                };
+                let Some(u) = self.urdf_pose(urdf, link, &q) else {
+                    continue;
+                };
                 let u = if k == DOF { u } else { u * offsets[k - 1] };
                 let d = self.mount * dh[k];
                 let (ep, er) = pose_error(&u, &d);
@@ -498,7 +556,13 @@ fn derive_dh(
 ) -> Result<(Dh, Isometry3<f64>), ChainError> {
     let name = |i: usize| format!("joint '{}'", urdf.joints[joints[i]].name);
     // DH row i places frame i on joint i+1's axis (frame 6 on the tip).
-    let later = |i: usize| if i + 1 < DOF { name(i + 1) } else { format!("tip '{tip}'") };
+    let later = |i: usize| {
+        if i + 1 < DOF {
+            name(i + 1)
+        } else {
+            format!("tip '{tip}'")
+        }
+    };
     // Axis lines at zero, root frame: through the child frame's origin.
     let mut pts = [Point3::origin(); DOF];
     let mut z = [Vector3::zeros(); DOF + 1];
@@ -514,14 +578,21 @@ fn derive_dh(
     if x.norm() < 1e-6 {
         return Err(ChainError::NotUr {
             element: name(1),
-            message: format!("its axis is parallel to {}'s; a UR's shoulder lift is perpendicular to its base joint", name(0)),
+            message: format!(
+                "its axis is parallel to {}'s; a UR's shoulder lift is perpendicular to its base joint",
+                name(0)
+            ),
         });
     }
     let x = x.normalize();
     for (i, zi) in z.iter().enumerate().skip(2) {
         let off = zi.dot(&x);
         if off.abs() > ZERO_POSE_TOL {
-            let element = if i < DOF { name(i) } else { format!("tip '{tip}'") };
+            let element = if i < DOF {
+                name(i)
+            } else {
+                format!("tip '{tip}'")
+            };
             return Err(ChainError::NotUr {
                 element,
                 message: format!(
@@ -549,7 +620,10 @@ fn derive_dh(
                 if side.norm() > ZERO_POSE_TOL {
                     return Err(ChainError::NotUr {
                         element: name(i + 1),
-                        message: format!("its axis is {:.3e} m off the plane the DH x axis sweeps", side.norm()),
+                        message: format!(
+                            "its axis is {:.3e} m off the plane the DH x axis sweeps",
+                            side.norm()
+                        ),
                     });
                 }
                 di = 0.0;
@@ -557,7 +631,10 @@ fn derive_dh(
             } else {
                 let m = Matrix3::from_columns(&[zp, x, -u]);
                 let Some(inv) = m.try_inverse() else {
-                    return Err(ChainError::NotUr { element: name(i + 1), message: "its axis meets no common normal".into() });
+                    return Err(ChainError::NotUr {
+                        element: name(i + 1),
+                        message: "its axis meets no common normal".into(),
+                    });
                 };
                 let s = inv * r;
                 di = s[0];
@@ -570,7 +647,10 @@ fn derive_dh(
             if side.norm() > ZERO_POSE_TOL {
                 return Err(ChainError::NotUr {
                     element: format!("tip '{tip}'"),
-                    message: format!("its origin is {:.3e} m off the plane of joint 6's DH frame", side.norm()),
+                    message: format!(
+                        "its origin is {:.3e} m off the plane of joint 6's DH frame",
+                        side.norm()
+                    ),
                 });
             }
             di = r.dot(&zp);
@@ -588,20 +668,33 @@ fn derive_dh(
     if turn.abs() > ZERO_POSE_TOL {
         return Err(ChainError::NotUr {
             element: format!("tip '{tip}'"),
-            message: format!("its x axis is turned {turn:.3e} rad about its z from the DH x axis; frame 6 must be the tip"),
+            message: format!(
+                "its x axis is turned {turn:.3e} rad about its z from the DH x axis; frame 6 must be the tip"
+            ),
         });
     }
-    let dh = Dh { d: d.map(round_length), a: a.map(round_length), alpha: alpha.map(round_twist) };
+    let dh = Dh {
+        d: d.map(round_length),
+        a: a.map(round_length),
+        alpha: alpha.map(round_twist),
+    };
     // The UR shape core's IK is written for.
-    for i in 0..DOF {
-        if (dh.alpha[i] - UR_ALPHA[i]).abs() > 1e-6 {
+    for (i, (&got, &want)) in dh.alpha.iter().zip(&UR_ALPHA).enumerate() {
+        if (got - want).abs() > 1e-6 {
             return Err(ChainError::NotUr {
                 element: later(i),
-                message: format!("twist α{} = {:.6} rad, a UR has {:.6}", i + 1, dh.alpha[i], UR_ALPHA[i]),
+                message: format!("twist α{} = {got:.6} rad, a UR has {want:.6}", i + 1),
             });
         }
     }
-    for (i, field, v) in [(0, "a", dh.a[0]), (3, "a", dh.a[3]), (4, "a", dh.a[4]), (5, "a", dh.a[5]), (1, "d", dh.d[1]), (2, "d", dh.d[2])] {
+    for (i, field, v) in [
+        (0, "a", dh.a[0]),
+        (3, "a", dh.a[3]),
+        (4, "a", dh.a[4]),
+        (5, "a", dh.a[5]),
+        (1, "d", dh.d[1]),
+        (2, "d", dh.d[2]),
+    ] {
         if v != 0.0 {
             return Err(ChainError::NotUr {
                 element: later(i),
@@ -610,7 +703,10 @@ fn derive_dh(
         }
     }
     let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, z[0].cross(&x), z[0]]));
-    let mount = Isometry3::from_parts(Translation3::from(o0.coords), UnitQuaternion::from_rotation_matrix(&rot));
+    let mount = Isometry3::from_parts(
+        Translation3::from(o0.coords),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    );
     Ok((dh, mount))
 }
 
@@ -650,7 +746,10 @@ mod tests {
         assert_eq!(c.dh.alpha, UR_ALPHA);
         // base_link_inertia is turned π about z: so is the mount.
         let r = c.mount.rotation.to_rotation_matrix();
-        assert!((r.matrix() - Matrix3::new(-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0)).norm() < 1e-12);
+        assert!(
+            (r.matrix() - Matrix3::new(-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0)).norm()
+                < 1e-12
+        );
         let (p, rot) = c.check_fk(&u, 1000, 1e-6, 1e-6).unwrap();
         assert!(p < 1e-8 && rot < 1e-8, "{p} {rot}");
         // Core's DH is exactly what the model constants say.
@@ -662,12 +761,33 @@ mod tests {
     #[test]
     fn bad_chains_are_refused_naming_the_joint() {
         let cases: &[(String, &str)] = &[
-            (ur5e_like(&WRIST3.replace("revolute", "prismatic")), "joint 'wrist_3_joint' is prismatic: the joints of a UR arm are revolute"),
-            (ur5e_like(&WRIST3.replace("revolute", "continuous")), "joint 'wrist_3_joint' is continuous: an arm joint needs position limits"),
-            (ur5e_like(&WRIST3.replace("revolute", "fixed")), "has 5 movable joints (shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint); a UR arm has 6"),
-            (ur5e_like(&WRIST3.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 1 0\"/>")), "not a UR-shaped chain at"),
-            (ur5e_like(&WRIST3.replace("xyz=\"0 0.0996", "xyz=\"0.01 0.0996")), "not a UR-shaped chain at joint 'wrist_3_joint'"),
-            (ur5e_like(&WRIST3.replace("<child link=\"wrist_3_link\"/>", "<child link=\"nowhere\"/>")), "joint 'wrist_3_joint' names link 'nowhere'"),
+            (
+                ur5e_like(&WRIST3.replace("revolute", "prismatic")),
+                "joint 'wrist_3_joint' is prismatic: the joints of a UR arm are revolute",
+            ),
+            (
+                ur5e_like(&WRIST3.replace("revolute", "continuous")),
+                "joint 'wrist_3_joint' is continuous: an arm joint needs position limits",
+            ),
+            (
+                ur5e_like(&WRIST3.replace("revolute", "fixed")),
+                "has 5 movable joints (shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint); a UR arm has 6",
+            ),
+            (
+                ur5e_like(&WRIST3.replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 1 0\"/>")),
+                "not a UR-shaped chain at",
+            ),
+            (
+                ur5e_like(&WRIST3.replace("xyz=\"0 0.0996", "xyz=\"0.01 0.0996")),
+                "not a UR-shaped chain at joint 'wrist_3_joint'",
+            ),
+            (
+                ur5e_like(&WRIST3.replace(
+                    "<child link=\"wrist_3_link\"/>",
+                    "<child link=\"nowhere\"/>",
+                )),
+                "joint 'wrist_3_joint' names link 'nowhere'",
+            ),
         ];
         for (text, want) in cases {
             let u = Urdf::parse(text).unwrap();
@@ -675,8 +795,19 @@ mod tests {
             assert!(e.contains(want), "{e:?} does not contain {want:?}");
         }
         let u = Urdf::parse(&ur5e_like(WRIST3)).unwrap();
-        assert_eq!(Chain::new(&u, "gripper", None).unwrap_err().to_string(), "tip link 'gripper' is not in the URDF (--tip)");
-        let c = Chain::new(&Urdf::parse(&ur5e_like(&WRIST3.replace("revolute", "continuous"))).unwrap(), "tool0", Some(std::f64::consts::TAU)).unwrap();
-        assert_eq!(c.position_limits[5], [-std::f64::consts::TAU, std::f64::consts::TAU]);
+        assert_eq!(
+            Chain::new(&u, "gripper", None).unwrap_err().to_string(),
+            "tip link 'gripper' is not in the URDF (--tip)"
+        );
+        let c = Chain::new(
+            &Urdf::parse(&ur5e_like(&WRIST3.replace("revolute", "continuous"))).unwrap(),
+            "tool0",
+            Some(std::f64::consts::TAU),
+        )
+        .unwrap();
+        assert_eq!(
+            c.position_limits[5],
+            [-std::f64::consts::TAU, std::f64::consts::TAU]
+        );
     }
 }

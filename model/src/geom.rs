@@ -179,17 +179,39 @@ mod tests {
     #[test]
     fn segment_distances() {
         let p = Point3::new;
-        assert!((point_segment_distance(&p(0.5, 1.0, 0.0), &p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0)) - 1.0).abs() < 1e-15);
-        assert!((point_segment_distance(&p(2.0, 0.0, 0.0), &p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0)) - 1.0).abs() < 1e-15);
-        let d = segment_segment_distance(&p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0), &p(0.5, -1.0, 2.0), &p(0.5, 1.0, 2.0));
+        assert!(
+            (point_segment_distance(&p(0.5, 1.0, 0.0), &p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0)) - 1.0)
+                .abs()
+                < 1e-15
+        );
+        assert!(
+            (point_segment_distance(&p(2.0, 0.0, 0.0), &p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0)) - 1.0)
+                .abs()
+                < 1e-15
+        );
+        let d = segment_segment_distance(
+            &p(0.0, 0.0, 0.0),
+            &p(1.0, 0.0, 0.0),
+            &p(0.5, -1.0, 2.0),
+            &p(0.5, 1.0, 2.0),
+        );
         assert!((d - 2.0).abs() < 1e-15);
-        let d = segment_segment_distance(&p(0.0, 0.0, 0.0), &p(1.0, 0.0, 0.0), &p(2.0, 0.0, 0.0), &p(3.0, 0.0, 0.0));
+        let d = segment_segment_distance(
+            &p(0.0, 0.0, 0.0),
+            &p(1.0, 0.0, 0.0),
+            &p(2.0, 0.0, 0.0),
+            &p(3.0, 0.0, 0.0),
+        );
         assert!((d - 1.0).abs() < 1e-15);
     }
 
     #[test]
     fn subdivision_and_samples_stay_on_the_triangle() {
-        let t = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 2.0, 0.0)];
+        let t = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 2.0, 0.0),
+        ];
         let mut out = Vec::new();
         subdivide(&[t], 0.3, &mut out);
         assert!(out.iter().all(|s| longest_edge(s) <= 0.3));
@@ -198,6 +220,11 @@ mod tests {
         assert!((total - 1.0).abs() < 1e-12);
         let mut pts = Vec::new();
         sample_triangle(&t, 0.1, 10_000, &mut pts);
-        assert!(pts.len() > 200 && pts.iter().all(|q| q.x >= -1e-15 && q.y >= -1e-15 && q.x + q.y / 2.0 <= 1.0 + 1e-12));
+        assert!(
+            pts.len() > 200
+                && pts
+                    .iter()
+                    .all(|q| q.x >= -1e-15 && q.y >= -1e-15 && q.x + q.y / 2.0 <= 1.0 + 1e-12)
+        );
     }
 }

@@ -55,7 +55,9 @@ pub fn parse_yaml(text: &str) -> Result<HashMap<String, JointEntry>, String> {
         .ok_or("no 'joint_limits' map")?;
     let mut out = HashMap::new();
     for (k, v) in map {
-        let name = k.as_str().ok_or("joint_limits: a key is not a joint name")?;
+        let name = k
+            .as_str()
+            .ok_or("joint_limits: a key is not a joint name")?;
         let field = |f: &str| -> Result<Option<f64>, String> {
             match v.get(f) {
                 None => Ok(None),
@@ -75,14 +77,18 @@ pub fn parse_yaml(text: &str) -> Result<HashMap<String, JointEntry>, String> {
             if let Some(x) = e.velocity
                 && x <= 0.0
             {
-                return Err(format!("joint_limits.{name}.max_velocity: {x} is not positive"));
+                return Err(format!(
+                    "joint_limits.{name}.max_velocity: {x} is not positive"
+                ));
             }
         }
         if flag("has_position_limits") != Some(false)
             && let (Some(lo), Some(hi)) = (field("min_position")?, field("max_position")?)
         {
             if lo >= hi {
-                return Err(format!("joint_limits.{name}: min_position {lo} is not below max_position {hi}"));
+                return Err(format!(
+                    "joint_limits.{name}: min_position {lo} is not below max_position {hi}"
+                ));
             }
             e.position = Some([lo, hi]);
         }
@@ -115,10 +121,23 @@ mod tests {
     fn ur_yaml_with_degrees() {
         let t = "joint_limits:\n  a:\n    has_position_limits: true\n    max_position: !degrees  360.0\n    min_position: !degrees -360.0\n    max_velocity: !degrees  180.0\n  b:\n    has_position_limits: false\n    max_velocity: 2.5\n    has_acceleration_limits: false\n    max_acceleration: 9\n";
         let m = parse_yaml(t).unwrap();
-        assert_eq!(m["a"].position, Some([-std::f64::consts::TAU, std::f64::consts::TAU]));
+        assert_eq!(
+            m["a"].position,
+            Some([-std::f64::consts::TAU, std::f64::consts::TAU])
+        );
         assert_eq!(m["a"].velocity, Some(std::f64::consts::PI));
-        assert_eq!(m["b"], JointEntry { velocity: Some(2.5), position: None, acceleration: None });
-        assert_eq!(parse_yaml("joint_limits:\n  a:\n    max_velocity: fast\n").unwrap_err(), "joint_limits.a.max_velocity: not a number");
+        assert_eq!(
+            m["b"],
+            JointEntry {
+                velocity: Some(2.5),
+                position: None,
+                acceleration: None
+            }
+        );
+        assert_eq!(
+            parse_yaml("joint_limits:\n  a:\n    max_velocity: fast\n").unwrap_err(),
+            "joint_limits.a.max_velocity: not a number"
+        );
         assert_eq!(parse_yaml("x: 1").unwrap_err(), "no 'joint_limits' map");
     }
 }

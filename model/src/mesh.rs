@@ -85,8 +85,14 @@ impl fmt::Display for StlError {
                 "binary STL: {extra} bytes after the {count} triangles the header announces (a wrong count?)"
             ),
             StlError::NotFinite { triangle, byte } => match byte {
-                Some(b) => write!(f, "triangle {triangle} (byte {b}) has a coordinate that is not a finite number"),
-                None => write!(f, "triangle {triangle} has a coordinate that is not a finite number"),
+                Some(b) => write!(
+                    f,
+                    "triangle {triangle} (byte {b}) has a coordinate that is not a finite number"
+                ),
+                None => write!(
+                    f,
+                    "triangle {triangle} has a coordinate that is not a finite number"
+                ),
             },
             StlError::Empty => f.write_str("the mesh has no triangles"),
             StlError::Ascii { triangle, message } => {
@@ -282,13 +288,27 @@ pub fn primitive(g: &Geometry) -> Option<Vec<Triangle>> {
     match *g {
         Geometry::Box { size } => {
             let h = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
-            let c = |i: usize| p(
-                if i & 1 == 0 { -h[0] } else { h[0] },
-                if i & 2 == 0 { -h[1] } else { h[1] },
-                if i & 4 == 0 { -h[2] } else { h[2] },
-            );
-            let quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]];
-            Some(quads.iter().flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]]).collect())
+            let c = |i: usize| {
+                p(
+                    if i & 1 == 0 { -h[0] } else { h[0] },
+                    if i & 2 == 0 { -h[1] } else { h[1] },
+                    if i & 4 == 0 { -h[2] } else { h[2] },
+                )
+            };
+            let quads = [
+                [0, 1, 3, 2],
+                [4, 6, 7, 5],
+                [0, 4, 5, 1],
+                [2, 3, 7, 6],
+                [0, 2, 6, 4],
+                [1, 5, 7, 3],
+            ];
+            Some(
+                quads
+                    .iter()
+                    .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+                    .collect(),
+            )
         }
         Geometry::Cylinder { radius, length } => {
             let n = ROUND_SEGMENTS;
@@ -346,7 +366,12 @@ pub fn primitive(g: &Geometry) -> Option<Vec<Triangle>> {
                 }
             }
             let s = radius / min_cos;
-            Some(faces.iter().map(|f| f.map(|v| Point3::from(v.coords * s))).collect())
+            Some(
+                faces
+                    .iter()
+                    .map(|f| f.map(|v| Point3::from(v.coords * s)))
+                    .collect(),
+            )
         }
         Geometry::Mesh { .. } => None,
     }
@@ -416,7 +441,10 @@ mod tests {
             "truncated binary STL: the header says 3 triangles (234 bytes), the file has 224; triangle 2 at byte 184 is cut short"
         );
         assert_eq!(parse_stl(&binary(&[], b"x")).unwrap_err(), StlError::Empty);
-        assert_eq!(parse_stl(b"abc").unwrap_err(), StlError::TooShort { bytes: 3 });
+        assert_eq!(
+            parse_stl(b"abc").unwrap_err(),
+            StlError::TooShort { bytes: 3 }
+        );
         let mut nan = binary(&[TRI, TRI], b"x");
         nan[84 + 50 + 12 + 4..84 + 50 + 12 + 8].copy_from_slice(&f32::NAN.to_le_bytes());
         assert_eq!(
@@ -425,7 +453,10 @@ mod tests {
         );
         let mut long = binary(&[TRI], b"x");
         long.extend_from_slice(&[0u8; 50]);
-        assert!(matches!(parse_stl(&long), Err(StlError::Trailing { extra: 50, .. })));
+        assert!(matches!(
+            parse_stl(&long),
+            Err(StlError::Trailing { extra: 50, .. })
+        ));
         let e = parse_stl(b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0\n").unwrap_err();
         assert!(matches!(e, StlError::Ascii { triangle: 0, .. }), "{e}");
         assert!(parse_stl(b"solid t\nendsolid t\n").unwrap_err() == StlError::Empty);
@@ -435,9 +466,14 @@ mod tests {
     fn primitives_enclose_their_shape() {
         use crate::geom::point_in_convex;
         for g in [
-            Geometry::Cylinder { radius: 0.05, length: 0.2 },
+            Geometry::Cylinder {
+                radius: 0.05,
+                length: 0.2,
+            },
             Geometry::Sphere { radius: 0.07 },
-            Geometry::Box { size: [0.1, 0.2, 0.3] },
+            Geometry::Box {
+                size: [0.1, 0.2, 0.3],
+            },
         ] {
             let t = primitive(&g).unwrap();
             // Points on the true surface are inside the (convex) polyhedron.
@@ -445,9 +481,19 @@ mod tests {
                 let a = k as f64 * 0.731;
                 let b = k as f64 * 0.377;
                 let s = match g {
-                    Geometry::Cylinder { radius, length } => Point3::new(radius * a.cos(), radius * a.sin(), length / 2.0 * b.sin()),
-                    Geometry::Sphere { radius } => Point3::new(radius * b.sin() * a.cos(), radius * b.sin() * a.sin(), radius * b.cos()),
-                    Geometry::Box { size } => Point3::new(size[0] / 2.0 * a.sin().signum(), size[1] / 2.0 * b.sin(), size[2] / 2.0 * a.cos()),
+                    Geometry::Cylinder { radius, length } => {
+                        Point3::new(radius * a.cos(), radius * a.sin(), length / 2.0 * b.sin())
+                    }
+                    Geometry::Sphere { radius } => Point3::new(
+                        radius * b.sin() * a.cos(),
+                        radius * b.sin() * a.sin(),
+                        radius * b.cos(),
+                    ),
+                    Geometry::Box { size } => Point3::new(
+                        size[0] / 2.0 * a.sin().signum(),
+                        size[1] / 2.0 * b.sin(),
+                        size[2] / 2.0 * a.cos(),
+                    ),
                     _ => unreachable!(),
                 };
                 assert!(point_in_convex(&t, &s, 1e-12), "{g:?}: {s}");
@@ -460,15 +506,40 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("urplan-model-paths-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("pkg/meshes")).unwrap();
         std::fs::write(dir.join("pkg/meshes/a.stl"), b"x").unwrap();
-        let paths = MeshPaths { urdf_dir: dir.join("pkg"), package_root: dir.join("pkg") };
-        assert_eq!(paths.resolve("package://pkg/meshes/a.stl").unwrap(), dir.join("pkg/meshes/a.stl"));
-        assert_eq!(paths.resolve("meshes/a.stl").unwrap(), dir.join("pkg/meshes/a.stl"));
+        let paths = MeshPaths {
+            urdf_dir: dir.join("pkg"),
+            package_root: dir.join("pkg"),
+        };
+        assert_eq!(
+            paths.resolve("package://pkg/meshes/a.stl").unwrap(),
+            dir.join("pkg/meshes/a.stl")
+        );
+        assert_eq!(
+            paths.resolve("meshes/a.stl").unwrap(),
+            dir.join("pkg/meshes/a.stl")
+        );
         let abs = format!("file://{}", dir.join("pkg/meshes/a.stl").display());
         assert_eq!(paths.resolve(&abs).unwrap(), dir.join("pkg/meshes/a.stl"));
-        let holding = MeshPaths { urdf_dir: dir.clone(), package_root: dir.clone() };
-        assert_eq!(holding.resolve("package://pkg/meshes/a.stl").unwrap(), dir.join("pkg/meshes/a.stl"));
-        assert!(paths.resolve("package://pkg/meshes/b.stl").unwrap_err().contains("no file at"));
-        assert!(paths.resolve("http://x/a.stl").unwrap_err().contains("only package://"));
+        let holding = MeshPaths {
+            urdf_dir: dir.clone(),
+            package_root: dir.clone(),
+        };
+        assert_eq!(
+            holding.resolve("package://pkg/meshes/a.stl").unwrap(),
+            dir.join("pkg/meshes/a.stl")
+        );
+        assert!(
+            paths
+                .resolve("package://pkg/meshes/b.stl")
+                .unwrap_err()
+                .contains("no file at")
+        );
+        assert!(
+            paths
+                .resolve("http://x/a.stl")
+                .unwrap_err()
+                .contains("only package://")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -6,11 +6,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
 
 use crate::Error;
-use crate::capsules::{LinkFit, LinkGeometry, Stored, fit_links, hull_volume, outside, union_volume};
+use crate::capsules::{
+    LinkFit, LinkGeometry, Stored, fit_links, hull_volume, outside, union_volume,
+};
 use crate::chain::{Chain, DOF, Dh};
 use crate::geom::Capsule;
 use crate::mesh::{MeshPaths, Triangle, collision_triangles};
@@ -181,7 +183,11 @@ impl Model {
     pub fn to_json(&self) -> String {
         use serde_json::{Value, json};
         let caps = |v: &[ModelCapsule]| -> Value {
-            Value::Array(v.iter().map(|c| serde_json::to_value(CapsuleJson(c)).unwrap_or(Value::Null)).collect())
+            Value::Array(
+                v.iter()
+                    .map(|c| serde_json::to_value(CapsuleJson(c)).unwrap_or(Value::Null))
+                    .collect(),
+            )
         };
         let r = self.mount.rotation.to_rotation_matrix();
         let m = r.matrix();
@@ -189,12 +195,17 @@ impl Model {
             let y = (x * 1e12).round() / 1e12;
             if y == 0.0 { 0.0 } else { y }
         };
-        let rows: Vec<[f64; 3]> = (0..3).map(|i| [round(m[(i, 0)]), round(m[(i, 1)]), round(m[(i, 2)])]).collect();
+        let rows: Vec<[f64; 3]> = (0..3)
+            .map(|i| [round(m[(i, 0)]), round(m[(i, 1)]), round(m[(i, 2)])])
+            .collect();
         let mut kv: Vec<(&str, Value)> = vec![
             ("robot", json!(self.name)),
             ("model", json!(self.id)),
             ("source", json!(self.source)),
-            ("dh", json!({"d": self.dh.d, "a": self.dh.a, "alpha": self.dh.alpha})),
+            (
+                "dh",
+                json!({"d": self.dh.d, "a": self.dh.a, "alpha": self.dh.alpha}),
+            ),
             ("joints", json!(self.joints)),
             (
                 "limits",
@@ -227,7 +238,8 @@ impl Model {
         if let Some((name, tool)) = &self.tool {
             kv.push((
                 "tool",
-                serde_json::to_value(Kv(vec![("name", json!(name)), ("capsules", caps(tool))])).unwrap_or(Value::Null),
+                serde_json::to_value(Kv(vec![("name", json!(name)), ("capsules", caps(tool))]))
+                    .unwrap_or(Value::Null),
             ));
         }
         kv.push(("ignore_pairs", json!(self.ignore_pairs)));
@@ -250,7 +262,10 @@ impl Model {
         self.capsules
             .iter()
             .chain(self.tool.iter().flat_map(|t| t.1.iter()))
-            .map(|c| Placed { frame: c.frame, capsule: c.stored.as_f32() })
+            .map(|c| Placed {
+                frame: c.frame,
+                capsule: c.stored.as_f32(),
+            })
             .collect()
     }
 
@@ -286,7 +301,11 @@ struct Unit {
 
 fn stem(link: &str) -> String {
     let s = link.strip_suffix("_link").unwrap_or(link);
-    if s.is_empty() { link.to_string() } else { s.to_string() }
+    if s.is_empty() {
+        link.to_string()
+    } else {
+        s.to_string()
+    }
 }
 
 /// A URDF read and checked: the chain, its FK agreement, the limits, and
@@ -321,9 +340,11 @@ pub fn prepare_chain_model(opts: &FitOptions) -> Result<(Model, Prepared), Error
     let urdf = Urdf::read(&opts.urdf)?;
     let chain = Chain::new(&urdf, &opts.tip, opts.continuous_limit)?;
     let (fk_p, fk_r) = chain.check_fk(&urdf, opts.fk_samples, 1e-6, 1e-6)?;
-    let (core_p, core_r) = chain.core_fk_deviation(&urdf, opts.fk_samples).ok_or_else(|| Error::Fit {
-        message: "the derived DH parameters are not finite as f32".into(),
-    })?;
+    let (core_p, core_r) = chain
+        .core_fk_deviation(&urdf, opts.fk_samples)
+        .ok_or_else(|| Error::Fit {
+            message: "the derived DH parameters are not finite as f32".into(),
+        })?;
     let fk = FkReport {
         samples: opts.fk_samples,
         max_position_m: fk_p,
@@ -334,27 +355,46 @@ pub fn prepare_chain_model(opts: &FitOptions) -> Result<(Model, Prepared), Error
     let joints: [String; DOF] = chain.joints.map(|k| urdf.joints[k].name.clone());
     let limits = joint_limits(opts, &urdf, &chain)?;
     // Geometry, per link, in its body's DH frame.
-    let urdf_dir = opts.urdf.parent().map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+    let urdf_dir = opts
+        .urdf
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."));
     let paths = MeshPaths {
-        package_root: opts.package_root.clone().unwrap_or_else(|| urdf_dir.clone()),
+        package_root: opts
+            .package_root
+            .clone()
+            .unwrap_or_else(|| urdf_dir.clone()),
         urdf_dir,
     };
     let on_path = |l: &str| chain.path_links.iter().any(|p| p == l);
     let mut units = Vec::new();
-    let mut tool = Unit { name: opts.tool_name.clone(), part: "tool", frame: DOF, on_path: false, links: Vec::new(), tris: Vec::new(), per_link: Vec::new() };
+    let mut tool = Unit {
+        name: opts.tool_name.clone(),
+        part: "tool",
+        frame: DOF,
+        on_path: false,
+        links: Vec::new(),
+        tris: Vec::new(),
+        per_link: Vec::new(),
+    };
     for link in &urdf.links {
         if link.collisions.is_empty() {
             continue;
         }
-        let (Some(&frame), Some(to_frame)) = (chain.body.get(&link.name), chain.in_body_frame(&link.name)) else {
+        let (Some(&frame), Some(to_frame)) =
+            (chain.body.get(&link.name), chain.in_body_frame(&link.name))
+        else {
             continue;
         };
         let mut tris = Vec::new();
         for c in &link.collisions {
-            let t = collision_triangles(&c.geometry, &c.origin, &paths).map_err(|message| Error::Link {
-                link: link.name.clone(),
-                at: c.at,
-                message,
+            let t = collision_triangles(&c.geometry, &c.origin, &paths).map_err(|message| {
+                Error::Link {
+                    link: link.name.clone(),
+                    at: c.at,
+                    message,
+                }
             })?;
             tris.extend(t.into_iter().map(|t| t.map(|v| to_frame * v)));
         }
@@ -384,7 +424,10 @@ pub fn prepare_chain_model(opts: &FitOptions) -> Result<(Model, Prepared), Error
         id,
         source: format!(
             "fitted by urplan-model from {} (tip '{}'): capsules enclosing every point of each link's collision geometry, endpoints on a 0.1 mm grid, radii rounded up to 0.1 mm and to f32",
-            opts.urdf.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+            opts.urdf
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             opts.tip
         ),
         dh: chain.dh,
@@ -399,7 +442,17 @@ pub fn prepare_chain_model(opts: &FitOptions) -> Result<(Model, Prepared), Error
         ignore_pairs_rule: PAIRS_RULE.into(),
         notes: Vec::new(),
     };
-    Ok((model, Prepared { urdf, chain, fk, units, pair_samples: opts.pair_samples, t0 }))
+    Ok((
+        model,
+        Prepared {
+            urdf,
+            chain,
+            fk,
+            units,
+            pair_samples: opts.pair_samples,
+            t0,
+        },
+    ))
 }
 
 /// Reads the URDF and its meshes and fits the model. See the crate docs.
@@ -412,11 +465,28 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     // Arm links on the chain first; the off-chain arm links next, unless
     // the capsules of their body already hold them; the tool last.
     let mut fits: Vec<(usize, LinkFit)> = Vec::new(); // (unit index, fit)
-    let first: Vec<usize> = (0..units.len()).filter(|&k| units[k].part == "arm" && units[k].on_path).collect();
-    let extra: Vec<usize> = (0..units.len()).filter(|&k| units[k].part == "arm" && !units[k].on_path).collect();
-    let geo = |ks: &[usize]| -> Vec<LinkGeometry> { ks.iter().map(|&k| LinkGeometry { link: units[k].name.clone(), tris: units[k].tris.clone() }).collect() };
-    let budget = opts.arm_capsules.saturating_sub(extra.len()).max(first.len());
-    for (&k, f) in first.iter().zip(fit_links(&geo(&first), budget, opts.arm_min_gain, 0.1)) {
+    let first: Vec<usize> = (0..units.len())
+        .filter(|&k| units[k].part == "arm" && units[k].on_path)
+        .collect();
+    let extra: Vec<usize> = (0..units.len())
+        .filter(|&k| units[k].part == "arm" && !units[k].on_path)
+        .collect();
+    let geo = |ks: &[usize]| -> Vec<LinkGeometry> {
+        ks.iter()
+            .map(|&k| LinkGeometry {
+                link: units[k].name.clone(),
+                tris: units[k].tris.clone(),
+            })
+            .collect()
+    };
+    let budget = opts
+        .arm_capsules
+        .saturating_sub(extra.len())
+        .max(first.len());
+    for (&k, f) in first
+        .iter()
+        .zip(fit_links(&geo(&first), budget, opts.arm_min_gain, 0.1))
+    {
         fits.push((k, f));
     }
     let mut covered: HashMap<usize, String> = HashMap::new();
@@ -425,17 +495,26 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
         let caps: Vec<(String, Capsule)> = fits
             .iter()
             .filter(|(u, _)| units[*u].frame == units[k].frame)
-            .flat_map(|(u, f)| f.capsules.iter().map(move |c| (units[*u].name.clone(), c.as_f32())))
+            .flat_map(|(u, f)| {
+                f.capsules
+                    .iter()
+                    .map(move |c| (units[*u].name.clone(), c.as_f32()))
+            })
             .collect();
         let mut who: Vec<String> = Vec::new();
-        let held = units[k].tris.iter().all(|t| match caps.iter().find(|(_, c)| t.iter().all(|v| c.signed_distance(v) <= 0.0)) {
-            Some((n, _)) => {
-                if !who.contains(n) {
-                    who.push(n.clone());
+        let held = units[k].tris.iter().all(|t| {
+            match caps
+                .iter()
+                .find(|(_, c)| t.iter().all(|v| c.signed_distance(v) <= 0.0))
+            {
+                Some((n, _)) => {
+                    if !who.contains(n) {
+                        who.push(n.clone());
+                    }
+                    true
                 }
-                true
+                None => false,
             }
-            None => false,
         });
         if held {
             covered.insert(k, who.join(", "));
@@ -446,12 +525,21 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     if !later.is_empty() {
         let used: usize = fits.iter().map(|(_, f)| f.capsules.len()).sum();
         let budget = opts.arm_capsules.saturating_sub(used).max(later.len());
-        for (&k, f) in later.iter().zip(fit_links(&geo(&later), budget, opts.arm_min_gain, 0.1)) {
+        for (&k, f) in later
+            .iter()
+            .zip(fit_links(&geo(&later), budget, opts.arm_min_gain, 0.1))
+        {
             fits.push((k, f));
         }
     }
     if let Some(k) = units.iter().position(|u| u.part == "tool") {
-        let f = fit_links(&geo(&[k]), opts.tool_capsules.max(1), opts.tool_min_gain, 0.025).remove(0);
+        let f = fit_links(
+            &geo(&[k]),
+            opts.tool_capsules.max(1),
+            opts.tool_min_gain,
+            0.025,
+        )
+        .remove(0);
         fits.push((k, f));
     }
     // Names and order: frame-0 capsules first (core's convention), then by frame.
@@ -460,16 +548,32 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     for (u, f) in &fits {
         let unit = &units[*u];
         for (k, c) in f.capsules.iter().enumerate() {
-            let name = if k == 0 { unit.name.clone() } else { format!("{}_{}", unit.name, k + 1) };
-            let mc = ModelCapsule { name, frame: unit.frame, link: unit.links.join(", "), stored: *c };
-            if unit.part == "tool" { tool_caps.push(mc) } else { model.capsules.push(mc) }
+            let name = if k == 0 {
+                unit.name.clone()
+            } else {
+                format!("{}_{}", unit.name, k + 1)
+            };
+            let mc = ModelCapsule {
+                name,
+                frame: unit.frame,
+                link: unit.links.join(", "),
+                stored: *c,
+            };
+            if unit.part == "tool" {
+                tool_caps.push(mc)
+            } else {
+                model.capsules.push(mc)
+            }
         }
     }
     if !tool_caps.is_empty() {
         model.tool = Some((opts.tool_name.clone(), tool_caps));
     }
     if std::env::var_os("URPLAN_FIT_DEBUG").is_some() {
-        eprintln!("capsules fitted at {:.2} s", prep.t0.elapsed().as_secs_f64());
+        eprintln!(
+            "capsules fitted at {:.2} s",
+            prep.t0.elapsed().as_secs_f64()
+        );
     }
     let (pairs, _) = choose_pairs(&prep.chain, &model, opts.pair_samples);
     model.ignore_pairs = pairs;
@@ -479,16 +583,28 @@ pub fn fit(opts: &FitOptions) -> Result<(Model, FitReport), Error> {
     }
     if report.max_outside_m > 0.0 {
         return Err(Error::Fit {
-            message: format!("a point lies {:.3e} m outside the capsules (a bug in the fit)", report.max_outside_m),
+            message: format!(
+                "a point lies {:.3e} m outside the capsules (a bug in the fit)",
+                report.max_outside_m
+            ),
         });
     }
     Ok((model, report))
 }
 
 /// The ignored pairs by name, and their counts.
-pub fn choose_pairs(chain: &Chain, model: &Model, samples: usize) -> (Vec<[String; 2]>, PairsReport) {
+pub fn choose_pairs(
+    chain: &Chain,
+    model: &Model,
+    samples: usize,
+) -> (Vec<[String; 2]>, PairsReport) {
     let placed = model.placed();
-    let names: Vec<&String> = model.capsules.iter().chain(model.tool.iter().flat_map(|t| t.1.iter())).map(|c| &c.name).collect();
+    let names: Vec<&String> = model
+        .capsules
+        .iter()
+        .chain(model.tool.iter().flat_map(|t| t.1.iter()))
+        .map(|c| &c.name)
+        .collect();
     let ig = ignored_pairs(chain, &placed, samples);
     let n = placed.len();
     let count = |w: Ignored| ig.iter().filter(|x| x.2 == w).count();
@@ -501,7 +617,12 @@ pub fn choose_pairs(chain: &Chain, model: &Model, samples: usize) -> (Vec<[Strin
         ignored_other: 0,
         samples,
     };
-    (ig.iter().map(|&(i, j, _)| [names[i].clone(), names[j].clone()]).collect(), report)
+    (
+        ig.iter()
+            .map(|&(i, j, _)| [names[i].clone(), names[j].clone()])
+            .collect(),
+        report,
+    )
 }
 
 fn joint_limits(opts: &FitOptions, urdf: &Urdf, chain: &Chain) -> Result<(Limits, String), Error> {
@@ -510,22 +631,33 @@ fn joint_limits(opts: &FitOptions, urdf: &Urdf, chain: &Chain) -> Result<(Limits
         None => None,
     };
     let mut velocity = [0.0; DOF];
-    let mut acceleration = [opts.acceleration.unwrap_or(crate::limits::DEFAULT_ACCELERATION); DOF];
+    let mut acceleration = [opts
+        .acceleration
+        .unwrap_or(crate::limits::DEFAULT_ACCELERATION); DOF];
     for (i, &k) in chain.joints.iter().enumerate() {
         let j = &urdf.joints[k];
         let from_yaml = yaml.as_ref().and_then(|(_, m)| m.get(&j.name));
         if let Some((p, _)) = &yaml
             && from_yaml.is_none()
         {
-            return Err(Error::Limits { path: (*p).clone(), message: format!("joint_limits has no entry for arm joint '{}'", j.name) });
+            return Err(Error::Limits {
+                path: (*p).clone(),
+                message: format!("joint_limits has no entry for arm joint '{}'", j.name),
+            });
         }
-        velocity[i] = match from_yaml.and_then(|e| e.velocity).or(j.limit.and_then(|l| l.velocity)) {
+        velocity[i] = match from_yaml
+            .and_then(|e| e.velocity)
+            .or(j.limit.and_then(|l| l.velocity))
+        {
             Some(v) if v > 0.0 => v,
             _ => {
                 return Err(Error::Link {
                     link: j.child.clone(),
                     at: j.at,
-                    message: format!("joint '{}' has no velocity limit (URDF <limit velocity> or --joint-limits)", j.name),
+                    message: format!(
+                        "joint '{}' has no velocity limit (URDF <limit velocity> or --joint-limits)",
+                        j.name
+                    ),
                 });
             }
         };
@@ -542,30 +674,57 @@ fn joint_limits(opts: &FitOptions, urdf: &Urdf, chain: &Chain) -> Result<(Limits
             None => String::new(),
         },
         match &yaml {
-            Some((p, _)) => format!("{} (max_velocity)", p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()),
+            Some((p, _)) => format!(
+                "{} (max_velocity)",
+                p.file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            ),
             None => "the URDF's <limit velocity>".into(),
         },
         match opts.acceleration {
             Some(a) => format!("{a} rad/s^2 as given"),
-            None => format!("{} rad/s^2 on every joint", crate::limits::DEFAULT_ACCELERATION),
+            None => format!(
+                "{} rad/s^2 on every joint",
+                crate::limits::DEFAULT_ACCELERATION
+            ),
         }
     );
-    Ok((Limits { position: chain.position_limits, velocity, acceleration }, note))
+    Ok((
+        Limits {
+            position: chain.position_limits,
+            velocity,
+            acceleration,
+        },
+        note,
+    ))
 }
 
 /// Points on a capsule's surface about `spacing` apart.
 fn capsule_surface(c: &Capsule, spacing: f64, out: &mut Vec<Point3<f64>>) {
     let axis = c.q - c.p;
     let len = axis.norm();
-    let d = if len > 1e-12 { axis / len } else { Vector3::z() };
-    let a = if d.x.abs() < 0.6 { Vector3::x() } else { Vector3::y() };
+    let d = if len > 1e-12 {
+        axis / len
+    } else {
+        Vector3::z()
+    };
+    let a = if d.x.abs() < 0.6 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = d.cross(&a).normalize();
     let e2 = d.cross(&e1);
     let r = c.radius;
     let nring = ((std::f64::consts::TAU * r / spacing).ceil() as usize).max(8);
     let nlen = (len / spacing).ceil() as usize;
     for i in 0..=nlen {
-        let s = if nlen == 0 { 0.0 } else { i as f64 / nlen as f64 };
+        let s = if nlen == 0 {
+            0.0
+        } else {
+            i as f64 / nlen as f64
+        };
         for k in 0..nring {
             let ang = std::f64::consts::TAU * k as f64 / nring as f64;
             out.push(c.p + d * (len * s) + (e1 * ang.cos() + e2 * ang.sin()) * r);
@@ -587,8 +746,13 @@ fn capsule_surface(c: &Capsule, spacing: f64, out: &mut Vec<Point3<f64>>) {
 
 fn trimesh(tris: &[Triangle]) -> Option<parry3d_f64::shape::TriMesh> {
     use parry3d_f64::math::Vector;
-    let verts: Vec<Vector> = tris.iter().flat_map(|t| t.iter().map(|v| Vector::new(v.x, v.y, v.z))).collect();
-    let idx: Vec<[u32; 3]> = (0..tris.len() as u32).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]).collect();
+    let verts: Vec<Vector> = tris
+        .iter()
+        .flat_map(|t| t.iter().map(|v| Vector::new(v.x, v.y, v.z)))
+        .collect();
+    let idx: Vec<[u32; 3]> = (0..tris.len() as u32)
+        .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
+        .collect();
     parry3d_f64::shape::TriMesh::new(verts, idx).ok()
 }
 
@@ -606,7 +770,11 @@ pub fn measure_model(model: &Model, prep: &Prepared) -> Result<FitReport, Error>
     let chain = &prep.chain;
     let units = &prep.units;
     let mut unit_caps: HashMap<usize, Vec<String>> = HashMap::new();
-    for c in model.capsules.iter().chain(model.tool.iter().flat_map(|t| t.1.iter())) {
+    for c in model
+        .capsules
+        .iter()
+        .chain(model.tool.iter().flat_map(|t| t.1.iter()))
+    {
         let u = units
             .iter()
             .position(|u| u.links.join(", ") == c.link)
@@ -620,9 +788,19 @@ pub fn measure_model(model: &Model, prep: &Prepared) -> Result<FitReport, Error>
     let mut pairs = policy;
     pairs.kept = n * (n - 1) / 2 - model.ignore_pairs.len();
     pairs.ignored_other = model.ignore_pairs.len() as isize
-        - (pairs.ignored_same_body + pairs.ignored_adjacent + pairs.ignored_always_in_contact) as isize;
+        - (pairs.ignored_same_body + pairs.ignored_adjacent + pairs.ignored_always_in_contact)
+            as isize;
     let covered = HashMap::new();
-    measure(model, chain, units, &unit_caps, &covered, prep.fk.clone(), pairs, prep.t0)
+    measure(
+        model,
+        chain,
+        units,
+        &unit_caps,
+        &covered,
+        prep.fk.clone(),
+        pairs,
+        prep.t0,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -637,9 +815,18 @@ fn measure(
     t0: Instant,
 ) -> Result<FitReport, Error> {
     use parry3d_f64::query::PointQuery;
-    let all: Vec<&ModelCapsule> = model.capsules.iter().chain(model.tool.iter().flat_map(|t| t.1.iter())).collect();
+    let all: Vec<&ModelCapsule> = model
+        .capsules
+        .iter()
+        .chain(model.tool.iter().flat_map(|t| t.1.iter()))
+        .collect();
     let dh0 = chain.dh.frames(&[0.0; DOF]);
-    let own_caps = |frame: usize| -> Vec<Capsule> { all.iter().filter(|c| c.frame == frame).map(|c| c.stored.as_f32()).collect() };
+    let own_caps = |frame: usize| -> Vec<Capsule> {
+        all.iter()
+            .filter(|c| c.frame == frame)
+            .map(|c| c.stored.as_f32())
+            .collect()
+    };
     let body_caps = |frame: usize| -> Vec<Capsule> {
         let mut v = own_caps(frame);
         let on_z = |p: &Point3<f64>| p.x.abs() < 1e-9 && p.y.abs() < 1e-9;
@@ -649,7 +836,11 @@ fn measure(
             for c in all.iter().filter(|c| c.frame == frame - 1) {
                 let f = c.stored.as_f32();
                 if on_z(&f.p) && on_z(&f.q) {
-                    v.push(Capsule { p: to_k * f.p, q: to_k * f.q, radius: f.radius });
+                    v.push(Capsule {
+                        p: to_k * f.p,
+                        q: to_k * f.q,
+                        radius: f.radius,
+                    });
                 }
             }
         }
@@ -660,13 +851,20 @@ fn measure(
                 let f = c.stored.as_f32();
                 let (p, q) = (to_k * f.p, to_k * f.q);
                 if on_z(&p) && on_z(&q) {
-                    v.push(Capsule { p, q, radius: f.radius });
+                    v.push(Capsule {
+                        p,
+                        q,
+                        radius: f.radius,
+                    });
                 }
             }
         }
         v
     };
-    let by_name: HashMap<&str, Capsule> = all.iter().map(|c| (c.name.as_str(), c.stored.as_f32())).collect();
+    let by_name: HashMap<&str, Capsule> = all
+        .iter()
+        .map(|c| (c.name.as_str(), c.stored.as_f32()))
+        .collect();
     let debug = std::env::var_os("URPLAN_FIT_DEBUG").is_some();
     if debug {
         eprintln!("measure starts at {:.2} s", t0.elapsed().as_secs_f64());
@@ -678,7 +876,10 @@ fn measure(
         let (out, n) = outside(&caps, &u.tris, 0.001);
         worst = worst.max(out);
         let names = unit_caps.get(&k).cloned().unwrap_or_default();
-        let own: Vec<Capsule> = names.iter().filter_map(|n| by_name.get(n.as_str()).copied()).collect();
+        let own: Vec<Capsule> = names
+            .iter()
+            .filter_map(|n| by_name.get(n.as_str()).copied())
+            .collect();
         let pts: Vec<Point3<f64>> = u.tris.iter().flat_map(|t| t.iter().copied()).collect();
         let hv = hull_volume(&pts);
         let cv = union_volume(&own, 200_000);
@@ -698,25 +899,38 @@ fn measure(
         });
     }
     if debug {
-        eprintln!("outside and volumes done at {:.2} s", t0.elapsed().as_secs_f64());
+        eprintln!(
+            "outside and volumes done at {:.2} s",
+            t0.elapsed().as_secs_f64()
+        );
     }
     // Over-coverage: the body's union surface, to the nearest link geometry.
     let mut coverage = Vec::new();
     for frame in 0..=DOF {
         let caps = own_caps(frame);
-        let links: Vec<(&String, &Vec<Triangle>)> = units.iter().filter(|u| u.frame == frame).flat_map(|u| u.per_link.iter().map(|(n, t)| (n, t))).collect();
+        let links: Vec<(&String, &Vec<Triangle>)> = units
+            .iter()
+            .filter(|u| u.frame == frame)
+            .flat_map(|u| u.per_link.iter().map(|(n, t)| (n, t)))
+            .collect();
         if caps.is_empty() || links.is_empty() {
             continue;
         }
-        let meshes: Vec<Option<parry3d_f64::shape::TriMesh>> = links.iter().map(|(_, t)| trimesh(t)).collect();
+        let meshes: Vec<Option<parry3d_f64::shape::TriMesh>> =
+            links.iter().map(|(_, t)| trimesh(t)).collect();
         let mut acc: Vec<(f64, f64, usize)> = vec![(0.0, 0.0, 0); links.len()];
         let mut pts = Vec::new();
         for (i, c) in caps.iter().enumerate() {
             pts.clear();
-            let area = std::f64::consts::TAU * c.radius * (c.q - c.p).norm() + 4.0 * std::f64::consts::PI * c.radius * c.radius;
+            let area = std::f64::consts::TAU * c.radius * (c.q - c.p).norm()
+                + 4.0 * std::f64::consts::PI * c.radius * c.radius;
             capsule_surface(c, (area / 6000.0).sqrt().max(2e-4), &mut pts);
             for x in &pts {
-                if caps.iter().enumerate().any(|(j, o)| j != i && o.signed_distance(x) < -1e-9) {
+                if caps
+                    .iter()
+                    .enumerate()
+                    .any(|(j, o)| j != i && o.signed_distance(x) < -1e-9)
+                {
                     continue;
                 }
                 let v = parry3d_f64::math::Vector::new(x.x, x.y, x.z);
@@ -738,13 +952,21 @@ fn measure(
             }
         }
         for ((name, _), (mx, sum, n)) in links.iter().zip(acc) {
-            coverage.push(Coverage { link: (*name).clone(), frame, max_m: mx, mean_m: if n > 0 { sum / n as f64 } else { 0.0 }, samples: n });
+            coverage.push(Coverage {
+                link: (*name).clone(),
+                frame,
+                max_m: mx,
+                mean_m: if n > 0 { sum / n as f64 } else { 0.0 },
+                samples: n,
+            });
         }
     }
     if debug {
         eprintln!("over-coverage done at {:.2} s", t0.elapsed().as_secs_f64());
     }
-    let dh = chain.dh.to_core().map_err(|e| Error::Fit { message: e.to_string() })?;
+    let dh = chain.dh.to_core().map_err(|e| Error::Fit {
+        message: e.to_string(),
+    })?;
     let specs = model.core_specs();
     let by_frame = urplan_core::collision::sweep_radii_by_frame(&dh, &specs, None);
     let radii = urplan_core::collision::sweep_radii(&dh, &specs, None);

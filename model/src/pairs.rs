@@ -12,8 +12,8 @@
 //!   sampling cannot prove a pair safe.
 
 use nalgebra::Point3;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
 use crate::chain::{Chain, DOF};
@@ -42,13 +42,20 @@ pub struct Placed {
 
 /// Every pair `(i, j)`, `i < j`, that is not checked, and why; sampled at
 /// `samples` configurations within the chain's limits (seeded).
-pub fn ignored_pairs(chain: &Chain, caps: &[Placed], samples: usize) -> Vec<(usize, usize, Ignored)> {
+pub fn ignored_pairs(
+    chain: &Chain,
+    caps: &[Placed],
+    samples: usize,
+) -> Vec<(usize, usize, Ignored)> {
     let n = caps.len();
     let mut out = Vec::new();
     let mut candidates = Vec::new();
     for i in 0..n {
         for j in i + 1..n {
-            let (a, b) = (caps[i].frame.min(caps[j].frame), caps[i].frame.max(caps[j].frame));
+            let (a, b) = (
+                caps[i].frame.min(caps[j].frame),
+                caps[i].frame.max(caps[j].frame),
+            );
             if a == b {
                 out.push((i, j, Ignored::SameBody));
             } else if b == a + 1 {

@@ -144,7 +144,10 @@ impl FitReport {
                 u.capsules.len(),
                 u.max_outside_m,
                 u.volume_ratio,
-                u.covered_by.as_ref().map(|c| format!("  (held by {c})")).unwrap_or_default()
+                u.covered_by
+                    .as_ref()
+                    .map(|c| format!("  (held by {c})"))
+                    .unwrap_or_default()
             );
         }
         for c in &self.over_coverage {

@@ -228,30 +228,58 @@ impl Ctx<'_, '_> {
         }
     }
 
-    fn attr<'n>(&self, node: roxmltree::Node<'n, '_>, what: &str, name: &str) -> Result<&'n str, UrdfError> {
-        node.attribute(name)
-            .ok_or_else(|| self.err(node, what, format!("<{}> has no '{name}'", node.tag_name().name())))
+    fn attr<'n>(
+        &self,
+        node: roxmltree::Node<'n, '_>,
+        what: &str,
+        name: &str,
+    ) -> Result<&'n str, UrdfError> {
+        node.attribute(name).ok_or_else(|| {
+            self.err(
+                node,
+                what,
+                format!("<{}> has no '{name}'", node.tag_name().name()),
+            )
+        })
     }
 
     /// `n` finite numbers separated by white space.
-    fn numbers<const N: usize>(&self, node: roxmltree::Node, what: &str, name: &str, text: &str) -> Result<[f64; N], UrdfError> {
+    fn numbers<const N: usize>(
+        &self,
+        node: roxmltree::Node,
+        what: &str,
+        name: &str,
+        text: &str,
+    ) -> Result<[f64; N], UrdfError> {
         let mut out = [0.0; N];
         let mut k = 0;
         for tok in text.split_whitespace() {
             if k == N {
-                return Err(self.err(node, what, format!("{name}=\"{text}\": expected {N} numbers, got more")));
+                return Err(self.err(
+                    node,
+                    what,
+                    format!("{name}=\"{text}\": expected {N} numbers, got more"),
+                ));
             }
             let x: f64 = tok
                 .parse()
                 .map_err(|_| self.err(node, what, format!("{name}: '{tok}' is not a number")))?;
             if !x.is_finite() {
-                return Err(self.err(node, what, format!("{name}: '{tok}' is not a finite number")));
+                return Err(self.err(
+                    node,
+                    what,
+                    format!("{name}: '{tok}' is not a finite number"),
+                ));
             }
             out[k] = x;
             k += 1;
         }
         if k != N {
-            return Err(self.err(node, what, format!("{name}=\"{text}\": expected {N} numbers, got {k}")));
+            return Err(self.err(
+                node,
+                what,
+                format!("{name}=\"{text}\": expected {N} numbers, got {k}"),
+            ));
         }
         Ok(out)
     }
@@ -395,7 +423,13 @@ fn joint(ctx: &Ctx, node: roxmltree::Node) -> Result<Joint, UrdfError> {
         "prismatic" => JointKind::Prismatic,
         "floating" => JointKind::Floating,
         "planar" => JointKind::Planar,
-        other => return Err(ctx.err(node, &what, format!("type '{other}' is not a URDF joint type"))),
+        other => {
+            return Err(ctx.err(
+                node,
+                &what,
+                format!("type '{other}' is not a URDF joint type"),
+            ));
+        }
     };
     let one = |tag: &str| -> Result<Option<roxmltree::Node>, UrdfError> {
         let mut it = node.children().filter(|c| c.has_tag_name(tag));
@@ -422,7 +456,7 @@ fn joint(ctx: &Ctx, node: roxmltree::Node) -> Result<Joint, UrdfError> {
             let v = ctx.numbers::<3>(a, &w, "xyz", ctx.attr(a, &w, "xyz")?)?;
             let v = Vector3::from(v);
             let n = v.norm();
-            if !(n > 1e-9) {
+            if n <= 1e-9 {
                 return Err(ctx.err(a, &w, "xyz is the zero vector"));
             }
             v / n
@@ -482,9 +516,10 @@ impl Urdf {
             nodes_limit: MAX_NODES,
             ..roxmltree::ParsingOptions::default()
         };
-        let doc = roxmltree::Document::parse_with_options(text, opt).map_err(|e| UrdfError::Xml {
-            message: e.to_string(),
-        })?;
+        let doc =
+            roxmltree::Document::parse_with_options(text, opt).map_err(|e| UrdfError::Xml {
+                message: e.to_string(),
+            })?;
         let ctx = Ctx { doc: &doc };
         let root = doc.root_element();
         if !root.has_tag_name("robot") {
@@ -573,7 +608,12 @@ mod tests {
         assert_eq!(u.name, "r");
         assert_eq!(u.links.len(), 2);
         let c = &u.links[0].collisions[0];
-        assert_eq!(c.geometry, Geometry::Box { size: [0.1, 0.2, 0.3] });
+        assert_eq!(
+            c.geometry,
+            Geometry::Box {
+                size: [0.1, 0.2, 0.3]
+            }
+        );
         let p = c.origin * nalgebra::Point3::new(1.0, 0.0, 0.0);
         assert!((p - nalgebra::Point3::new(0.0, 1.0, 0.1)).norm() < 1e-12);
         let j = &u.joints[0];
@@ -595,23 +635,57 @@ mod tests {
     #[test]
     fn bad_input_names_the_element() {
         let cases: &[(&str, &str)] = &[
-            (&SMALL.replace("xyz=\"1 2 3\"", "xyz=\"1 nan 3\""), "line 7: joint 'j' <origin>: xyz: 'nan' is not a finite number"),
-            (&SMALL.replace("xyz=\"1 2 3\"", "xyz=\"1 inf 3\""), "joint 'j' <origin>: xyz: 'inf' is not a finite number"),
-            (&SMALL.replace("rpy=\"0 0 0\"", "rpy=\"0 0\""), "joint 'j' <origin>: rpy=\"0 0\": expected 3 numbers, got 2"),
-            (&SMALL.replace("<box size=\"0.1 0.2 0.3\"/>", "<box size=\"0.1 -0.2 0.3\"/>"), "link 'a' <collision> 0 <box>: size[1] -0.2 is negative"),
-            (&SMALL.replace("<box size=\"0.1 0.2 0.3\"/>", "<capsule/>"), "<capsule> is not a URDF shape"),
-            (&SMALL.replace("type=\"revolute\"", "type=\"hinge\""), "joint 'j': type 'hinge' is not a URDF joint type"),
-            (&SMALL.replace("<child link=\"b\"/>", ""), "joint 'j': no <child>"),
-            (&SMALL.replace("lower=\"-1\"", "lower=\"2\""), "joint 'j' <limit>: lower 2 is above upper 1"),
-            (&SMALL.replace("<link name=\"b\"/>", "<link name=\"a\"/>"), "link 'a': name used twice (first at byte 41, line 3)"),
-            (&SMALL.replace("axis xyz=\"0 0 2\"", "axis xyz=\"0 0 0\""), "joint 'j' <axis>: xyz is the zero vector"),
+            (
+                &SMALL.replace("xyz=\"1 2 3\"", "xyz=\"1 nan 3\""),
+                "line 7: joint 'j' <origin>: xyz: 'nan' is not a finite number",
+            ),
+            (
+                &SMALL.replace("xyz=\"1 2 3\"", "xyz=\"1 inf 3\""),
+                "joint 'j' <origin>: xyz: 'inf' is not a finite number",
+            ),
+            (
+                &SMALL.replace("rpy=\"0 0 0\"", "rpy=\"0 0\""),
+                "joint 'j' <origin>: rpy=\"0 0\": expected 3 numbers, got 2",
+            ),
+            (
+                &SMALL.replace(
+                    "<box size=\"0.1 0.2 0.3\"/>",
+                    "<box size=\"0.1 -0.2 0.3\"/>",
+                ),
+                "link 'a' <collision> 0 <box>: size[1] -0.2 is negative",
+            ),
+            (
+                &SMALL.replace("<box size=\"0.1 0.2 0.3\"/>", "<capsule/>"),
+                "<capsule> is not a URDF shape",
+            ),
+            (
+                &SMALL.replace("type=\"revolute\"", "type=\"hinge\""),
+                "joint 'j': type 'hinge' is not a URDF joint type",
+            ),
+            (
+                &SMALL.replace("<child link=\"b\"/>", ""),
+                "joint 'j': no <child>",
+            ),
+            (
+                &SMALL.replace("lower=\"-1\"", "lower=\"2\""),
+                "joint 'j' <limit>: lower 2 is above upper 1",
+            ),
+            (
+                &SMALL.replace("<link name=\"b\"/>", "<link name=\"a\"/>"),
+                "link 'a': name used twice (first at byte 41, line 3)",
+            ),
+            (
+                &SMALL.replace("axis xyz=\"0 0 2\"", "axis xyz=\"0 0 0\""),
+                "joint 'j' <axis>: xyz is the zero vector",
+            ),
         ];
         for (text, want) in cases {
             let e = Urdf::parse(text).unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} does not contain {want:?}");
         }
         assert!(matches!(Urdf::parse("<robot"), Err(UrdfError::Xml { .. })));
-        let dtd = "<!DOCTYPE r [<!ENTITY a \"aaaa\">]><robot name=\"r\"><link name=\"&a;\"/></robot>";
+        let dtd =
+            "<!DOCTYPE r [<!ENTITY a \"aaaa\">]><robot name=\"r\"><link name=\"&a;\"/></robot>";
         assert!(matches!(Urdf::parse(dtd), Err(UrdfError::Xml { .. })));
         let big = format!("<robot>{}</robot>", " ".repeat(MAX_URDF_BYTES));
         assert_eq!(

@@ -17,30 +17,54 @@ fn robots() -> PathBuf {
 }
 
 fn committed(id: &str) -> String {
-    std::fs::read_to_string(model_path(id)).unwrap_or_else(|e| panic!("{}: {e}", model_path(id).display()))
+    std::fs::read_to_string(model_path(id))
+        .unwrap_or_else(|e| panic!("{}: {e}", model_path(id).display()))
 }
 
 #[test]
 fn ur3_is_todays_model_with_the_new_fields() {
     let (text, report) = generate("ur3", &robots()).unwrap();
-    assert_eq!(text, committed("ur3"), "core/data/models/ur3.json is not what the generator writes");
+    assert_eq!(
+        text,
+        committed("ur3"),
+        "core/data/models/ur3.json is not what the generator writes"
+    );
     let file = RobotFile::parse(&text).unwrap();
     let core = &urplan_core::collision::UR3_CAPSULES;
     assert_eq!(file.capsules.len(), core.len());
     for (f, c) in file.capsules.iter().zip(core) {
-        assert_eq!((f.name.as_str(), f.frame, f.p, f.q), (c.name, c.frame, c.p, c.q));
+        assert_eq!(
+            (f.name.as_str(), f.frame, f.p, f.q),
+            (c.name, c.frame, c.p, c.q)
+        );
         assert_eq!(f.radius.to_bits(), c.radius.to_bits(), "{}", c.name);
     }
-    let ignored: Vec<(u8, u8)> = file.ignore_pairs.iter().map(|&(i, j)| (i as u8, j as u8)).collect();
+    let ignored: Vec<(u8, u8)> = file
+        .ignore_pairs
+        .iter()
+        .map(|&(i, j)| (i as u8, j as u8))
+        .collect();
     assert_eq!(ignored, urplan_core::collision::UR3_IGNORED_PAIRS);
     let ur3 = urplan_core::kinematics::UR3;
     let dh = urplan_core::kinematics::DhParams::new(file.dh.d, file.dh.a, file.dh.alpha).unwrap();
     assert_eq!(dh, ur3.dh);
     let limits = file.limits.unwrap();
     for j in 0..6 {
-        assert_eq!(limits.position[j].map(f32::to_bits), ur3.limits.position[j].map(f32::to_bits), "position {j}");
-        assert_eq!(limits.velocity[j].to_bits(), ur3.limits.velocity[j].to_bits(), "velocity {j}");
-        assert_eq!(limits.acceleration[j].to_bits(), ur3.limits.acceleration[j].to_bits(), "acceleration {j}");
+        assert_eq!(
+            limits.position[j].map(f32::to_bits),
+            ur3.limits.position[j].map(f32::to_bits),
+            "position {j}"
+        );
+        assert_eq!(
+            limits.velocity[j].to_bits(),
+            ur3.limits.velocity[j].to_bits(),
+            "velocity {j}"
+        );
+        assert_eq!(
+            limits.acceleration[j].to_bits(),
+            ur3.limits.acceleration[j].to_bits(),
+            "acceleration {j}"
+        );
     }
     assert_eq!(file.joints.unwrap()[5], "wrist_3_joint");
     let r = report.unwrap();
@@ -50,7 +74,11 @@ fn ur3_is_todays_model_with_the_new_fields() {
 #[test]
 fn ur5e_regenerates_byte_for_byte() {
     let (text, report) = generate("ur5e", &robots()).unwrap();
-    assert_eq!(text, committed("ur5e"), "core/data/models/ur5e.json is not what the generator writes");
+    assert_eq!(
+        text,
+        committed("ur5e"),
+        "core/data/models/ur5e.json is not what the generator writes"
+    );
     let r = report.unwrap();
     assert!(r.max_outside_m <= 0.0, "{}", r.max_outside_m);
     assert!(r.fk.max_position_m < 1e-6 && r.fk.max_rotation_rad < 1e-6);
@@ -61,9 +89,18 @@ fn ur5e_regenerates_byte_for_byte() {
     let specs: Vec<urplan_core::collision::CapsuleSpec> = file
         .capsules
         .iter()
-        .map(|c| urplan_core::collision::CapsuleSpec { name: "", frame: c.frame, p: c.p, q: c.q, radius: c.radius })
+        .map(|c| urplan_core::collision::CapsuleSpec {
+            name: "",
+            frame: c.frame,
+            p: c.p,
+            q: c.q,
+            radius: c.radius,
+        })
         .collect();
-    assert_eq!(r.sweep_radii, urplan_core::collision::sweep_radii(&dh, &specs, None));
+    assert_eq!(
+        r.sweep_radii,
+        urplan_core::collision::sweep_radii(&dh, &specs, None)
+    );
 }
 
 #[test]
@@ -82,7 +119,12 @@ fn every_builtin_parses_and_matches_core() {
             }
         }
         let l = f.limits.unwrap();
-        assert!(l.velocity.iter().all(|&v| v > 0.5), "{}: {:?}", b.id, l.velocity);
+        assert!(
+            l.velocity.iter().all(|&v| v > 0.5),
+            "{}: {:?}",
+            b.id,
+            l.velocity
+        );
         assert_eq!(l.acceleration, [5.0; 6]);
         assert!(f.mount.is_some() && f.joints.is_some());
     }
@@ -93,8 +135,14 @@ fn every_builtin_parses_and_matches_core() {
     // offset_link turns the old UR5 base_link by 1.57 rad; the DH base is
     // that base_link turned pi more (the old URDF's base_link faces +x).
     let a = 1.57f32 + std::f32::consts::PI;
-    assert!((m.rotation[0][0] - a.cos()).abs() < 1e-6 && (m.rotation[1][0] - a.sin()).abs() < 1e-6, "{:?}", m.rotation);
-    assert_eq!(f.limits.unwrap().position[0], [-3.14159265f64 as f32, 3.14159265f64 as f32]);
+    assert!(
+        (m.rotation[0][0] - a.cos()).abs() < 1e-6 && (m.rotation[1][0] - a.sin()).abs() < 1e-6,
+        "{:?}",
+        m.rotation
+    );
+    // MotionBenchMaker's URDF writes the limits as 3.14159265, not pi.
+    let urdf_pi = "3.14159265".parse::<f64>().unwrap() as f32;
+    assert_eq!(f.limits.unwrap().position[0], [-urdf_pi, urdf_pi]);
     let tool = f.tool.unwrap();
     assert_eq!(tool.name, "robotiq_2f85");
     assert!(tool.capsules.iter().all(|c| c.frame == 6));
@@ -103,8 +151,7 @@ fn every_builtin_parses_and_matches_core() {
 /// A small UR5e-shaped URDF with box, cylinder and sphere geometry and a
 /// tool, to run the whole fit in a second.
 fn small_urdf(dir: &Path, patch: &dyn Fn(String) -> String) -> PathBuf {
-    let text = format!(
-        r#"<robot name="small">
+    let text = r#"<robot name="small">
   <link name="world"/><link name="base_link_inertia"><collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.07" length="0.1"/></geometry></collision></link>
   <link name="shoulder_link"><collision><geometry><sphere radius="0.06"/></geometry></collision></link>
   <link name="upper_arm_link"><collision><origin xyz="-0.21 0 0.13"/><geometry><box size="0.5 0.08 0.08"/></geometry></collision></link>
@@ -121,7 +168,7 @@ fn small_urdf(dir: &Path, patch: &dyn Fn(String) -> String) -> PathBuf {
   <joint name="tool0_joint" type="fixed"><parent link="wrist_3_link"/><child link="tool0"/><origin rpy="0 0 0"/></joint>
   <joint name="finger_joint" type="fixed"><parent link="tool0"/><child link="finger"/></joint>
 </robot>"#
-    );
+    .to_string();
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
     // A binary STL: a 0.3 m triangular rod along x.
     let mut stl = vec![0u8; 80];
@@ -169,7 +216,13 @@ fn a_small_urdf_fits_end_to_end() {
     assert_eq!(file.capsules[0].frame, 0);
     let frames: Vec<u8> = file.capsules.iter().map(|c| c.frame).collect();
     assert!(frames.windows(2).all(|w| w[0] <= w[1]), "{frames:?}");
-    assert_eq!(report.pairs.kept + report.pairs.ignored_same_body + report.pairs.ignored_adjacent + report.pairs.ignored_always_in_contact, report.pairs.total);
+    assert_eq!(
+        report.pairs.kept
+            + report.pairs.ignored_same_body
+            + report.pairs.ignored_adjacent
+            + report.pairs.ignored_always_in_contact,
+        report.pairs.total
+    );
     // The base (frame 0) and the forearm (frame 3) are neither one body nor adjacent: checked.
     let m = file.capsules.len() + file.tool.as_ref().unwrap().capsules.len();
     assert!(report.pairs.kept > 0 && report.pairs.total == m * (m - 1) / 2);
@@ -179,18 +232,67 @@ fn a_small_urdf_fits_end_to_end() {
 #[test]
 fn bad_input_is_one_line_naming_the_element() {
     let dir = tempdir("bad");
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, &str)> = vec![
-        ("missing mesh", Box::new(|t: String| t.replace("meshes/rod.stl", "meshes/none.stl")), "link 'forearm_link': 'meshes/none.stl': no file at"),
-        ("NaN origin", Box::new(|t: String| t.replace("xyz=\"-0.425 0 0\"", "xyz=\"-0.425 NaN 0\"")), "joint 'elbow_joint' <origin>: xyz: 'NaN' is not a finite number"),
-        ("infinite origin", Box::new(|t: String| t.replace("xyz=\"-0.425 0 0\"", "xyz=\"-0.425 0 inf\"")), "joint 'elbow_joint' <origin>: xyz: 'inf' is not a finite number"),
-        ("prismatic", Box::new(|t: String| t.replace("name=\"elbow_joint\" type=\"revolute\"", "name=\"elbow_joint\" type=\"prismatic\"")), "joint 'elbow_joint' is prismatic: the joints of a UR arm are revolute"),
-        ("continuous", Box::new(|t: String| t.replace("name=\"elbow_joint\" type=\"revolute\"", "name=\"elbow_joint\" type=\"continuous\"")), "joint 'elbow_joint' is continuous: an arm joint needs position limits"),
-        ("not UR-shaped", Box::new(|t: String| t.replace("xyz=\"-0.3922 0 0.1333\"", "xyz=\"-0.3922 0.05 0.1333\"")), "not a UR-shaped chain at joint 'wrist_1_joint'"),
-        ("moving tool", Box::new(|t: String| t.replace("name=\"finger_joint\" type=\"fixed\"", "name=\"finger_joint\" type=\"revolute\"")), "joint 'finger_joint' is revolute: it moves link 'finger' off the chain"),
+    type Patch = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(&str, Patch, &str)> = vec![
+        (
+            "missing mesh",
+            Box::new(|t: String| t.replace("meshes/rod.stl", "meshes/none.stl")),
+            "link 'forearm_link': 'meshes/none.stl': no file at",
+        ),
+        (
+            "NaN origin",
+            Box::new(|t: String| t.replace("xyz=\"-0.425 0 0\"", "xyz=\"-0.425 NaN 0\"")),
+            "joint 'elbow_joint' <origin>: xyz: 'NaN' is not a finite number",
+        ),
+        (
+            "infinite origin",
+            Box::new(|t: String| t.replace("xyz=\"-0.425 0 0\"", "xyz=\"-0.425 0 inf\"")),
+            "joint 'elbow_joint' <origin>: xyz: 'inf' is not a finite number",
+        ),
+        (
+            "prismatic",
+            Box::new(|t: String| {
+                t.replace(
+                    "name=\"elbow_joint\" type=\"revolute\"",
+                    "name=\"elbow_joint\" type=\"prismatic\"",
+                )
+            }),
+            "joint 'elbow_joint' is prismatic: the joints of a UR arm are revolute",
+        ),
+        (
+            "continuous",
+            Box::new(|t: String| {
+                t.replace(
+                    "name=\"elbow_joint\" type=\"revolute\"",
+                    "name=\"elbow_joint\" type=\"continuous\"",
+                )
+            }),
+            "joint 'elbow_joint' is continuous: an arm joint needs position limits",
+        ),
+        (
+            "not UR-shaped",
+            Box::new(|t: String| {
+                t.replace("xyz=\"-0.3922 0 0.1333\"", "xyz=\"-0.3922 0.05 0.1333\"")
+            }),
+            "not a UR-shaped chain at joint 'wrist_1_joint'",
+        ),
+        (
+            "moving tool",
+            Box::new(|t: String| {
+                t.replace(
+                    "name=\"finger_joint\" type=\"fixed\"",
+                    "name=\"finger_joint\" type=\"revolute\"",
+                )
+            }),
+            "joint 'finger_joint' is revolute: it moves link 'finger' off the chain",
+        ),
     ];
     for (what, patch, want) in &cases {
         let urdf = small_urdf(&dir, patch.as_ref());
-        let e = fit(&FitOptions::new(&urdf)).map(|_| ()).unwrap_err().to_string();
+        let e = fit(&FitOptions::new(&urdf))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(want), "{what}: {e:?} does not contain {want:?}");
         assert!(!e.contains('\n'), "{what}: {e:?}");
     }
@@ -199,17 +301,29 @@ fn bad_input_is_one_line_naming_the_element() {
     let stl = dir.join("meshes/rod.stl");
     let bytes = std::fs::read(&stl).unwrap();
     std::fs::write(&stl, &bytes[..bytes.len() - 7]).unwrap();
-    let e = fit(&FitOptions::new(&urdf)).map(|_| ()).unwrap_err().to_string();
+    let e = fit(&FitOptions::new(&urdf))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("rod.stl: truncated binary STL: the header says 2 triangles (184 bytes), the file has 177; triangle 1 at byte 134 is cut short"), "{e}");
     let mut empty = bytes[..84].to_vec();
     empty[80..84].copy_from_slice(&0u32.to_le_bytes());
     std::fs::write(&stl, &empty).unwrap();
-    let e = fit(&FitOptions::new(&urdf)).map(|_| ()).unwrap_err().to_string();
-    assert!(e.contains("rod.stl: the mesh has no triangles") && e.contains("link 'forearm_link'"), "{e}");
+    let e = fit(&FitOptions::new(&urdf))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("rod.stl: the mesh has no triangles") && e.contains("link 'forearm_link'"),
+        "{e}"
+    );
     // A URDF of many megabytes is refused before it is parsed.
     let big = dir.join("big.urdf");
     std::fs::write(&big, vec![b' '; 5 << 20]).unwrap();
-    let e = fit(&FitOptions::new(&big)).map(|_| ()).unwrap_err().to_string();
+    let e = fit(&FitOptions::new(&big))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
     assert!(e.ends_with("larger than 4 MiB, the most read"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -107,7 +107,10 @@ fn ranges<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[[f32; 2]; 6], D::Er
     use serde::de::Error as _;
     let v = crate::num::vectors::<D, 2>(d)?;
     if v.len() != 6 {
-        return Err(D::Error::custom(format!("expected 6 [lower, upper] pairs, got {}", v.len())));
+        return Err(D::Error::custom(format!(
+            "expected 6 [lower, upper] pairs, got {}",
+            v.len()
+        )));
     }
     Ok([v[0], v[1], v[2], v[3], v[4], v[5]])
 }
@@ -167,7 +170,12 @@ impl RobotFile {
             .iter()
             .enumerate()
             .map(|(i, c)| (format!("capsules[{i}]"), c))
-            .chain(tool_caps.iter().enumerate().map(|(i, c)| (format!("tool.capsules[{i}]"), c)))
+            .chain(
+                tool_caps
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (format!("tool.capsules[{i}]"), c)),
+            )
             .collect();
         for (i, (at, c)) in all.iter().enumerate() {
             if c.name.is_empty() {
@@ -200,7 +208,7 @@ impl RobotFile {
         }
         if let Some(l) = &raw.limits {
             for (j, r) in l.position.iter().enumerate() {
-                if !(r[0] < r[1]) {
+                if r[0] >= r[1] {
                     return Err(Error::field(
                         format!("limits.position[{j}]"),
                         format!("lower {} is not below upper {}", r[0], r[1]),
@@ -208,7 +216,7 @@ impl RobotFile {
                 }
             }
             for (field, v) in [("velocity", &l.velocity), ("acceleration", &l.acceleration)] {
-                if let Some(j) = v.iter().position(|&x| !(x > 0.0)) {
+                if let Some(j) = v.iter().position(|&x| x <= 0.0) {
                     return Err(Error::field(
                         format!("limits.{field}[{j}]"),
                         format!("{} is not positive", v[j]),
@@ -220,15 +228,12 @@ impl RobotFile {
         for (n, pair) in raw.ignore_pairs.iter().enumerate() {
             let mut idx = [0; 2];
             for (k, name) in pair.iter().enumerate() {
-                idx[k] = all
-                    .iter()
-                    .position(|c| c.1.name == *name)
-                    .ok_or_else(|| {
-                        Error::field(
-                            format!("ignore_pairs[{n}][{k}]"),
-                            format!("no capsule named '{name}'"),
-                        )
-                    })?;
+                idx[k] = all.iter().position(|c| c.1.name == *name).ok_or_else(|| {
+                    Error::field(
+                        format!("ignore_pairs[{n}][{k}]"),
+                        format!("no capsule named '{name}'"),
+                    )
+                })?;
             }
             if idx[0] == idx[1] {
                 return Err(Error::field(
@@ -343,7 +348,10 @@ mod tests {
         assert_eq!(r.ignore_pairs, [(1, 2)]);
         assert_eq!(r.checked_pair_count(), 2);
         let cases: &[(&str, &str)] = &[
-            ("\"frame\":6,\"link\":\"finger\"", "\"frame\":5,\"link\":\"finger\""),
+            (
+                "\"frame\":6,\"link\":\"finger\"",
+                "\"frame\":5,\"link\":\"finger\"",
+            ),
             ("[[-1,1],[-1,1],[-1,1]", "[[-1,1],[1,1],[-1,1]"),
             ("\"velocity\":[1,1,1", "\"velocity\":[1,0,1"),
             ("\"name\":\"t\"", "\"name\":\"a\""),
@@ -355,7 +363,9 @@ mod tests {
             "tool.capsules[0].name: 'a' is used twice",
         ];
         for ((from, to), want) in cases.iter().zip(want) {
-            let e = RobotFile::parse(&FULL.replace(from, to)).unwrap_err().to_string();
+            let e = RobotFile::parse(&FULL.replace(from, to))
+                .unwrap_err()
+                .to_string();
             assert_eq!(e, want);
         }
     }

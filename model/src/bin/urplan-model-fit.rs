@@ -20,6 +20,7 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once
 enum Cmd {
     /// Fit a URDF and write the model file.
     Fit {
@@ -114,23 +115,32 @@ fn run() -> Result<(), String> {
             print!("{}", rep.table());
             Ok(())
         }
-        Cmd::Builtin { names, check, report_dir } => {
+        Cmd::Builtin {
+            names,
+            check,
+            report_dir,
+        } => {
             let robots = urplan_model::builtin::shared_robots()?;
             let names: Vec<String> = if names.is_empty() {
-                urplan_model::builtin::BUILTINS.iter().map(|b| b.id.to_string()).collect()
+                urplan_model::builtin::BUILTINS
+                    .iter()
+                    .map(|b| b.id.to_string())
+                    .collect()
             } else {
                 names
             };
             let mut stale = Vec::new();
             for n in &names {
-                let (text, rep) = urplan_model::builtin::generate(n, &robots).map_err(|e| format!("{n}: {e}"))?;
+                let (text, rep) =
+                    urplan_model::builtin::generate(n, &robots).map_err(|e| format!("{n}: {e}"))?;
                 let path = urplan_model::builtin::model_path(n);
                 if let Some(r) = &rep {
                     print!("{}", r.table());
                     if let Some(dir) = &report_dir {
                         let p = dir.join(format!("{n}.report.json"));
                         let t = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
-                        std::fs::write(&p, t + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
+                        std::fs::write(&p, t + "\n")
+                            .map_err(|e| format!("{}: {e}", p.display()))?;
                     }
                 }
                 if check {
@@ -146,7 +156,10 @@ fn run() -> Result<(), String> {
             if stale.is_empty() {
                 Ok(())
             } else {
-                Err(format!("not what the generator writes: {}", stale.join(", ")))
+                Err(format!(
+                    "not what the generator writes: {}",
+                    stale.join(", ")
+                ))
             }
         }
     }
