@@ -137,41 +137,76 @@ pub struct Model {
     pub notes: Vec<(String, String)>,
 }
 
-/// Writes `x` on the 1e-8 grid (lengths) as JSON numbers print it.
-fn vec3(v: &Vector3<f64>) -> [f64; 3] {
-    let r = |x: f64| {
-        let y = (x * 1e12).round() / 1e12;
-        if y == 0.0 { 0.0 } else { y }
-    };
-    [r(v.x), r(v.y), r(v.z)]
+/// Rounds to 1e-12 (mount entries: 1e-17 noise from the rotation) with -0 as 0.
+fn round12(x: f64) -> f64 {
+    let y = (x * 1e12).round() / 1e12;
+    if y == 0.0 { 0.0 } else { y }
 }
 
-struct CapsuleJson<'a>(&'a ModelCapsule);
+/// JSON built in the order it is written (serde_json's own `Value` sorts keys).
+enum J {
+    S(String),
+    N(f64),
+    U(u64),
+    A(Vec<J>),
+    O(Vec<(&'static str, J)>),
+}
 
-impl Serialize for CapsuleJson<'_> {
+impl Serialize for J {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let c = self.0;
-        let mut m = s.serialize_map(Some(6))?;
-        m.serialize_entry("name", &c.name)?;
-        m.serialize_entry("frame", &c.frame)?;
-        m.serialize_entry("link", &c.link)?;
-        m.serialize_entry("p", &c.stored.p)?;
-        m.serialize_entry("q", &c.stored.q)?;
-        m.serialize_entry("radius", &c.stored.radius)?;
-        m.end()
+        match self {
+            J::S(x) => s.serialize_str(x),
+            J::N(x) => s.serialize_f64(*x),
+            J::U(x) => s.serialize_u64(*x),
+            J::A(v) => v.serialize(s),
+            J::O(kv) => {
+                let mut m = s.serialize_map(Some(kv.len()))?;
+                for (k, v) in kv {
+                    m.serialize_entry(k, v)?;
+                }
+                m.end()
+            }
+        }
     }
 }
 
-struct Kv<'a>(Vec<(&'a str, serde_json::Value)>);
+/// The file's top level: the fixed keys, then the notes.
+struct Top<'a> {
+    kv: Vec<(&'static str, J)>,
+    notes: &'a [(String, String)],
+}
 
-impl Serialize for Kv<'_> {
+impl Serialize for Top<'_> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
+        let mut m = s.serialize_map(Some(self.kv.len() + self.notes.len()))?;
+        for (k, v) in &self.kv {
+            m.serialize_entry(k, v)?;
+        }
+        for (k, v) in self.notes {
             m.serialize_entry(k, v)?;
         }
         m.end()
     }
+}
+
+/// A number as written: -0 as 0.
+fn num(x: f64) -> J {
+    J::N(if x == 0.0 { 0.0 } else { x })
+}
+
+fn nums(v: &[f64]) -> J {
+    J::A(v.iter().map(|&x| num(x)).collect())
+}
+
+fn capsule_json(c: &ModelCapsule) -> J {
+    J::O(vec![
+        ("name", J::S(c.name.clone())),
+        ("frame", J::U(c.frame as u64)),
+        ("link", J::S(c.link.clone())),
+        ("p", nums(&c.stored.p)),
+        ("q", nums(&c.stored.q)),
+        ("radius", num(c.stored.radius)),
+    ])
 }
 
 /// The note every model file carries on its frames.
@@ -181,77 +216,78 @@ impl Model {
     /// The model file's text: 1-space indented JSON, keys in a fixed
     /// order, numbers in their shortest round-trip form.
     pub fn to_json(&self) -> String {
-        use serde_json::{Value, json};
-        let caps = |v: &[ModelCapsule]| -> Value {
-            Value::Array(
-                v.iter()
-                    .map(|c| serde_json::to_value(CapsuleJson(c)).unwrap_or(Value::Null))
-                    .collect(),
-            )
-        };
+        let caps = |v: &[ModelCapsule]| J::A(v.iter().map(capsule_json).collect());
+        let strs = |v: &[String]| J::A(v.iter().map(|x| J::S(x.clone())).collect());
         let r = self.mount.rotation.to_rotation_matrix();
         let m = r.matrix();
-        let round = |x: f64| {
-            let y = (x * 1e12).round() / 1e12;
-            if y == 0.0 { 0.0 } else { y }
-        };
-        let rows: Vec<[f64; 3]> = (0..3)
-            .map(|i| [round(m[(i, 0)]), round(m[(i, 1)]), round(m[(i, 2)])])
-            .collect();
-        let mut kv: Vec<(&str, Value)> = vec![
-            ("robot", json!(self.name)),
-            ("model", json!(self.id)),
-            ("source", json!(self.source)),
+        let rows = J::A(
+            (0..3)
+                .map(|i| nums(&[m[(i, 0)], m[(i, 1)], m[(i, 2)]].map(round12)))
+                .collect(),
+        );
+        let t = self.mount.translation.vector;
+        let mut kv: Vec<(&'static str, J)> = vec![
+            ("robot", J::S(self.name.clone())),
+            ("model", J::S(self.id.clone())),
+            ("source", J::S(self.source.clone())),
             (
                 "dh",
-                json!({"d": self.dh.d, "a": self.dh.a, "alpha": self.dh.alpha}),
+                J::O(vec![
+                    ("d", nums(&self.dh.d)),
+                    ("a", nums(&self.dh.a)),
+                    ("alpha", nums(&self.dh.alpha)),
+                ]),
             ),
-            ("joints", json!(self.joints)),
+            ("joints", strs(&self.joints)),
             (
                 "limits",
-                serde_json::to_value(Kv(vec![
-                    ("position", json!(self.limits.position)),
-                    ("velocity", json!(self.limits.velocity)),
-                    ("acceleration", json!(self.limits.acceleration)),
-                ]))
-                .unwrap_or(Value::Null),
+                J::O(vec![
+                    (
+                        "position",
+                        J::A(self.limits.position.iter().map(|r| nums(r)).collect()),
+                    ),
+                    ("velocity", nums(&self.limits.velocity)),
+                    ("acceleration", nums(&self.limits.acceleration)),
+                ]),
             ),
-            ("limits_note", json!(self.limits_note)),
+            ("limits_note", J::S(self.limits_note.clone())),
             (
                 "mount",
-                serde_json::to_value(Kv(vec![
-                    ("position", json!(vec3(&self.mount.translation.vector))),
-                    ("rotation", json!(rows)),
-                ]))
-                .unwrap_or(Value::Null),
+                J::O(vec![
+                    ("position", nums(&[t.x, t.y, t.z].map(round12))),
+                    ("rotation", rows),
+                ]),
             ),
             (
                 "mount_note",
-                json!(format!(
+                J::S(format!(
                     "DH frame 0 (the robot base) in the URDF's root frame '{}': position, m, and rotation (base -> root, row-major); a scene that places the URDF's root places the robot base at root * mount",
                     self.mount_root
                 )),
             ),
-            ("frames", json!(FRAMES_NOTE)),
+            ("frames", J::S(FRAMES_NOTE.into())),
             ("capsules", caps(&self.capsules)),
         ];
         if let Some((name, tool)) = &self.tool {
             kv.push((
                 "tool",
-                serde_json::to_value(Kv(vec![("name", json!(name)), ("capsules", caps(tool))]))
-                    .unwrap_or(Value::Null),
+                J::O(vec![("name", J::S(name.clone())), ("capsules", caps(tool))]),
             ));
         }
-        kv.push(("ignore_pairs", json!(self.ignore_pairs)));
-        kv.push(("ignore_pairs_rule", json!(self.ignore_pairs_rule)));
-        for (k, v) in &self.notes {
-            kv.push((k, json!(v)));
-        }
+        kv.push((
+            "ignore_pairs",
+            J::A(self.ignore_pairs.iter().map(|p| strs(p)).collect()),
+        ));
+        kv.push(("ignore_pairs_rule", J::S(self.ignore_pairs_rule.clone())));
         let mut out = Vec::new();
         let fmt = serde_json::ser::PrettyFormatter::with_indent(b" ");
         let mut ser = serde_json::Serializer::with_formatter(&mut out, fmt);
-        // Serializing owned JSON values into a Vec cannot fail.
-        let _ = Kv(kv).serialize(&mut ser);
+        // Serializing into a Vec cannot fail.
+        let _ = Top {
+            kv,
+            notes: &self.notes,
+        }
+        .serialize(&mut ser);
         let mut s = String::from_utf8(out).unwrap_or_default();
         s.push('\n');
         s
