@@ -14,7 +14,7 @@
 //! | [`reverse::ReverseMsg`] on the wire | 32 bytes |
 //! | [`ServoStreamer`] | 168 bytes |
 //! | [`rtde::RtdeFramer<N>`] | `N` + 8 bytes (`N` ≥ the largest packet; [`rtde::MAX_PACKET`] = 4096 fits all) |
-//! | [`rtde::Recipe`] | 32 bytes (up to [`rtde::MAX_FIELDS`] = 16 fields) |
+//! | [`rtde::Recipe`] | 48 bytes (up to [`rtde::MAX_FIELDS`] = 16 fields of 2 bytes) |
 
 pub mod reverse;
 pub mod rtde;
