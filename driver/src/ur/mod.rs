@@ -1,7 +1,7 @@
 //! The UR control box's own interfaces, sans-I/O: the reverse interface
 //! that streams joint targets to urplan's URScript program
 //! ([`reverse`]), the RTDE packets the robot reports its state with
-//! ([`rtde`]), and the [`ServoStreamer`] that turns a setpoint stream into
+//! ([`rtde`]), the primary/secondary interfaces' packages ([`primary`]), and the [`ServoStreamer`] that turns a setpoint stream into
 //! reverse-interface messages at the robot's period ([`streamer`]).
 //!
 //! Nothing here opens a socket or reads a clock: callers hand in bytes and
@@ -16,6 +16,7 @@
 //! | [`rtde::RtdeFramer<N>`] | `N` + 8 bytes (`N` ≥ the largest packet; [`rtde::MAX_PACKET`] = 4096 fits all) |
 //! | [`rtde::Recipe`] | 48 bytes (up to [`rtde::MAX_FIELDS`] = 16 fields of 2 bytes) |
 
+pub mod primary;
 pub mod reverse;
 pub mod rtde;
 pub mod streamer;
@@ -40,3 +41,7 @@ pub const REVERSE_PORT: u16 = 50001;
 pub const RTDE_PORT: u16 = 30004;
 /// Port of the secondary interface (the robot serves it; takes URScript text).
 pub const SECONDARY_PORT: u16 = 30002;
+/// Port of the primary interface (the robot serves it: version, robot state, URScript text).
+pub const PRIMARY_PORT: u16 = 30001;
+/// Port of the dashboard server (the robot serves it: power, brakes, play/stop).
+pub const DASHBOARD_PORT: u16 = 29999;
