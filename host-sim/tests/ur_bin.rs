@@ -30,6 +30,10 @@ fn ur_run_against_the_ur_sim_binary() {
             "0",
             "--secondary-port",
             "0",
+            "--primary-port",
+            "0",
+            "--dashboard-port",
+            "0",
         ])
         .args([
             "--start-q",

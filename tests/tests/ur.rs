@@ -342,7 +342,7 @@ fn a_position_limit_and_other_scripts_are_refused_by_name() {
     drop(s);
     let p = sim.wait_programs(1, Duration::from_secs(3)).unwrap()[0].clone();
     match &p.end {
-        ProgramEnd::Refused(why) => assert!(why.contains("not urplan's program"), "{why}"),
+        ProgramEnd::Refused(why) => assert!(why.contains("not a program the sim runs"), "{why}"),
         other => panic!("{other:?}"),
     }
     // The refusal reaches RTDE clients as a text message.
@@ -355,7 +355,7 @@ fn a_position_limit_and_other_scripts_are_refused_by_name() {
     assert!(
         r.messages
             .iter()
-            .any(|m| m.contains("refused the program: not urplan's program")),
+            .any(|m| m.contains("refused the program: not a program the sim runs")),
         "{:?}",
         r.messages
     );
