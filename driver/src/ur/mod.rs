@@ -13,7 +13,7 @@
 //! |---|---|
 //! | [`reverse::ReverseMsg`] on the wire | 32 bytes |
 //! | [`ServoStreamer`] | 168 bytes |
-//! | [`rtde::RtdeFramer<N>`] | `N` + 8 bytes (`N` ≥ the largest packet; [`rtde::MAX_PACKET`] = 4096 fits all) |
+//! | [`rtde::RtdeFramer<N>`] | `N` + 8 bytes (`N` ≥ the largest packet expected; urplan's client uses [`rtde::MAX_PACKET`] = 4096, the wire allows [`rtde::MAX_WIRE_PACKET`] = 65 535) |
 //! | [`rtde::Recipe`] | 48 bytes (up to [`rtde::MAX_FIELDS`] = 16 fields of 2 bytes) |
 
 pub mod primary;

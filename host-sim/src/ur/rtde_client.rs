@@ -23,6 +23,11 @@ pub fn resolve(host: &str, port: u16) -> Result<SocketAddr, String> {
 pub fn read_packet(stream: &mut impl Read, buf: &mut [u8; MAX_PACKET]) -> Result<usize, String> {
     read_full(stream, &mut buf[..3], 0, 3)?;
     let size = packet_size(&buf[..3]).map_err(|e| e.to_string())?;
+    if size > buf.len() {
+        return Err(format!(
+            "RTDE bytes 0-1 (size): {size} exceeds this client's {MAX_PACKET}-byte buffer"
+        ));
+    }
     read_full(stream, &mut buf[3..size], 3, size)?;
     Ok(size)
 }

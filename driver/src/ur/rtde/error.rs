@@ -3,7 +3,7 @@
 
 use core::fmt;
 
-use super::{FieldType, MAX_FIELDS, MAX_PACKET};
+use super::{FieldType, MAX_FIELDS};
 
 /// An RTDE packet could not be built or read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,7 +16,7 @@ pub enum RtdeError {
         /// Bytes given.
         got: usize,
     },
-    /// Bytes 0–1 (size) hold `size`: below the 3-byte header or above [`MAX_PACKET`].
+    /// Bytes 0–1 (size) hold `size`: below the 3-byte header.
     Size {
         /// The size field's value.
         size: u16,
@@ -93,6 +93,11 @@ pub enum RtdeError {
         /// 0-based index in the recipe.
         index: usize,
     },
+    /// A packet of `len` bytes does not fit the `u16` size of bytes 0–1.
+    PacketTooLong {
+        /// Its length, bytes.
+        len: usize,
+    },
     /// The output buffer is too small: `need` bytes.
     BufferTooSmall {
         /// Bytes needed.
@@ -108,7 +113,7 @@ impl fmt::Display for RtdeError {
             }
             RtdeError::Size { size } => write!(
                 f,
-                "RTDE bytes 0-1 (size): {size} is outside [3, {MAX_PACKET}]"
+                "RTDE bytes 0-1 (size): {size} is below the 3-byte header"
             ),
             RtdeError::UnknownType { byte } => {
                 write!(f, "RTDE byte 2 (type): 0x{byte:02x} is no packet type")
@@ -160,6 +165,12 @@ impl fmt::Display for RtdeError {
             ),
             RtdeError::NotHeld { index } => {
                 write!(f, "RTDE recipe field {} has no value to encode", index + 1)
+            }
+            RtdeError::PacketTooLong { len } => {
+                write!(
+                    f,
+                    "RTDE packet of {len} bytes does not fit bytes 0-1 (size)"
+                )
             }
             RtdeError::BufferTooSmall { need } => {
                 write!(f, "RTDE output buffer too small: need {need} bytes")

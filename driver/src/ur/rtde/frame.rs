@@ -6,7 +6,7 @@
 //! already names the decoded message (the `Repr` of smoltcp's layout),
 //! which other crates use.
 
-use super::{HEADER_LEN, MAX_PACKET, RtdeError, kind};
+use super::{HEADER_LEN, RtdeError, kind};
 
 /// Byte ranges of the RTDE header.
 pub mod field {
@@ -52,7 +52,7 @@ impl<T: AsRef<[u8]>> Frame<T> {
     }
 
     /// Checks that the header is here, that the size lies in
-    /// `[HEADER_LEN, MAX_PACKET]`, that the type is an RTDE type and that
+    /// covers the header, that the type is an RTDE type and that
     /// the buffer holds the whole packet. After it, no accessor panics.
     pub fn check_len(&self) -> Result<(), RtdeError> {
         let b = self.buffer.as_ref();
@@ -63,7 +63,7 @@ impl<T: AsRef<[u8]>> Frame<T> {
             });
         }
         let size = u16::from_be_bytes([b[0], b[1]]);
-        if usize::from(size) < HEADER_LEN || usize::from(size) > MAX_PACKET {
+        if usize::from(size) < HEADER_LEN {
             return Err(RtdeError::Size { size });
         }
         if !KINDS.contains(&b[field::KIND]) {
@@ -126,7 +126,7 @@ impl<T: AsRef<[u8]> + AsMut<[u8]>> Frame<T> {
 }
 
 /// The size of the packet whose first three bytes are `header`: bytes 0–1,
-/// checked against [`HEADER_LEN`] and [`MAX_PACKET`], and byte 2 an RTDE type.
+/// checked against [`HEADER_LEN`], and byte 2 an RTDE type.
 pub fn packet_size(header: &[u8]) -> Result<usize, RtdeError> {
     let head = header.get(..HEADER_LEN).ok_or(RtdeError::Truncated {
         need: HEADER_LEN,
@@ -134,7 +134,7 @@ pub fn packet_size(header: &[u8]) -> Result<usize, RtdeError> {
     })?;
     let f = Frame::new_unchecked(head);
     let size = f.size();
-    if usize::from(size) < HEADER_LEN || usize::from(size) > MAX_PACKET {
+    if usize::from(size) < HEADER_LEN {
         return Err(RtdeError::Size { size });
     }
     if !KINDS.contains(&f.kind()) {
@@ -184,8 +184,11 @@ mod tests {
             Err(RtdeError::Size { size: 2 })
         );
         assert_eq!(
-            Frame::new_checked(&[0x10u8, 0x01, b'S'][..]),
-            Err(RtdeError::Size { size: 4097 })
+            Frame::new_checked(&[0xffu8, 0xff, b'S'][..]),
+            Err(RtdeError::Truncated {
+                need: 65535,
+                got: 3
+            })
         );
         assert_eq!(
             Frame::new_checked(&[0u8, 3, b'x'][..]),

@@ -34,10 +34,13 @@ pub use state::*;
 
 /// Bytes of the header: `u16` size, `u8` type.
 pub const HEADER_LEN: usize = 3;
-/// Largest packet urplan builds or accepts, bytes (a data package of the 16
-/// largest fields is 772 bytes; setup replies of 16 names fit easily). The
-/// simulated robot refuses a recipe whose data package would be larger.
+/// The buffer urplan's client reads packets into, bytes (a data package of
+/// the 16 largest fields is 772 bytes; setup replies of 16 names fit
+/// easily). The wire allows up to [`MAX_WIRE_PACKET`]; a larger packet than
+/// a reader's buffer is its `BufferTooSmall`, not a bad packet.
 pub const MAX_PACKET: usize = 4096;
+/// The largest packet RTDE can carry: its size field is a `u16`.
+pub const MAX_WIRE_PACKET: usize = u16::MAX as usize;
 /// Most fields of one output recipe.
 pub const MAX_FIELDS: usize = 16;
 /// The protocol version urplan speaks.

@@ -2,7 +2,7 @@
 //! [`Frame`] sent by one side and emits itself into a buffer.
 
 use super::frame::{Frame, field};
-use super::{MAX_PACKET, Origin, RtdeError, kind};
+use super::{Origin, RtdeError, kind};
 
 /// smoltcp's name for a decoded message.
 pub type Repr<'a> = Packet<'a>;
@@ -336,10 +336,7 @@ impl<'b> Writer<'b> {
         self.put(&[0, 0, kind])
     }
     pub(super) fn finish(self) -> Result<usize, RtdeError> {
-        let size = u16::try_from(self.n)
-            .ok()
-            .filter(|&s| usize::from(s) <= MAX_PACKET)
-            .ok_or(RtdeError::Size { size: u16::MAX })?;
+        let size = u16::try_from(self.n).map_err(|_| RtdeError::PacketTooLong { len: self.n })?;
         self.buf[..2].copy_from_slice(&size.to_be_bytes());
         Ok(self.n)
     }

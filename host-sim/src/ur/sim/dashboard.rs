@@ -43,15 +43,20 @@ pub const UNLOCK_AFTER_S: f64 = 5.0;
 
 /// The `PolyscopeVersion` reply for a controller `version`.
 pub fn polyscope_version(v: [u32; 4]) -> String {
-    let date = if v[0] >= 5 { "Nov 04 2021" } else { "Nov 10 2021" };
+    let date = if v[0] >= 5 {
+        "Nov 04 2021"
+    } else {
+        "Nov 10 2021"
+    };
     format!("URSoftware {}.{}.{}.{} ({date})", v[0], v[1], v[2], v[3])
 }
 
 /// Fetches a program's URScript text.
 fn fetch(source: &ProgramSource) -> Result<String, String> {
     match source {
-        ProgramSource::File(p) => std::fs::read_to_string(p)
-            .map_err(|e| format!("cannot read {}: {e}", p.display())),
+        ProgramSource::File(p) => {
+            std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+        }
         ProgramSource::ExternalControl(addr) => {
             let a = super::super::rtde_client::resolve(
                 addr.rsplit_once(':').map_or(addr.as_str(), |(h, _)| h),
@@ -95,8 +100,14 @@ fn reply(line: &str, shared: &Arc<Shared>) -> String {
             format!("{}.{}.{}.{}", v[0], v[1], v[2], v[3])
         }
         "robotmode" => format!("Robotmode: {}", robot_mode_name(shared.robot().robot_mode)),
-        "safetymode" => format!("Safetymode: {}", safety_mode_name(shared.robot().safety_mode)),
-        "safetystatus" => format!("Safetystatus: {}", safety_mode_name(shared.robot().safety_mode)),
+        "safetymode" => format!(
+            "Safetymode: {}",
+            safety_mode_name(shared.robot().safety_mode)
+        ),
+        "safetystatus" => format!(
+            "Safetystatus: {}",
+            safety_mode_name(shared.robot().safety_mode)
+        ),
         "programState" => {
             let r = shared.robot();
             format!("{} {}", r.program_state_name(), name(&r))
@@ -130,17 +141,29 @@ fn reply(line: &str, shared: &Arc<Shared>) -> String {
         "play" => {
             let (state, loaded, mode, safety) = {
                 let r = shared.robot();
-                (r.runtime_state, r.loaded.clone(), r.robot_mode, r.safety_mode)
+                (
+                    r.runtime_state,
+                    r.loaded.clone(),
+                    r.robot_mode,
+                    r.safety_mode,
+                )
             };
             if state == RUNTIME_PAUSED {
                 shared.robot().runtime_state = RUNTIME_PLAYING;
                 return "Starting program".into();
             }
             let source = loaded.as_ref().and_then(|n| {
-                shared.cfg().programs.iter().find(|(p, _)| p == n).map(|(_, s)| s.clone())
+                shared
+                    .cfg()
+                    .programs
+                    .iter()
+                    .find(|(p, _)| p == n)
+                    .map(|(_, s)| s.clone())
             });
             match source {
-                Some(src) if !running && mode == ROBOT_MODE_RUNNING && safety == SAFETY_MODE_NORMAL => {
+                Some(src)
+                    if !running && mode == ROBOT_MODE_RUNNING && safety == SAFETY_MODE_NORMAL =>
+                {
                     match fetch(&src) {
                         Ok(text) => {
                             launch(shared, text, Origin::Dashboard);
@@ -180,7 +203,9 @@ fn reply(line: &str, shared: &Arc<Shared>) -> String {
         "close popup" => "closing popup".into(),
         "unlock protective stop" => {
             let mut r = shared.robot();
-            let since = r.protective_stop_at.map_or(f64::INFINITY, |t| t.elapsed().as_secs_f64());
+            let since = r
+                .protective_stop_at
+                .map_or(f64::INFINITY, |t| t.elapsed().as_secs_f64());
             if r.safety_mode != SAFETY_MODE_PROTECTIVE_STOP {
                 "Protective stop releasing".into()
             } else if since < UNLOCK_AFTER_S {
@@ -243,7 +268,9 @@ pub fn serve(s: TcpStream, shared: Arc<Shared>) {
         Ok(w) => w,
         Err(_) => return,
     };
-    if w.write_all(b"Connected: Universal Robots Dashboard Server\n").is_err() {
+    if w.write_all(b"Connected: Universal Robots Dashboard Server\n")
+        .is_err()
+    {
         return;
     }
     let mut r = BufReader::new(s);
@@ -253,13 +280,19 @@ pub fn serve(s: TcpStream, shared: Arc<Shared>) {
             Ok(0) => return,
             Ok(_) if line.ends_with('\n') => {
                 let answer = reply(&line, &shared);
-                if w.write_all(format!("{answer}\n").as_bytes()).is_err() || answer == "Disconnected" {
+                if w.write_all(format!("{answer}\n").as_bytes()).is_err()
+                    || answer == "Disconnected"
+                {
                     return;
                 }
                 line.clear();
             }
             Ok(_) => {}
-            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted) => {}
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+                ) => {}
             Err(_) => return,
         }
     }

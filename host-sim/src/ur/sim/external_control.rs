@@ -175,10 +175,15 @@ impl Segment {
     fn eval(&self, tau: f64) -> ([f64; DOF], [f64; DOF], [f64; DOF]) {
         let tau = tau.clamp(0.0, self.duration);
         if let Some((a, b)) = self.movej {
-            let u = if self.duration > 0.0 { tau / self.duration } else { 1.0 };
+            let u = if self.duration > 0.0 {
+                tau / self.duration
+            } else {
+                1.0
+            };
             let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
             let ds = 30.0 * u * u * (1.0 - u) * (1.0 - u) / self.duration.max(1e-9);
-            let dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (self.duration * self.duration).max(1e-12);
+            let dds =
+                60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (self.duration * self.duration).max(1e-12);
             let q = core::array::from_fn(|j| a[j] + s * (b[j] - a[j]));
             let qd = core::array::from_fn(|j| ds * (b[j] - a[j]));
             let qdd = core::array::from_fn(|j| dds * (b[j] - a[j]));
@@ -263,10 +268,17 @@ impl<'a> Machine<'a> {
 pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramReport {
     let mut report = ProgramReport::new(Some(program));
     let connect_all = || -> Result<(TcpStream, TcpStream, TcpStream), String> {
-        let t = connect(&p.host, p.trajectory_port)
-            .map_err(|e| format!("Trajectory socket ({}) connected: false ({e})", p.trajectory_port))?;
+        let t = connect(&p.host, p.trajectory_port).map_err(|e| {
+            format!(
+                "Trajectory socket ({}) connected: false ({e})",
+                p.trajectory_port
+            )
+        })?;
         let c = connect(&p.host, p.script_command_port).map_err(|e| {
-            format!("Script command socket ({}) connected: false ({e})", p.script_command_port)
+            format!(
+                "Script command socket ({}) connected: false ({e})",
+                p.script_command_port
+            )
         })?;
         let r = connect(&p.host, p.reverse_port)
             .map_err(|e| format!("Reverse socket ({}) connected: false ({e})", p.reverse_port))?;
@@ -286,7 +298,10 @@ pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramRep
         shared.robot().tool_voltage = v.round() as i32;
     }
     if p.tool_communication {
-        shared.say("urplan sim: tool communication is not simulated (set_tool_communication ignored)".into());
+        shared.say(
+            "urplan sim: tool communication is not simulated (set_tool_communication ignored)"
+                .into(),
+        );
     }
     let mut traj_sock = Words::new(ts, POINT_WORDS);
     let mut cmd_sock = Words::new(cs, COMMAND_WORDS);
@@ -434,10 +449,18 @@ pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramRep
                 _ => {}
             }
         }
-        if !got && (rev.eof || (m.read_timeout > 0.0 && last_msg.elapsed().as_secs_f64() > m.read_timeout)) {
+        if !got
+            && (rev.eof
+                || (m.read_timeout > 0.0 && last_msg.elapsed().as_secs_f64() > m.read_timeout))
+        {
             report.silence_s = last_msg.elapsed().as_secs_f64();
-            shared.say("Socket timed out waiting for command on reverse_socket. The script will exit now.".into());
-            break ProgramEnd::Stopped("no command on the reverse socket within the read timeout".into());
+            shared.say(
+                "Socket timed out waiting for command on reverse_socket. The script will exit now."
+                    .into(),
+            );
+            break ProgramEnd::Stopped(
+                "no command on the reverse socket within the read timeout".into(),
+            );
         }
         // One control period of motion, in time scaled by the speed slider.
         let dt = period * slider;
@@ -457,12 +480,16 @@ pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramRep
                 let alpha = servoj_alpha(dt, p.lookahead, p.gain);
                 for j in 0..DOF {
                     m.x[j] += alpha * (m.target[j] - m.x[j]);
-                    report.max_model_error = report.max_model_error.max((m.target[j] - m.x[j]).abs());
+                    report.max_model_error =
+                        report.max_model_error.max((m.target[j] - m.x[j]).abs());
                 }
             }
             mode::SPEEDJ => {
                 for j in 0..DOF {
-                    let dv = (m.cmd_qd[j] * slider - m.v[j]).clamp(-p.speedj_acceleration * period, p.speedj_acceleration * period);
+                    let dv = (m.cmd_qd[j] * slider - m.v[j]).clamp(
+                        -p.speedj_acceleration * period,
+                        p.speedj_acceleration * period,
+                    );
                     m.v[j] += dv;
                     m.x[j] += m.v[j] * period;
                 }
@@ -489,7 +516,10 @@ pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramRep
             _ => {
                 // IDLE, or servoj before its first setpoint: stopj decelerates a moving arm.
                 for j in 0..DOF {
-                    let dv = (-m.v[j]).clamp(-p.stopj_acceleration * period, p.stopj_acceleration * period);
+                    let dv = (-m.v[j]).clamp(
+                        -p.stopj_acceleration * period,
+                        p.stopj_acceleration * period,
+                    );
                     m.v[j] += dv;
                     m.x[j] += m.v[j] * period;
                 }
@@ -503,11 +533,17 @@ pub fn run(p: &ExternalControl, shared: &Shared, program: Program) -> ProgramRep
             let [lo, hi] = lim.position[j].map(f64::from);
             if m.target[j] < lo || m.target[j] > hi {
                 shared.robot().protective_stop();
-                break 'run ProgramEnd::ProtectiveStop(format!("joint {} beyond its position limit", j + 1));
+                break 'run ProgramEnd::ProtectiveStop(format!(
+                    "joint {} beyond its position limit",
+                    j + 1
+                ));
             }
             if ((m.x[j] - was) / period).abs() > f64::from(lim.velocity[j]) * (1.0 + 1e-9) + 1e-9 {
                 shared.robot().protective_stop();
-                break 'run ProgramEnd::ProtectiveStop(format!("joint {} beyond its speed limit", j + 1));
+                break 'run ProgramEnd::ProtectiveStop(format!(
+                    "joint {} beyond its speed limit",
+                    j + 1
+                ));
             }
         }
         k += 1;
@@ -558,7 +594,11 @@ fn trajectory_step(
         sock.fill();
         let Some(w) = sock.next() else {
             let since = *t.waiting_since.get_or_insert_with(Instant::now);
-            let timeout = if t.moving { m.period.max(0.002) * 2.0 } else { 0.5 };
+            let timeout = if t.moving {
+                m.period.max(0.002) * 2.0
+            } else {
+                0.5
+            };
             if sock.eof || since.elapsed().as_secs_f64() > timeout {
                 shared.say("Receiving trajectory point failed!".into());
                 return TrajStep::Done(RESULT_FAILURE);
@@ -587,11 +627,18 @@ fn trajectory_step(
                     (0..DOF)
                         .map(|i| {
                             let d = (q[i] - start[i]).abs();
-                            if d >= v * v / a { d / v + v / a } else { 2.0 * (d / a).sqrt() }
+                            if d >= v * v / a {
+                                d / v + v / a
+                            } else {
+                                2.0 * (d / a).sqrt()
+                            }
                         })
                         .fold(0.0, f64::max)
                 } else {
-                    shared.say("urplan sim: a movej point with neither time nor speed and acceleration".into());
+                    shared.say(
+                        "urplan sim: a movej point with neither time nor speed and acceleration"
+                            .into(),
+                    );
                     return TrajStep::Done(RESULT_FAILURE);
                 };
                 t.spline_qd = [0.0; DOF];
@@ -608,7 +655,11 @@ fn trajectory_step(
                 let qd1: [f64; DOF] = core::array::from_fn(|i| j(6 + i));
                 let qdd1: [f64; DOF] = core::array::from_fn(|i| j(12 + i));
                 if time <= 0.0 {
-                    let near = (0..DOF).map(|i| (q[i] - start[i]).powi(2)).sum::<f64>().sqrt() < 0.01;
+                    let near = (0..DOF)
+                        .map(|i| (q[i] - start[i]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                        < 0.01;
                     if first && time == 0.0 && near {
                         shared.say("Ignoring first point with time 0".into());
                         continue;
@@ -623,18 +674,26 @@ fn trajectory_step(
                 let coeffs = match w[19] {
                     1 => core::array::from_fn(|i| {
                         let (q0, q1, v0, v1) = (start[i], q[i], qd0[i], qd1[i]);
-                        let c2 = (-3.0 * q0 + 3.0 * q1 - 2.0 * v0 * time - v1 * time) / time.powi(2);
+                        let c2 =
+                            (-3.0 * q0 + 3.0 * q1 - 2.0 * v0 * time - v1 * time) / time.powi(2);
                         let c3 = (2.0 * q0 - 2.0 * q1 + v0 * time + v1 * time) / time.powi(3);
                         [q0, v0, c2, c3, 0.0, 0.0]
                     }),
                     2 => core::array::from_fn(|i| {
-                        let (q0, q1, v0, v1, a0, a1) = (start[i], q[i], qd0[i], qd1[i], qdd0[i], qdd1[i]);
+                        let (q0, q1, v0, v1, a0, a1) =
+                            (start[i], q[i], qd0[i], qd1[i], qdd0[i], qdd1[i]);
                         let t2 = time * time;
-                        let c3 = (-20.0 * q0 + 20.0 * q1 - 3.0 * a0 * t2 + a1 * t2 - 12.0 * v0 * time - 8.0 * v1 * time)
+                        let c3 = (-20.0 * q0 + 20.0 * q1 - 3.0 * a0 * t2 + a1 * t2
+                            - 12.0 * v0 * time
+                            - 8.0 * v1 * time)
                             / (2.0 * time.powi(3));
-                        let c4 = (30.0 * q0 - 30.0 * q1 + 3.0 * a0 * t2 - 2.0 * a1 * t2 + 16.0 * v0 * time + 14.0 * v1 * time)
+                        let c4 = (30.0 * q0 - 30.0 * q1 + 3.0 * a0 * t2 - 2.0 * a1 * t2
+                            + 16.0 * v0 * time
+                            + 14.0 * v1 * time)
                             / (2.0 * time.powi(4));
-                        let c5 = (-12.0 * q0 + 12.0 * q1 - a0 * t2 + a1 * t2 - 6.0 * v0 * time - 6.0 * v1 * time)
+                        let c5 = (-12.0 * q0 + 12.0 * q1 - a0 * t2 + a1 * t2
+                            - 6.0 * v0 * time
+                            - 6.0 * v1 * time)
                             / (2.0 * time.powi(5));
                         [q0, v0, 0.5 * a0, c3, c4, c5]
                     }),
@@ -674,11 +733,15 @@ fn script_command(c: &[i32], m: &mut Machine<'_>, shared: &Shared, sock: &mut Wo
             r.payload_cog = v3(2);
         }
         2 => shared.robot().tool_voltage = f(1).round() as i32,
-        3 => shared.say("urplan sim: force mode is not simulated; the arm stays in position control".into()),
+        3 => shared.say(
+            "urplan sim: force mode is not simulated; the arm stays in position control".into(),
+        ),
         4 => {}
         5 => {
             m.tool_contact = true;
-            shared.say("urplan sim: tool contact is not simulated: no contact will be detected".into());
+            shared.say(
+                "urplan sim: tool contact is not simulated: no contact will be detected".into(),
+            );
         }
         6 => {
             if m.tool_contact {

@@ -499,7 +499,10 @@ pub fn launch(shared: &Arc<Shared>, text: String, origin: Origin) {
     {
         let r = shared.robot();
         if origin == Origin::Interface && !r.remote_control {
-            return refuse("the robot is in local control: enable remote control to run programs sent to it".into());
+            return refuse(
+                "the robot is in local control: enable remote control to run programs sent to it"
+                    .into(),
+            );
         }
         if r.safety_mode != SAFETY_MODE_NORMAL {
             return refuse("the robot is in a protective stop".into());
@@ -551,7 +554,12 @@ pub fn launch(shared: &Arc<Shared>, text: String, origin: Origin) {
         let said = match (&program, &report.end) {
             // urplan's program's own text messages.
             (Program::Urplan(_), ProgramEnd::Completed) => "urplan: motion complete".to_string(),
-            (Program::Urplan(_), ProgramEnd::Stopped(w) | ProgramEnd::ProtectiveStop(w) | ProgramEnd::ConnectFailed(w)) => {
+            (
+                Program::Urplan(_),
+                ProgramEnd::Stopped(w)
+                | ProgramEnd::ProtectiveStop(w)
+                | ProgramEnd::ConnectFailed(w),
+            ) => {
                 format!("urplan: stopped: {w}")
             }
             _ => said,

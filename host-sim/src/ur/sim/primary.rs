@@ -16,7 +16,9 @@ use urplan_driver::msg::DOF;
 use urplan_driver::ur::primary::{
     JointState, KinematicsInfo, RobotModeData, RobotStateRepr, VersionMessage, emit_text,
 };
-use urplan_driver::ur::rtde::{ROBOT_MODE_RUNNING, RUNTIME_PAUSED, RUNTIME_PLAYING, SAFETY_MODE_PROTECTIVE_STOP};
+use urplan_driver::ur::rtde::{
+    ROBOT_MODE_RUNNING, RUNTIME_PAUSED, RUNTIME_PLAYING, SAFETY_MODE_PROTECTIVE_STOP,
+};
 
 use super::robot::Robot;
 use super::{Origin, Shared, launch, lock, refuse, write_all_nb};
@@ -48,7 +50,11 @@ pub fn robot_state(r: &Robot) -> RobotStateRepr {
         _ => 0,
     };
     let on = r.robot_status_bits() & 1 == 1;
-    let temp = if on { super::robot::JOINT_TEMPERATURE_C as f32 } else { 25.0 };
+    let temp = if on {
+        super::robot::JOINT_TEMPERATURE_C as f32
+    } else {
+        25.0
+    };
     RobotStateRepr {
         mode: RobotModeData {
             timestamp: (r.now_s() * 1e6) as u64,
@@ -70,7 +76,11 @@ pub fn robot_state(r: &Robot) -> RobotStateRepr {
             q_target: r.target_q[j],
             qd_actual: r.qd[j],
             current: 0.0,
-            voltage: if on { super::robot::BUS_VOLTAGE_V as f32 } else { 0.0 },
+            voltage: if on {
+                super::robot::BUS_VOLTAGE_V as f32
+            } else {
+                0.0
+            },
             motor_temperature: temp,
             micro_temperature: temp,
             mode: jm,

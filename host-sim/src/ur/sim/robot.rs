@@ -319,7 +319,11 @@ impl Robot {
         self.q = q;
         self.target_q = target;
         self.tcp = [self.tcp_pose(&q), self.tcp[0], self.tcp[1]];
-        self.target_tcp = [self.tcp_pose(&target), self.target_tcp[0], self.target_tcp[1]];
+        self.target_tcp = [
+            self.tcp_pose(&target),
+            self.target_tcp[0],
+            self.target_tcp[1],
+        ];
         self.elbow = [self.elbow_position(&q), self.elbow[0]];
     }
 
@@ -425,7 +429,8 @@ impl Robot {
             Field::SpeedScaling => Double(self.speed_scaling()),
             Field::TargetSpeedFraction => Double(self.slider),
             Field::ActualMomentum => Double(
-                self.payload * (speed[0] * speed[0] + speed[1] * speed[1] + speed[2] * speed[2]).sqrt(),
+                self.payload
+                    * (speed[0] * speed[0] + speed[1] * speed[1] + speed[2] * speed[2]).sqrt(),
             ),
             Field::ActualMainVoltage => Double(BUS_VOLTAGE_V),
             Field::ActualRobotVoltage => Double(if on { BUS_VOLTAGE_V } else { 0.0 }),
@@ -457,11 +462,13 @@ impl Robot {
             Field::ToolOutputVoltage => Int32(self.tool_voltage),
             Field::ToolOutputCurrent => Double(0.0),
             Field::ToolTemperature => Double(if on { JOINT_TEMPERATURE_C } else { 25.0 }),
-            Field::ToolOutputMode | Field::ToolDigitalOutput0Mode | Field::ToolDigitalOutput1Mode => {
-                Uint8(0)
-            }
+            Field::ToolOutputMode
+            | Field::ToolDigitalOutput0Mode
+            | Field::ToolDigitalOutput1Mode => Uint8(0),
             Field::TcpForceScalar => Double(
-                (tcp_force[0] * tcp_force[0] + tcp_force[1] * tcp_force[1] + tcp_force[2] * tcp_force[2])
+                (tcp_force[0] * tcp_force[0]
+                    + tcp_force[1] * tcp_force[1]
+                    + tcp_force[2] * tcp_force[2])
                     .sqrt(),
             ),
             Field::JointPositionDeviationRatio | Field::CollisionDetectionRatio => Double(0.0),
@@ -501,9 +508,24 @@ impl Robot {
             self.slider = frac.clamp(0.0, 1.0);
         }
         for (mask_f, val_f, shift, width) in [
-            (Field::StandardDigitalOutputMask, Field::StandardDigitalOutput, 0, 8),
-            (Field::ConfigurableDigitalOutputMask, Field::ConfigurableDigitalOutput, 8, 8),
-            (Field::ToolDigitalOutputMask, Field::ToolDigitalOutput, 16, 2),
+            (
+                Field::StandardDigitalOutputMask,
+                Field::StandardDigitalOutput,
+                0,
+                8,
+            ),
+            (
+                Field::ConfigurableDigitalOutputMask,
+                Field::ConfigurableDigitalOutput,
+                8,
+                8,
+            ),
+            (
+                Field::ToolDigitalOutputMask,
+                Field::ToolDigitalOutput,
+                16,
+                2,
+            ),
         ] {
             if let (Some(mask), Some(val)) = (byte(mask_f), byte(val_f)) {
                 let m = (mask & ((1 << width) - 1)) << shift;
@@ -515,9 +537,12 @@ impl Robot {
                 let m = (mask & 0b11) as u8;
                 self.analog_out_voltage = (self.analog_out_voltage & !m) | (t as u8 & m);
             }
-            for (i, f) in [Field::StandardAnalogOutputRatio0, Field::StandardAnalogOutputRatio1]
-                .into_iter()
-                .enumerate()
+            for (i, f) in [
+                Field::StandardAnalogOutputRatio0,
+                Field::StandardAnalogOutputRatio1,
+            ]
+            .into_iter()
+            .enumerate()
             {
                 if mask & (1 << i) != 0
                     && let Some(v) = get(f).and_then(|v| v.as_f64())
@@ -618,10 +643,22 @@ mod tests {
             (Field::InputIntRegister(24), Value::Int32(-7)),
         ]);
         assert_eq!(r.output(Field::SpeedScaling), Some(Value::Double(0.2)));
-        assert_eq!(r.output(Field::ActualDigitalOutputBits), Some(Value::Uint64(0b101 | (0b10 << 16))));
-        assert_eq!(r.output(Field::InputBitRegister(70)), Some(Value::Bool(true)));
-        assert_eq!(r.output(Field::InputBitRegisters32To63), Some(Value::Uint32(0)));
-        assert_eq!(r.output(Field::InputIntRegister(24)), Some(Value::Int32(-7)));
+        assert_eq!(
+            r.output(Field::ActualDigitalOutputBits),
+            Some(Value::Uint64(0b101 | (0b10 << 16)))
+        );
+        assert_eq!(
+            r.output(Field::InputBitRegister(70)),
+            Some(Value::Bool(true))
+        );
+        assert_eq!(
+            r.output(Field::InputBitRegisters32To63),
+            Some(Value::Uint32(0))
+        );
+        assert_eq!(
+            r.output(Field::InputIntRegister(24)),
+            Some(Value::Int32(-7))
+        );
         assert_eq!(r.output(Field::SpeedSliderMask), None);
     }
 

@@ -5,9 +5,8 @@
 //! - Outputs: one recipe a connection (a new setup replaces it while paused),
 //!   any readable field of the guide's catalogue, at 1 Hz up to the robot's
 //!   rate. A name the catalogue lacks or cannot read is `NOT_FOUND`; then,
-//!   as for a frequency out of range or a package above
-//!   [`MAX_PACKET`](urplan_driver::ur::rtde::MAX_PACKET) bytes, the recipe
-//!   id is 0 and a text message says why.
+//!   as for a frequency out of range or a package above the 65 535 bytes a
+//!   packet can carry, the recipe id is 0 and a text message says why.
 //! - Inputs: any number of recipes (ids 1, 2, …); a field another client
 //!   writes is `IN_USE`, a name the catalogue lacks or cannot write
 //!   `NOT_FOUND`, and such a recipe gets id 0. A data package on an input
@@ -22,8 +21,8 @@ use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
 use urplan_driver::ur::rtde::{
-    Field, IN_USE, MAX_PACKET, NOT_FOUND, Origin, PROTOCOL_VERSION, Packet, RtdeFramer,
-    Value, data_len, emit_data, parse_data,
+    Field, IN_USE, MAX_WIRE_PACKET, NOT_FOUND, Origin, PROTOCOL_VERSION, Packet, RtdeFramer, Value,
+    data_len, emit_data, parse_data,
 };
 
 use super::robot::Robot;
@@ -71,7 +70,7 @@ fn setup_types(
 }
 
 fn send(s: &mut TcpStream, p: &Packet<'_>) -> bool {
-    let mut out = vec![0u8; MAX_PACKET];
+    let mut out = vec![0u8; MAX_WIRE_PACKET];
     match p.encode(&mut out) {
         Ok(n) => write_all_nb(s, &out[..n]),
         Err(_) => false,
@@ -114,9 +113,13 @@ impl Session {
                 )
             }
             Packet::SetupOutputs { frequency, names } => {
-                let (fields, types, mut why) = setup_types(names, |f| {
-                    if f.readable() { Ok(()) } else { Err(NOT_FOUND) }
-                });
+                let (fields, types, mut why) =
+                    setup_types(
+                        names,
+                        |f| {
+                            if f.readable() { Ok(()) } else { Err(NOT_FOUND) }
+                        },
+                    );
                 let all: Option<Vec<Field>> = fields.iter().copied().collect();
                 if !(1.0..=f64::from(rate)).contains(&frequency) {
                     why = Some(format!(
@@ -128,9 +131,9 @@ impl Session {
                 }
                 let mut id = 0;
                 match (all, why.as_ref()) {
-                    (Some(fs), None) if 4 + data_len(&fs) > MAX_PACKET => {
+                    (Some(fs), None) if 4 + data_len(&fs) > MAX_WIRE_PACKET => {
                         why = Some(format!(
-                            "a data package of these {} fields is {} bytes, above the sim's {MAX_PACKET}",
+                            "a data package of these {} fields is {} bytes, above RTDE's {MAX_WIRE_PACKET}",
                             fs.len(),
                             4 + data_len(&fs)
                         ));
@@ -212,7 +215,9 @@ impl Session {
                 else {
                     return send_text(
                         s,
-                        &format!("urplan sim: RTDE: data package for input recipe {recipe}, which is not set up"),
+                        &format!(
+                            "urplan sim: RTDE: data package for input recipe {recipe}, which is not set up"
+                        ),
                     );
                 };
                 let mut values: Vec<(Field, Value)> = Vec::with_capacity(fields.len());
@@ -221,7 +226,9 @@ impl Session {
                         shared.robot().apply_inputs(&values);
                         true
                     }
-                    Err(e) => send_text(s, &format!("urplan sim: RTDE: input recipe {recipe}: {e}")),
+                    Err(e) => {
+                        send_text(s, &format!("urplan sim: RTDE: input recipe {recipe}: {e}"))
+                    }
                 }
             }
             Packet::TextMessage { message, .. } => {
@@ -248,8 +255,8 @@ pub fn serve(mut s: TcpStream, shared: Arc<Shared>) {
 }
 
 fn run(s: &mut TcpStream, shared: &Shared, session: &mut Session) {
-    let mut framer = Box::new(RtdeFramer::<MAX_PACKET>::new());
-    let mut out = vec![0u8; MAX_PACKET];
+    let mut framer = Box::new(RtdeFramer::<MAX_WIRE_PACKET>::new());
+    let mut out = vec![0u8; MAX_WIRE_PACKET];
     let mut next = Instant::now();
     let mut said = lock(&shared.messages).len();
     let mut chunk = [0u8; 4096];

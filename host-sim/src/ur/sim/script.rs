@@ -270,9 +270,13 @@ impl<'a> Text<'a> {
         let v = self
             .value(name)
             .ok_or_else(|| format!("no {name} assignment"))?;
-        numbers(v.strip_prefix('[').and_then(|r| r.strip_suffix(']')).unwrap_or("?"))
-            .and_then(|xs| <[f64; DOF]>::try_from(xs).ok())
-            .ok_or_else(|| format!("{name}: '{v}' is not a list of 6 numbers"))
+        numbers(
+            v.strip_prefix('[')
+                .and_then(|r| r.strip_suffix(']'))
+                .unwrap_or("?"),
+        )
+        .and_then(|xs| <[f64; DOF]>::try_from(xs).ok())
+        .ok_or_else(|| format!("{name}: '{v}' is not a list of 6 numbers"))
     }
 }
 
@@ -313,10 +317,12 @@ pub fn recognise(text: &str) -> Received {
     } else if let Some(calls) = setup(&t) {
         Ok(Program::Setup(calls))
     } else {
-        Err("not a program the sim runs: it runs urplan's program (`urplan ur script`), \
+        Err(
+            "not a program the sim runs: it runs urplan's program (`urplan ur script`), \
              URCL's external_control program and setup programs (set_payload, set_tool_voltage, \
              zero_ftsensor, set_tcp, set_gravity)"
-            .into())
+                .into(),
+        )
     };
     Received {
         stop_first,
@@ -360,7 +366,10 @@ const URPLAN_CALLS: [&str; 12] = [
 
 fn urplan(t: &Text) -> Result<UrplanProgram, String> {
     let why = |e: String| format!("urplan's program: {e}");
-    for s in URPLAN_STATEMENTS.iter().chain(["stopj(4.0)", "urplan_servo()"].iter()) {
+    for s in URPLAN_STATEMENTS
+        .iter()
+        .chain(["stopj(4.0)", "urplan_servo()"].iter())
+    {
         if !t.has(s) {
             return Err(why(format!("the statement '{s}' is missing or changed")));
         }
@@ -552,21 +561,37 @@ fn setup(t: &Text) -> Option<Vec<SetupCall>> {
     };
     let mut out = Vec::new();
     for st in &s[1..s.len() - 1] {
-        let call = if let Some(a) = st.strip_prefix("set_payload(").and_then(|r| r.strip_suffix(')')) {
+        let call = if let Some(a) = st
+            .strip_prefix("set_payload(")
+            .and_then(|r| r.strip_suffix(')'))
+        {
             a.split_once(',').and_then(|(m, cog)| {
                 Some(SetupCall::Payload {
                     mass: lit(m)?,
                     cog: vec(cog, "[")?.try_into().ok()?,
                 })
             })
-        } else if let Some(a) = st.strip_prefix("set_tool_voltage(").and_then(|r| r.strip_suffix(')')) {
+        } else if let Some(a) = st
+            .strip_prefix("set_tool_voltage(")
+            .and_then(|r| r.strip_suffix(')'))
+        {
             lit(a).map(SetupCall::ToolVoltage)
         } else if st == "zero_ftsensor()" {
             Some(SetupCall::ZeroFtSensor)
-        } else if let Some(a) = st.strip_prefix("set_tcp(").and_then(|r| r.strip_suffix(')')) {
-            vec(a, "p[").and_then(|v| v.try_into().ok()).map(SetupCall::Tcp)
-        } else if let Some(a) = st.strip_prefix("set_gravity(").and_then(|r| r.strip_suffix(')')) {
-            vec(a, "[").and_then(|v| v.try_into().ok()).map(SetupCall::Gravity)
+        } else if let Some(a) = st
+            .strip_prefix("set_tcp(")
+            .and_then(|r| r.strip_suffix(')'))
+        {
+            vec(a, "p[")
+                .and_then(|v| v.try_into().ok())
+                .map(SetupCall::Tcp)
+        } else if let Some(a) = st
+            .strip_prefix("set_gravity(")
+            .and_then(|r| r.strip_suffix(')'))
+        {
+            vec(a, "[")
+                .and_then(|v| v.try_into().ok())
+                .map(SetupCall::Gravity)
         } else {
             None
         };
@@ -604,7 +629,10 @@ mod tests {
     fn urplans_program_is_recognised_by_meaning() {
         let text = program(&params());
         let p = urplan_of(&text).unwrap();
-        assert_eq!((p.host.as_str(), p.port, p.rate()), ("127.0.0.1", 50001, Some(500)));
+        assert_eq!(
+            (p.host.as_str(), p.port, p.rate()),
+            ("127.0.0.1", 50001, Some(500))
+        );
         assert_eq!((p.lookahead, p.gain, p.first_timeout), (0.05, 1000.0, 2.0));
         // The program prints π to six decimals.
         assert_eq!(p.qmax[2], (std::f64::consts::PI * 1e6).round() / 1e6);
@@ -620,32 +648,53 @@ mod tests {
         let text = program(&params());
         let e = urplan_of(&text.replace("stopj(4.0)", "sleep(10)")).unwrap_err();
         assert!(e.contains("'stopj(4.0)' is missing"), "{e}");
-        let e = urplan_of(&text.replace("  end\n  stopj", "  movej(prev)\n  end\n  stopj")).unwrap_err();
+        let e = urplan_of(&text.replace("  end\n  stopj", "  movej(prev)\n  end\n  stopj"))
+            .unwrap_err();
         assert!(e.contains("movej()"), "{e}");
         let e = urplan_of(&text.replace("elif msg[8] == -2:", "elif msg[8] == 5:")).unwrap_err();
         assert!(e.contains("msg[8] == -2"), "{e}");
         let e = urplan_of(&text.replace("URPLAN_GAIN = 1000", "URPLAN_GAIN = 5000")).unwrap_err();
         assert!(e.contains("gain 5000"), "{e}");
-        let e = urplan_of(&text.replace("URPLAN_PERIOD = 0.002", "URPLAN_PERIOD = 0.004")).unwrap_err();
+        let e =
+            urplan_of(&text.replace("URPLAN_PERIOD = 0.002", "URPLAN_PERIOD = 0.004")).unwrap_err();
         assert!(e.contains("neither"), "{e}");
     }
 
     #[test]
     fn other_texts_are_refused_or_are_setup_programs() {
         let r = recognise("def prog():\n  movej([0,0,0,0,0,0])\nend\n");
-        assert!(matches!(r.program, Some(Err(ref e)) if e.contains("not a program the sim runs")), "{r:?}");
+        assert!(
+            matches!(r.program, Some(Err(ref e)) if e.contains("not a program the sim runs")),
+            "{r:?}"
+        );
         let r = recognise("stop program\n");
-        assert_eq!(r, Received { stop_first: true, program: None });
-        let r = recognise("sec setup():\n set_payload(1.5, [0, 0.01, 0.02])\n set_tool_voltage(24)\nend\n");
+        assert_eq!(
+            r,
+            Received {
+                stop_first: true,
+                program: None
+            }
+        );
+        let r = recognise(
+            "sec setup():\n set_payload(1.5, [0, 0.01, 0.02])\n set_tool_voltage(24)\nend\n",
+        );
         assert_eq!(
             r.program,
             Some(Ok(Program::Setup(vec![
-                SetupCall::Payload { mass: 1.5, cog: [0.0, 0.01, 0.02] },
+                SetupCall::Payload {
+                    mass: 1.5,
+                    cog: [0.0, 0.01, 0.02]
+                },
                 SetupCall::ToolVoltage(24.0)
             ])))
         );
         let r = recognise("x = {{SERVER_IP_REPLACE}}\n");
-        assert!(matches!(r.program, Some(Err(ref e)) if e.contains("placeholder")), "{r:?}");
-        assert!(statements("a = \"# not a comment\"  # a comment").contains(&"a = \"# not a comment\""));
+        assert!(
+            matches!(r.program, Some(Err(ref e)) if e.contains("placeholder")),
+            "{r:?}"
+        );
+        assert!(
+            statements("a = \"# not a comment\"  # a comment").contains(&"a = \"# not a comment\"")
+        );
     }
 }
