@@ -49,6 +49,15 @@ pub fn python() -> Result<(), String> {
         "pip install the Python test tools",
         venv_cmd(&pip).args(["install", "-q"]).args(TOOLS),
     )?;
+    // SDU's ur_rtde, a third-party UR client, for `ur sim`'s interop test. It
+    // ships wheels for CPython 3.12 and older only: without one the test is
+    // skipped (pytest says so), not failed.
+    if let Err(e) = run(
+        "pip install ur-rtde (a UR client for the simulated robot's interop test)",
+        venv_cmd(&pip).args(["install", "-q", "--only-binary=:all:", "ur-rtde==1.6.5"]),
+    ) {
+        eprintln!("xtask: {e}; python/tests/test_ur_rtde_interop.py will be skipped");
+    }
     run(
         "pip install ./python (release build of the bindings)",
         venv_cmd(&pip).args([

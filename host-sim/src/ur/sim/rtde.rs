@@ -12,6 +12,7 @@
 //!   `NOT_FOUND`, and such a recipe gets id 0. A data package on an input
 //!   recipe takes effect at once (the robot's [`Robot::apply_inputs`]);
 //!   the fields are released when the client disconnects.
+//! - A trailing comma after the last name adds no field (ur_rtde sends one).
 //! - Start needs at least one recipe; pause stops the outputs. The robot's
 //!   text messages go to every started client.
 
@@ -48,6 +49,8 @@ fn setup_types(
     let mut fields = Vec::new();
     let mut types = Vec::new();
     let mut why = None;
+    // A trailing comma adds no field: SDU's ur_rtde sends one, and robots accept it.
+    let names = names.strip_suffix(',').unwrap_or(names);
     for n in names.split(',') {
         match Field::from_name(n).map(|f| (f, ok(f))) {
             Some((f, Ok(()))) => {
@@ -157,12 +160,18 @@ impl Session {
                 )
             }
             Packet::SetupInputs { names } => {
-                let taken = lock(&shared.inputs_in_use).clone();
-                let mut seen = Vec::new();
+                // A field another client writes is IN_USE; this client's own
+                // recipes may share fields (ur_rtde's do).
+                let me = self.id;
+                let taken: Vec<Field> = lock(&shared.inputs_in_use)
+                    .iter()
+                    .filter(|(_, owner)| *owner != me)
+                    .map(|(f, _)| *f)
+                    .collect();
                 let (fields, types, why) = setup_types(names, |f| {
                     if !f.writable() {
                         Err(NOT_FOUND)
-                    } else if taken.iter().any(|(k, _)| *k == f) {
+                    } else if taken.contains(&f) {
                         Err(IN_USE)
                     } else {
                         Ok(())
@@ -173,11 +182,10 @@ impl Session {
                 if let (Some(fs), None) = (all, &why) {
                     let mut in_use = lock(&shared.inputs_in_use);
                     // Claimed by another client between the check and now: refuse.
-                    if fs.iter().all(|f| !in_use.iter().any(|(k, _)| k == f)) {
+                    if fs.iter().all(|f| !in_use.iter().any(|(k, o)| k == f && *o != me)) {
                         for f in &fs {
-                            if !seen.contains(f) {
-                                seen.push(*f);
-                                in_use.push((*f, self.id));
+                            if !in_use.iter().any(|(k, _)| k == f) {
+                                in_use.push((*f, me));
                             }
                         }
                         self.inputs.push(fs);
