@@ -88,7 +88,7 @@ fn fetch(source: &ProgramSource) -> Result<String, String> {
     }
 }
 
-/// The reply to one command line; `None` closes the connection after `Disconnected`.
+/// The reply to one command line (`Disconnected` also closes the connection).
 fn reply(line: &str, shared: &Arc<Shared>) -> String {
     let cmd = line.trim();
     let name = |r: &super::robot::Robot| r.loaded.clone().unwrap_or_else(|| "<unnamed>".into());

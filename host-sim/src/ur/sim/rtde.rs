@@ -7,8 +7,8 @@
 //!   rate. A name the catalogue lacks or cannot read is `NOT_FOUND`; then,
 //!   as for a frequency out of range or a package above the 65 535 bytes a
 //!   packet can carry, the recipe id is 0 and a text message says why.
-//! - Inputs: any number of recipes (ids 1, 2, …); a field another client
-//!   writes is `IN_USE`, a name the catalogue lacks or cannot write
+//! - Inputs: any number of recipes (ids 1, 2, …), which may share fields; a
+//!   field another client writes is `IN_USE`, a name the catalogue lacks or cannot write
 //!   `NOT_FOUND`, and such a recipe gets id 0. A data package on an input
 //!   recipe takes effect at once (the robot's [`Robot::apply_inputs`]);
 //!   the fields are released when the client disconnects.
@@ -182,7 +182,10 @@ impl Session {
                 if let (Some(fs), None) = (all, &why) {
                     let mut in_use = lock(&shared.inputs_in_use);
                     // Claimed by another client between the check and now: refuse.
-                    if fs.iter().all(|f| !in_use.iter().any(|(k, o)| k == f && *o != me)) {
+                    if fs
+                        .iter()
+                        .all(|f| !in_use.iter().any(|(k, o)| k == f && *o != me))
+                    {
                         for f in &fs {
                             if !in_use.iter().any(|(k, _)| k == f) {
                                 in_use.push((*f, me));
