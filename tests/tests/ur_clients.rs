@@ -895,6 +895,34 @@ fn urcls_program_delivered_headless_runs_servoj_speedj_trajectories_and_commands
         "speedj moved {moved}, expected about {expected}"
     );
 
+    // The speed slider scales the executed speed: at 0.5 the same speedj moves half as far.
+    let mut slider = Rtde::connect(s.rtde_addr);
+    assert_eq!(
+        slider
+            .setup_inputs(&["speed_slider_mask", "speed_slider_fraction"])
+            .0,
+        1
+    );
+    slider.start();
+    let set = |c: &mut Rtde, f: f64| {
+        let mut p = vec![1u8];
+        p.extend(1u32.to_be_bytes());
+        p.extend(f.to_be_bytes());
+        c.send(b'U', &p);
+        thread::sleep(Duration::from_millis(50));
+    };
+    set(&mut slider, 0.5);
+    let before = s.q();
+    stream(&mut rev, 250, period, |_| reverse(100, &qd, 2));
+    stream(&mut rev, 50, period, |_| reverse(100, &[0.0; 6], 0));
+    let slow = s.q()[1] - before[1];
+    let half = -0.15 * 0.5 - 0.15 * 0.15 / (2.0 * 4.0);
+    assert!(
+        (slow - half).abs() < 0.02,
+        "speedj at slider 0.5 moved {slow}, expected about {half}"
+    );
+    set(&mut slider, 1.0);
+
     // Trajectory forwarding: a movej and a cubic spline, joint space.
     let here = s.q();
     let mut q1 = here;
@@ -977,6 +1005,28 @@ fn urcls_program_stops_when_the_pc_falls_silent() {
         "{}",
         p.silence_s
     );
+    s.shutdown();
+}
+
+#[test]
+fn primary_interface_commands_move_the_robot_modes() {
+    let mut cfg = SimConfig::local(125, start_q("exp1"));
+    cfg.power_off = true;
+    let s = sim::start(cfg).unwrap();
+    let mut p = TcpStream::connect(s.primary_addr).unwrap();
+    // URCL's primary client: one command a text.
+    p.write_all(b"power on\n").unwrap();
+    thread::sleep(Duration::from_millis(100));
+    p.write_all(b"set robotmode run\n").unwrap();
+    let until = Instant::now() + Duration::from_secs(3);
+    while sample(&s, &["robot_mode"])["robot_mode"] != V::I(7) {
+        assert!(Instant::now() < until, "never RUNNING");
+        thread::sleep(Duration::from_millis(50));
+    }
+    p.write_all(b"power off\n").unwrap();
+    thread::sleep(Duration::from_millis(100));
+    assert_eq!(sample(&s, &["robot_mode"])["robot_mode"], V::I(3));
+    assert!(s.programs().is_empty(), "commands are no programs");
     s.shutdown();
 }
 

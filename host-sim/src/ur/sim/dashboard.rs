@@ -32,14 +32,10 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use urplan_driver::ur::rtde::{
     ROBOT_MODE_RUNNING, RUNTIME_PAUSED, RUNTIME_PLAYING, SAFETY_MODE_NORMAL,
-    SAFETY_MODE_PROTECTIVE_STOP,
 };
 
 use super::robot::{robot_mode_name, safety_mode_name};
 use super::{Origin, ProgramSource, Shared, launch};
-
-/// Seconds after a protective stop before `unlock protective stop` is accepted.
-pub const UNLOCK_AFTER_S: f64 = 5.0;
 
 /// The `PolyscopeVersion` reply for a controller `version`.
 pub fn polyscope_version(v: [u32; 4]) -> String {
@@ -189,11 +185,7 @@ fn reply(line: &str, shared: &Arc<Shared>) -> String {
         }
         "stop" => {
             if running {
-                shared.kill.store(true, Ordering::SeqCst);
-                let until = Instant::now() + Duration::from_secs(2);
-                while shared.running.load(Ordering::SeqCst) && Instant::now() < until {
-                    std::thread::sleep(Duration::from_millis(2));
-                }
+                super::stop_running(shared);
                 "Stopped".into()
             } else {
                 "Failed to execute: stop".into()
@@ -201,21 +193,10 @@ fn reply(line: &str, shared: &Arc<Shared>) -> String {
         }
         "close safety popup" => "closing safety popup".into(),
         "close popup" => "closing popup".into(),
-        "unlock protective stop" => {
-            let mut r = shared.robot();
-            let since = r
-                .protective_stop_at
-                .map_or(f64::INFINITY, |t| t.elapsed().as_secs_f64());
-            if r.safety_mode != SAFETY_MODE_PROTECTIVE_STOP {
-                "Protective stop releasing".into()
-            } else if since < UNLOCK_AFTER_S {
-                "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of protective stop before unlocking".into()
-            } else {
-                r.safety_mode = SAFETY_MODE_NORMAL;
-                r.protective_stop_at = None;
-                "Protective stop releasing".into()
-            }
-        }
+        "unlock protective stop" => match shared.robot().unlock_protective_stop() {
+            Ok(()) => "Protective stop releasing".into(),
+            Err(why) => why.into(),
+        },
         "restart safety" => {
             let mut r = shared.robot();
             r.safety_mode = SAFETY_MODE_NORMAL;

@@ -483,12 +483,8 @@ pub enum Origin {
 /// it, checks that the robot can run a program, runs it and reports.
 pub fn launch(shared: &Arc<Shared>, text: String, origin: Origin) {
     let got = script::recognise(&text);
-    if got.stop_first && shared.running.load(Ordering::SeqCst) {
-        shared.kill.store(true, Ordering::SeqCst);
-        let until = Instant::now() + Duration::from_secs(2);
-        while shared.running.load(Ordering::SeqCst) && Instant::now() < until {
-            thread::sleep(Duration::from_millis(2));
-        }
+    for c in &got.commands {
+        command(shared, *c);
     }
     let Some(program) = got.program else { return };
     let refuse = |why: String| refuse(shared, why);
@@ -576,6 +572,48 @@ pub fn launch(shared: &Arc<Shared>, text: String, origin: Origin) {
         lock(&sh.programs).push(report);
         sh.running.store(false, Ordering::SeqCst);
     });
+}
+
+/// Stops the running program and waits (up to 2 s) until it has ended.
+pub fn stop_running(shared: &Shared) {
+    if shared.running.load(Ordering::SeqCst) {
+        shared.kill.store(true, Ordering::SeqCst);
+        let until = Instant::now() + Duration::from_secs(2);
+        while shared.running.load(Ordering::SeqCst) && Instant::now() < until {
+            thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+/// Applies one primary-interface command.
+pub fn command(shared: &Shared, c: script::Command) {
+    use script::Command::*;
+    match c {
+        PowerOn => shared.robot().power_on(),
+        PowerOff => {
+            stop_running(shared);
+            shared.robot().power_off();
+        }
+        BrakeRelease => shared.robot().brake_release(),
+        UnlockProtectiveStop => {
+            if let Err(why) = shared.robot().unlock_protective_stop() {
+                shared.say(format!("urplan sim: {why}"));
+            }
+        }
+        StopProgram => stop_running(shared),
+        PauseProgram => {
+            let mut r = shared.robot();
+            if r.runtime_state == RUNTIME_PLAYING {
+                r.runtime_state = RUNTIME_PAUSED;
+            }
+        }
+        ResumeProgram => {
+            let mut r = shared.robot();
+            if r.runtime_state == RUNTIME_PAUSED {
+                r.runtime_state = RUNTIME_PLAYING;
+            }
+        }
+    }
 }
 
 /// Refuses a program: a text message and a report saying why.

@@ -22,6 +22,8 @@ use urplan_driver::ur::rtde::{
 pub const POWER_ON_S: f64 = 0.3;
 /// Seconds from `brake release` to RUNNING.
 pub const BRAKE_RELEASE_S: f64 = 0.3;
+/// Seconds after a protective stop before it can be unlocked (UR's rule).
+pub const UNLOCK_AFTER_S: f64 = 5.0;
 /// Joint and tool temperature while powered, °C (no thermal model).
 pub const JOINT_TEMPERATURE_C: f64 = 30.0;
 /// Main and robot voltage while powered, V (e-Series 48 V bus).
@@ -266,6 +268,25 @@ impl Robot {
         self.safety_mode = SAFETY_MODE_PROTECTIVE_STOP;
         self.protective_stop_at = Some(Instant::now());
         self.halt();
+    }
+
+    /// Releases a protective stop, if it is at least [`UNLOCK_AFTER_S`] old
+    /// (UR's rule); `Err` with UR's refusal otherwise.
+    pub fn unlock_protective_stop(&mut self) -> Result<(), &'static str> {
+        let since = self
+            .protective_stop_at
+            .map_or(f64::INFINITY, |t| t.elapsed().as_secs_f64());
+        if self.safety_mode != SAFETY_MODE_PROTECTIVE_STOP {
+            return Ok(());
+        }
+        if since < UNLOCK_AFTER_S {
+            return Err(
+                "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of protective stop before unlocking",
+            );
+        }
+        self.safety_mode = SAFETY_MODE_NORMAL;
+        self.protective_stop_at = None;
+        Ok(())
     }
 
     /// Stops the motion in place.

@@ -24,8 +24,11 @@
 //!   `set_payload`, `set_tool_voltage`, `zero_ftsensor`, `set_tcp`,
 //!   `set_gravity` with literal arguments): URCL sends these when its
 //!   script-command socket is not connected.
-//! - A leading `stop program` line stops the running program first (URCL's
-//!   headless driver sends it before its program).
+//! - Primary-interface commands, as leading lines: `power on`, `power off`,
+//!   `set robotmode run` (release the brakes), `set unlock protective stop`,
+//!   `stop program`, `pause program`, `resume program` (URCL's primary
+//!   client sends these; its headless driver sends `stop program` before its
+//!   program).
 //!
 //! Anything else is refused with a one-line reason.
 
@@ -144,13 +147,47 @@ pub enum SetupCall {
     Gravity([f64; 3]),
 }
 
+/// A primary-interface command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Command {
+    /// `power on`.
+    PowerOn,
+    /// `power off`.
+    PowerOff,
+    /// `set robotmode run`: release the brakes.
+    BrakeRelease,
+    /// `set unlock protective stop`.
+    UnlockProtectiveStop,
+    /// `stop program`.
+    StopProgram,
+    /// `pause program`.
+    PauseProgram,
+    /// `resume program`.
+    ResumeProgram,
+}
+
+impl Command {
+    fn parse(squeezed: &str) -> Option<Self> {
+        Some(match squeezed {
+            "poweron" => Command::PowerOn,
+            "poweroff" => Command::PowerOff,
+            "setrobotmoderun" => Command::BrakeRelease,
+            "setunlockprotectivestop" => Command::UnlockProtectiveStop,
+            "stopprogram" => Command::StopProgram,
+            "pauseprogram" => Command::PauseProgram,
+            "resumeprogram" => Command::ResumeProgram,
+            _ => return None,
+        })
+    }
+}
+
 /// What a text asks of the robot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Received {
-    /// A leading `stop program` line: stop the running program first.
-    pub stop_first: bool,
-    /// The program after it, or why there is none that the sim runs
-    /// (`None`: the text held nothing but `stop program`).
+    /// Leading primary-interface commands, in order, to apply first.
+    pub commands: Vec<Command>,
+    /// The program after them, or why there is none that the sim runs
+    /// (`None`: the text held only commands).
     pub program: Option<Result<Program, String>>,
 }
 
@@ -290,20 +327,23 @@ fn numbers(s: &str) -> Option<Vec<f64>> {
 /// Reads a text sent to the robot.
 pub fn recognise(text: &str) -> Received {
     let mut stmts = statements(text);
-    let stop_first = stmts.first().map(|s| squeeze(s)) == Some("stopprogram".into());
-    if stop_first {
+    let mut commands = Vec::new();
+    while let Some(c) = stmts.first().and_then(|s| Command::parse(&squeeze(s))) {
+        commands.push(c);
         stmts.remove(0);
     }
     if stmts.is_empty() {
         return Received {
-            stop_first,
-            program: (!stop_first).then(|| Err("the text holds no program".into())),
+            program: commands
+                .is_empty()
+                .then(|| Err("the text holds no program".into())),
+            commands,
         };
     }
     if let Some(bad) = stmts.iter().find(|s| s.contains("{{") || s.contains("{%")) {
         let t: String = bad.chars().take(60).collect();
         return Received {
-            stop_first,
+            commands,
             program: Some(Err(format!(
                 "the program has an unfilled template placeholder or tag: '{t}'"
             ))),
@@ -325,7 +365,7 @@ pub fn recognise(text: &str) -> Received {
         )
     };
     Received {
-        stop_first,
+        commands,
         program: Some(program),
     }
 }
@@ -671,10 +711,13 @@ mod tests {
         assert_eq!(
             r,
             Received {
-                stop_first: true,
+                commands: vec![Command::StopProgram],
                 program: None
             }
         );
+        let r = recognise("power on\n  set robotmode run  # release\n");
+        assert_eq!(r.commands, vec![Command::PowerOn, Command::BrakeRelease]);
+        assert_eq!(r.program, None);
         let r = recognise(
             "sec setup():\n set_payload(1.5, [0, 0.01, 0.02])\n set_tool_voltage(24)\nend\n",
         );
