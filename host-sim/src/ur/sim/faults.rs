@@ -17,8 +17,8 @@
 //!   closes or 0.5 s pass ([`ProgramReport::messages_after_stop`], which
 //!   must be 0); it ends as `ProtectiveStop("fault injection: ...")`.
 //!
-//! [`ProgramReport::targets_after_fault`]: super::sim::ProgramReport::targets_after_fault
-//! [`ProgramReport::messages_after_stop`]: super::sim::ProgramReport::messages_after_stop
+//! [`ProgramReport::targets_after_fault`]: super::ProgramReport::targets_after_fault
+//! [`ProgramReport::messages_after_stop`]: super::ProgramReport::messages_after_stop
 
 use std::io::{ErrorKind, Read};
 use std::net::TcpStream;
@@ -153,8 +153,8 @@ impl Arrivals {
 /// Prints one JSON line on stdout for an ended program (what `cargo xtask
 /// firmware --ethernet` reads): how it ended, the targets and periods, the
 /// targets after an injected protective stop, and the wall-clock period error.
-pub fn print_program_end(r: &super::sim::ProgramReport, rate: u32) {
-    use super::sim::ProgramEnd;
+pub fn print_program_end(r: &super::ProgramReport, rate: u32) {
+    use super::ProgramEnd;
     use std::io::Write as _;
     let period = 1.0 / f64::from(rate);
     let (end, why) = match &r.end {
