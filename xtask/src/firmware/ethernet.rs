@@ -145,7 +145,8 @@ pub fn run_ethernet(
     let _ = std::fs::remove_file(log);
     let mut sim = Command::new(urplan_bin());
     sim.args(["ur", "sim", "--rate", &rate.to_string()])
-        .args(["--rtde-port", "0", "--secondary-port", "0", "--log"])
+        .args(["--rtde-port", "0", "--secondary-port", "0"])
+        .args(["--primary-port", "0", "--dashboard-port", "0", "--log"])
         .arg(log);
     match fault {
         Some(Fault::CloseReverse) => {
