@@ -3,7 +3,7 @@
 //! Segments are given by their endpoints; `a == b` is a valid (degenerate)
 //! segment, i.e. a point. All lengths are metres in a common frame.
 
-use super::shapes::{Aabb, Capsule, Obb};
+use super::shapes::{Aabb, Capsule, Cylinder, Obb};
 use super::vec3::{Vec3, fmax, fmin};
 
 /// Below this relative size of `|d1 × d2|²` (`sin²` of the angle between the
@@ -260,6 +260,118 @@ pub fn segment_obb_signed_distance(a: Vec3, b: Vec3, bx: &Obb) -> f32 {
     segment_aabb_signed_distance(bx.to_local(a), bx.to_local(b), &bx.local_box())
 }
 
+/// The iteration's share of [`segment_cylinder_signed_distance`]'s
+/// allowance, metres: the golden-section search runs until the Lipschitz
+/// bound over its last bracket, `|b − a|·w/2`, is at most this (or the
+/// bracket is 10⁻⁶ of the segment), and the larger of the two is subtracted.
+pub const CYLINDER_SEARCH_TOLERANCE: f32 = 1e-6;
+
+/// The rounding share of [`segment_cylinder_signed_distance`]'s allowance,
+/// metres: what `f32` rounding of the point distances can cost the search
+/// (at most 4.6 roundings of one point's distance, see the proof there),
+/// for points within a few metres of the cylinder.
+pub const CYLINDER_ROUNDING: f32 = 4e-6;
+
+/// Golden-section ratio `(√5 − 1)/2`.
+const GOLDEN: f32 = 0.618_034;
+
+/// Signed distance of a point given in a cylinder's frame (axis along z)
+/// to the solid cylinder of radius `r` and half height `hh`, metres:
+/// outside, the distance to the nearest of the side (`ρ − r`), a cap
+/// (`|z| − hh`) or a rim (`√((ρ − r)² + (|z| − hh)²)` when both are
+/// positive); inside, minus the distance to the nearest face. Exact.
+#[inline]
+fn cylinder_point_sd(p: Vec3, r: f32, hh: f32) -> f32 {
+    let dr = crate::math::sqrt(p.x * p.x + p.y * p.y) - r;
+    let dz = p.z.abs() - hh;
+    if dr > 0.0 && dz > 0.0 {
+        crate::math::sqrt(dr * dr + dz * dz)
+    } else {
+        fmax(dr, dz)
+    }
+}
+
+/// Signed distance from segment `a`–`b` to the solid cylinder `c`, metres,
+/// as [`segment_aabb_signed_distance`] defines it for boxes (the minimum
+/// over the segment of each point's signed distance): never above the
+/// exact value, and at most [`CYLINDER_SEARCH_TOLERANCE`] `+`
+/// [`CYLINDER_ROUNDING`] `+` one point's rounding (5·10⁻⁶ m in all for
+/// segments up to 2 m) below it.
+///
+/// Why not exact: the closest points of a segment and a cylinder's rim (a
+/// circle) solve a quartic. Instead the segment's signed distance
+/// `f(t) = sd(a + t·(b − a))` is minimised over `t ∈ [0, 1]` by golden
+/// section, and a bound of what the search can miss is subtracted.
+///
+/// Proof that the result never overestimates. (1) `f` is convex: the signed
+/// distance of a convex solid `C` is `sd(p) = sup_{|n| = 1} (n·p − h_C(n))`
+/// (`h_C` its support function: outside, the separating plane attains the
+/// distance; inside, the nearest face's plane attains minus the depth), a
+/// supremum of affine functions, and `t ↦ a + t·(b − a)` is affine. (2) `f`
+/// is `L`-Lipschitz with `L = |b − a|` (a signed distance is 1-Lipschitz).
+/// (3) Golden section keeps a bracket `[lo, hi]` with two inner points
+/// `x1 < x2`, all four evaluated, and drops `(x2, hi]` when
+/// `f(x1) ≤ f(x2)` (else `[lo, x1)`); by convexity the minimiser stays in
+/// the bracket. If rounding (each evaluation within `ε` of `f`) made the
+/// comparison wrong, `f(x1) ≤ f(x2) + 2ε`, and convexity on `x1 < x2 < t`
+/// gives `f(t) ≥ f(x2) − 2ε·(t − x2)/(x2 − x1) ≥ f(x2) − 2ε·1.62` on the
+/// dropped part (the golden ratio of the gaps, 1.8 allowing for the
+/// rounding of the points while the bracket stays above 10⁻⁶): a dropped
+/// part never holds a value below the smallest evaluation less `4.6·ε`.
+/// (4) On the final bracket, from its two evaluated ends and (2),
+/// `f(t) ≥ min(f(lo), f(hi)) − L·(hi − lo)/2`. So the exact minimum is at
+/// least the smallest evaluation less `L·(hi − lo)/2 + 4.6·ε`. The result
+/// subtracts the larger of `L·(hi − lo)/2` and the search tolerance, and
+/// then the rounding allowance: that covers `ε` up to 8·10⁻⁷ m (points
+/// within ~3 m of the cylinder in `f32`). The subtracted amount is the same
+/// constant for every segment up to 2 m, so the result moves with the
+/// segment as the exact distance does, within the search's own error.
+///
+/// Cost: at most 33 point distances (two square roots each), deterministic
+/// (the same `f32` operations on every target).
+pub fn segment_cylinder_signed_distance(a: Vec3, b: Vec3, c: &Cylinder) -> f32 {
+    let (r, hh) = (c.radius, c.half_height);
+    let la = c.to_local(a);
+    let d = c.to_local(b) - la;
+    let f = |t: f32| cylinder_point_sd(la + d * t, r, hh);
+    let len = d.norm();
+    let f0 = f(0.0);
+    if !(len > 0.0) {
+        return f0;
+    }
+    let (mut lo, mut hi) = (0.0f32, 1.0f32);
+    let (mut x1, mut x2) = (1.0 - GOLDEN, GOLDEN);
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    let mut best = fmin(fmin(f0, f(1.0)), fmin(f1, f2));
+    while len * (hi - lo) * 0.5 > CYLINDER_SEARCH_TOLERANCE && hi - lo > 1e-6 {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - GOLDEN * (hi - lo);
+            f1 = f(x1);
+            best = fmin(best, f1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + GOLDEN * (hi - lo);
+            f2 = f(x2);
+            best = fmin(best, f2);
+        }
+    }
+    best - fmax(len * (hi - lo) * 0.5, CYLINDER_SEARCH_TOLERANCE) - CYLINDER_ROUNDING
+}
+
+impl Cylinder {
+    /// Signed distance of a point: Euclidean distance outside, minus the
+    /// distance to the nearest face inside, metres. Exact.
+    #[inline]
+    pub fn signed_distance_to_point(&self, p: Vec3) -> f32 {
+        cylinder_point_sd(self.to_local(p), self.radius, self.half_height)
+    }
+}
+
 impl Obb {
     /// Signed distance of a point (see [`Aabb::signed_distance_to_point`]).
     #[inline]
@@ -302,6 +414,13 @@ impl Capsule {
     /// Signed distance to an oriented box, metres (as [`Capsule::signed_distance_to_aabb`]).
     pub fn signed_distance_to_obb(&self, b: &Obb) -> f32 {
         segment_obb_signed_distance(self.a, self.b, b) - self.radius
+    }
+
+    /// Signed distance to a solid cylinder, metres (as
+    /// [`segment_cylinder_signed_distance`]: never above the exact value,
+    /// at most ~5·10⁻⁶ m below it), minus the radius.
+    pub fn signed_distance_to_cylinder(&self, c: &Cylinder) -> f32 {
+        segment_cylinder_signed_distance(self.a, self.b, c) - self.radius
     }
 
     /// Signed distance to another capsule, metres: the distance between the
@@ -468,6 +587,195 @@ mod tests {
             check(segment_aabb_distance(a, b, &bx), brute_seg_box(a, b, &bx, false), slack);
             check(segment_aabb_signed_distance(a, b, &bx), brute_seg_box(a, b, &bx, true), slack);
         }
+    }
+
+    /// A random rotation (axis–angle through nalgebra), row-major.
+    fn rotation(axis: [f32; 3], angle: f32) -> (nalgebra::Rotation3<f32>, [[f32; 3]; 3]) {
+        let ax = nalgebra::Vector3::new(axis[0], axis[1], axis[2] + 1e-3);
+        let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(ax), angle);
+        let m = rot.matrix();
+        (rot, [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]))
+    }
+
+    /// A point's signed distance to the cylinder of radius `r` and half
+    /// height `hh` about the z axis, in `f64`, by the closest point of the
+    /// solid (clamped radially and axially) outside and the nearest face
+    /// inside: written apart from `cylinder_point_sd`.
+    fn cylinder_sd_f64(p: [f64; 3], r: f64, hh: f64) -> f64 {
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let inside = rho <= r && p[2].abs() <= hh;
+        if inside {
+            return -(r - rho).min(hh - p[2].abs());
+        }
+        let cr = rho.min(r);
+        let cz = p[2].clamp(-hh, hh);
+        ((rho - cr).powi(2) + (p[2] - cz).powi(2)).sqrt()
+    }
+
+    /// The segment's minimum signed distance to the cylinder in `f64`,
+    /// within 10⁻¹⁰ m: dense samples, then ternary search on the convex
+    /// function around the best (the reference for the `f32` search).
+    fn cylinder_reference(a: [f64; 3], b: [f64; 3], r: f64, hh: f64) -> f64 {
+        let f = |t: f64| cylinder_sd_f64([0, 1, 2].map(|k| a[k] + t * (b[k] - a[k])), r, hh);
+        let n = 4000;
+        let mut best = (f64::INFINITY, 0usize);
+        for i in 0..=n {
+            let v = f(i as f64 / n as f64);
+            if v < best.0 {
+                best = (v, i);
+            }
+        }
+        let (mut lo, mut hi) = (
+            (best.1.saturating_sub(1)) as f64 / n as f64,
+            ((best.1 + 1).min(n)) as f64 / n as f64,
+        );
+        for _ in 0..200 {
+            let m1 = lo + (hi - lo) / 3.0;
+            let m2 = hi - (hi - lo) / 3.0;
+            if f(m1) <= f(m2) {
+                hi = m2;
+            } else {
+                lo = m1;
+            }
+        }
+        best.0.min(f(0.5 * (lo + hi)))
+    }
+
+    fn cylinder() -> impl Strategy<Value = (Vec3, f32, f32, [f32; 3], f32)> {
+        (point(), 0.0f32..0.8, 0.0f32..0.4, point(), -3.2f32..3.2)
+            .prop_map(|(c, h, r, axis, angle)| (v(c), h, r, axis, angle))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Segment–cylinder against brute force: the segment sampled
+        /// densely, each sample's signed distance from the local point
+        /// nalgebra gives (Rᵀ(p − c), not `Cylinder::to_local`) by an
+        /// independent formula; and against the `f64` reference minimum:
+        /// never above it, at most the documented allowance below.
+        #[test]
+        fn seg_cylinder_matches_brute_force(a in point(), b in point(), cyl in cylinder(), degenerate in proptest::bool::weighted(0.05)) {
+            let (c, h, r, axis, angle) = cyl;
+            let (a, b) = (v(a), if degenerate { v(a) } else { v(b) });
+            let (rot, rows) = rotation(axis, angle);
+            let cy = Cylinder::new(c, h, r, &rows);
+            let got = segment_cylinder_signed_distance(a, b, &cy);
+            let local = |p: Vec3| -> [f64; 3] {
+                let l = rot.inverse() * nalgebra::Vector3::from(p - c);
+                [l.x as f64, l.y as f64, l.z as f64]
+            };
+            let n = N * 20;
+            let mut brute = f64::INFINITY;
+            for i in 0..=n {
+                let p = a + (b - a) * (i as f32 / n as f32);
+                brute = brute.min(cylinder_sd_f64(local(p), r as f64, 0.5 * h as f64));
+            }
+            check(got, brute as f32, (b - a).norm() / (2 * n) as f32 + 6e-6);
+            let exact = cylinder_reference(local(a), local(b), r as f64, 0.5 * h as f64) as f32;
+            // Never above (beyond the f32 rounding of the local frame) ...
+            prop_assert!(got <= exact + 1e-6, "{} above the exact {}", got, exact);
+            // ... and within the allowance below.
+            let allowance = CYLINDER_SEARCH_TOLERANCE + CYLINDER_ROUNDING + 1e-6;
+            prop_assert!(exact - got <= allowance, "{} below the exact {} by more than {}", got, exact, allowance);
+            // The point distance is exact, and the bounding box holds the solid.
+            let pt = cy.signed_distance_to_point(a);
+            prop_assert!((pt as f64 - cylinder_sd_f64(local(a), r as f64, 0.5 * h as f64)).abs() < 2e-6);
+            let bb = cy.bounding_aabb();
+            for k in 0..64 {
+                // Points of the two rims and the axis ends, world frame.
+                let th = k as f32 * core::f32::consts::TAU / 64.0;
+                let z = if k % 2 == 0 { 0.5 * h } else { -0.5 * h };
+                let p = nalgebra::Vector3::new(r * th.cos(), r * th.sin(), z);
+                let w: Vec3 = (rot * p).into();
+                let w = w + c;
+                let grown = Aabb::new(bb.min - Vec3::new(1e-6, 1e-6, 1e-6), bb.max + Vec3::new(1e-6, 1e-6, 1e-6));
+                prop_assert!(grown.contains(w), "rim point {:?} outside {:?}", w, bb);
+            }
+        }
+
+        /// Segments along and across the axis, and through the rims, where
+        /// the closest feature changes: the same checks, tighter samples.
+        #[test]
+        fn seg_cylinder_special_directions(z0 in -0.6f32..0.6, z1 in -0.6f32..0.6, x0 in -0.5f32..0.5, y0 in -0.5f32..0.5, kind in 0u8..3, h in 0.0f32..0.6, r in 0.0f32..0.3) {
+            let cy = Cylinder::new(Vec3::ZERO, h, r, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+            let (a, b) = match kind {
+                // Parallel to the axis.
+                0 => (v([x0, y0, z0]), v([x0, y0, z1])),
+                // Across it at a fixed height.
+                1 => (v([x0, y0, z0]), v([-x0, y0 + 0.3, z0])),
+                // From a cap's plane out past the rim.
+                _ => (v([0.0, 0.0, 0.5 * h]), v([x0 * 2.0, y0 * 2.0, 0.5 * h + z1])),
+            };
+            let got = segment_cylinder_signed_distance(a, b, &cy);
+            let exact = cylinder_reference(
+                [a.x as f64, a.y as f64, a.z as f64],
+                [b.x as f64, b.y as f64, b.z as f64],
+                r as f64,
+                0.5 * h as f64,
+            ) as f32;
+            prop_assert!(got <= exact + 1e-6, "{} above the exact {}", got, exact);
+            prop_assert!(exact - got <= CYLINDER_SEARCH_TOLERANCE + CYLINDER_ROUNDING + 1e-6, "{} vs {}", got, exact);
+        }
+    }
+
+    #[test]
+    fn cylinder_known_values() {
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        // A can 0.14 m tall, 0.03 m in radius, standing at the origin.
+        let can = Cylinder::new(Vec3::ZERO, 0.14, 0.03, &id);
+        let tol = CYLINDER_SEARCH_TOLERANCE + CYLINDER_ROUNDING + 1e-6;
+        let near = |got: f32, want: f32| got <= want + 1e-7 && want - got <= tol;
+        // Beside it, parallel to the axis: 0.07 from the side.
+        assert!(near(
+            segment_cylinder_signed_distance(v([0.1, 0.0, -0.3]), v([0.1, 0.0, 0.3]), &can),
+            0.07
+        ));
+        // Above it, level: 0.05 above the cap.
+        assert!(near(
+            segment_cylinder_signed_distance(v([-1.0, 0.01, 0.12]), v([1.0, 0.01, 0.12]), &can),
+            0.05
+        ));
+        // Past the rim, diagonally: the distance to the rim circle.
+        let d = segment_cylinder_signed_distance(v([0.06, -1.0, 0.1]), v([0.06, 1.0, 0.1]), &can);
+        assert!(near(d, (0.03f32 * 0.03 + 0.03 * 0.03).sqrt()), "{d}");
+        // Through the middle along the axis: the deepest point is 0.03 in.
+        assert!(near(
+            segment_cylinder_signed_distance(v([0.0, 0.0, -1.0]), v([0.0, 0.0, 1.0]), &can),
+            -0.03
+        ));
+        // Through it across, at the centre's height: 0.03 deep at the axis.
+        assert!(near(
+            segment_cylinder_signed_distance(v([-1.0, 0.0, 0.0]), v([1.0, 0.0, 0.0]), &can),
+            -0.03
+        ));
+        // A point is exact: on the rim, 0.
+        assert_eq!(can.signed_distance_to_point(v([0.03, 0.0, 0.07])), 0.0);
+        assert_eq!(
+            segment_cylinder_signed_distance(v([0.0, 0.0, 1.07]), v([0.0, 0.0, 1.07]), &can),
+            can.signed_distance_to_point(v([0.0, 0.0, 1.07]))
+        );
+        // Lying along x (axis = the frame's z turned onto x).
+        let lying = Cylinder::new(
+            Vec3::ZERO,
+            1.0,
+            0.1,
+            &[[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]],
+        );
+        assert!(near(
+            lying.signed_distance_to_point(v([0.0, 0.0, 0.5])),
+            0.4
+        ));
+        assert!(near(
+            lying.signed_distance_to_point(v([0.8, 0.0, 0.0])),
+            0.3
+        ));
+        let bb = lying.bounding_aabb();
+        assert!(
+            (bb.max.x - 0.5).abs() < 1e-6
+                && (bb.max.y - 0.1).abs() < 1e-6
+                && (bb.max.z - 0.1).abs() < 1e-6
+        );
     }
 
     #[test]

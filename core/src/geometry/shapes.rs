@@ -1,4 +1,5 @@
-//! The primitives as data: axis-aligned boxes and capsules. Their distance
+//! The primitives as data: axis-aligned and oriented boxes, capsules and
+//! solid cylinders. Their distance
 //! queries live in `distance.rs`, which depends on this file and not the
 //! other way round.
 
@@ -134,6 +135,68 @@ impl Obb {
             hi = hi.max(*p);
         }
         Aabb::new(lo, hi)
+    }
+}
+
+/// A solid cylinder: the points within `radius` of its axis and within
+/// `half_height` of its centre along the axis, metres. Its frame is
+/// MoveIt's: the axis is the frame's z (`axes[2]`), placed in the world by
+/// a rotation (cylinder frame to world) and its centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cylinder {
+    /// Centre, world frame.
+    pub center: Vec3,
+    /// The cylinder frame's axes in the world: the columns of the rotation
+    /// cylinder → world; `axes[2]` is the cylinder's axis.
+    pub axes: [Vec3; 3],
+    /// Half the length along the axis (≥ 0).
+    pub half_height: f32,
+    /// Radius (≥ 0).
+    pub radius: f32,
+}
+
+impl Cylinder {
+    /// A cylinder from its centre, full `height`, `radius` and the
+    /// row-major rotation cylinder → world (not checked: the scene checks it).
+    pub fn new(center: Vec3, height: f32, radius: f32, rotation: &[[f32; 3]; 3]) -> Self {
+        let r = rotation;
+        Self {
+            center,
+            axes: [
+                Vec3::new(r[0][0], r[1][0], r[2][0]),
+                Vec3::new(r[0][1], r[1][1], r[2][1]),
+                Vec3::new(r[0][2], r[1][2], r[2][2]),
+            ],
+            half_height: 0.5 * height,
+            radius,
+        }
+    }
+
+    /// A world point in the cylinder frame (centre at the origin, axis along z).
+    #[inline]
+    pub fn to_local(&self, p: Vec3) -> Vec3 {
+        let d = p - self.center;
+        Vec3::new(
+            d.dot(self.axes[0]),
+            d.dot(self.axes[1]),
+            d.dot(self.axes[2]),
+        )
+    }
+
+    /// The smallest axis-aligned box (world frame) holding the cylinder:
+    /// along world axis `k` it reaches `half_height·|u_k| + radius·√(1 − u_k²)`
+    /// from the centre, `u` the unit axis (the two end discs' extent plus
+    /// the axis's). `1 − u_k²` is computed as the sum of the other two
+    /// squares, which does not cancel for an axis near `k`.
+    pub fn bounding_aabb(&self) -> Aabb {
+        let u = self.axes[2].to_array();
+        let ext: [f32; 3] = core::array::from_fn(|k| {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            self.half_height * u[k].abs()
+                + self.radius * crate::math::sqrt(u[i] * u[i] + u[j] * u[j])
+        });
+        let e = Vec3::from_array(ext);
+        Aabb::new(self.center - e, self.center + e)
     }
 }
 
