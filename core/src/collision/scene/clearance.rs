@@ -65,9 +65,9 @@ fn gap_squared(lo: Vec3, hi: Vec3, bx: &Aabb) -> f32 {
     gx * gx + gy * gy + gz * gz
 }
 
-/// The exact distance of an oriented box or capsule obstacle, kept out of
-/// line so that the axis-aligned path of the clearance query is compiled as
-/// before these kinds existed.
+/// The distance of an obstacle of another kind than the fast path's
+/// axis-aligned boxes, kept out of line so that the axis-aligned path of the
+/// clearance query is compiled as before these kinds existed.
 #[cold]
 #[inline(never)]
 fn solid_distance(s: &Solid, a: Vec3, b: Vec3) -> f32 {
@@ -365,7 +365,10 @@ impl<const B: usize> Scene<B> {
                 }
                 best[g] = fmin(d, best[g]);
             }
-            for &(ref hull, k) in self.others.iter() {
+            for &(ref hull, k, exempt) in self.others.iter() {
+                if exempt & (1 << i) != 0 {
+                    continue;
+                }
                 let t = fmin(best[g], lim[g]) + pad;
                 // The solid lies inside its hull: as far from the hull is
                 // at least as far from the solid.
@@ -570,8 +573,12 @@ impl<const B: usize> Scene<B> {
                     seed = (i, Obstacle::Box(k));
                 }
             }
-            // Oriented boxes and capsule obstacles.
-            for &(ref hull, k) in self.others.iter() {
+            // The other kinds (and boxes with exempt capsules); an exempt
+            // pair keeps its lower bound +∞, so pass 3 skips it too.
+            for &(ref hull, k, exempt) in self.others.iter() {
+                if exempt & (1 << i) != 0 {
+                    continue;
+                }
                 let k = k as usize;
                 let t = fmin(upper, cut) + pad;
                 // The hull first, as in `group_query`.
@@ -679,12 +686,11 @@ mod tests {
         let caps = s.capsules(q).unwrap();
         let mut best = f32::INFINITY;
         for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
-            for k in 0..s.box_count() {
+            for k in (0..s.box_count()).filter(|&k| s.is_checked(i, k)) {
                 let sol = s.solid(k).unwrap();
                 best = best.min(sol.segment_signed_distance(c.a, c.b) - c.radius);
             }
             best = best.min(c.signed_distance_to_floor());
-            let _ = i;
         }
         for &(i, j) in s.self_pairs() {
             let (a, b) = (caps[i as usize], caps[j as usize]);
@@ -724,6 +730,29 @@ mod tests {
         .unwrap();
         s.add_capsule("pipe", [0.2, -0.4, 0.5], [-0.3, -0.2, 0.8], 0.03)
             .unwrap();
+        // A can on the shelf, a tilted post and a ball overhead.
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        s.add_cylinder("can", [0.3, 0.25, 0.66], 0.12, 0.03, &id)
+            .unwrap();
+        let (c, sn) = (0.4f32.cos(), 0.4f32.sin());
+        s.add_cylinder(
+            "post",
+            [0.35, -0.2, 0.4],
+            0.5,
+            0.04,
+            &[[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]],
+        )
+        .unwrap();
+        s.add_sphere("ball", [-0.1, 0.35, 0.85], 0.06).unwrap();
+        // The overhead plate and the can allow some capsules to touch them
+        // (MoveIt's allowed collisions): the wrists and the tool.
+        let wrists = (1 << TOOL_INDEX) | (1 << (TOOL_INDEX - 1)) | (1 << (TOOL_INDEX - 2));
+        for name in ["overhead", "can"] {
+            let k = (0..s.box_count())
+                .find(|&k| s.box_name(k) == Some(name))
+                .unwrap();
+            s.set_exempt(k, wrists).unwrap();
+        }
         s.set_tool(Some(Tool {
             length: 0.12,
             radius: 0.025,
@@ -768,7 +797,7 @@ mod tests {
         let mut best = [f32::INFINITY; MAX_GROUPS];
         for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
             let g = s.env_group[i] as usize;
-            for k in 0..s.box_count() {
+            for k in (0..s.box_count()).filter(|&k| s.is_checked(i, k)) {
                 let sol = s.solid(k).unwrap();
                 best[g] = best[g].min(sol.segment_signed_distance(c.a, c.b) - c.radius);
             }
@@ -841,8 +870,8 @@ mod tests {
             let s = cluttered();
             let caps = s.capsules(&q).unwrap();
             let mut world = f32::INFINITY;
-            for c in caps.iter().skip(UR3_STATIC_CAPSULES) {
-                for k in 0..s.box_count() {
+            for (i, c) in caps.iter().enumerate().skip(UR3_STATIC_CAPSULES) {
+                for k in (0..s.box_count()).filter(|&k| s.is_checked(i, k)) {
                     world = world.min(s.solid(k).unwrap().segment_signed_distance(c.a, c.b) - c.radius);
                 }
                 world = world.min(c.signed_distance_to_floor());

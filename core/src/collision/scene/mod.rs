@@ -1,5 +1,6 @@
-//! `Scene<B>`: obstacles (axis-aligned boxes, oriented boxes, capsules), the floor, the robot's base pose, a safety margin and
-//! an optional tool. This file builds and describes a scene; the pruned
+//! `Scene<B>`: obstacles (axis-aligned boxes, oriented boxes, capsules,
+//! solid cylinders, spheres), the floor, the robot's base pose, a safety
+//! margin and an optional tool. This file builds and describes a scene; the pruned
 //! clearance query of a joint configuration is in `clearance.rs`.
 
 use core::fmt;
@@ -12,8 +13,9 @@ use super::sweep::{max_over_frames, sweep_radii_by_frame};
 mod clearance;
 
 use crate::geometry::{
-    Aabb, Capsule, Frame, Obb, Vec3, point_aabb_distance_squared, point_segment_distance_squared,
-    segment_aabb_signed_distance, segment_obb_signed_distance, segment_segment_distance,
+    Aabb, Capsule, Cylinder, Frame, Obb, Vec3, point_aabb_distance_squared,
+    point_segment_distance_squared, segment_aabb_signed_distance, segment_cylinder_signed_distance,
+    segment_obb_signed_distance, segment_segment_distance,
 };
 use crate::kinematics::{DOF, JointLimits, Pose, UR3, check_rotation};
 use crate::scenes::SceneSpec;
@@ -37,7 +39,11 @@ pub const INVALID_JOINT_NAME: &str = "joint_limits";
 
 const MAX_PAIRS: usize = UR3_CHECKED_PAIR_COUNT + UR3_CAPSULE_COUNT;
 
-// `group_movers` holds one bit per capsule.
+/// A set of arm capsules: bit `c` for capsule `c` (an index of
+/// [`Scene::capsule_name`]; the tool is bit [`TOOL_INDEX`]).
+pub type CapsuleMask = u16;
+
+// `group_movers` and `CapsuleMask` hold one bit per capsule.
 const _: () = assert!(MAX_CAPSULES <= 16);
 // `pair_order` and `group_pairs` hold pair indices as `u8`.
 const _: () = assert!(MAX_PAIRS <= 255);
@@ -49,7 +55,7 @@ use crate::space::MAX_GROUPS;
 #[non_exhaustive]
 pub enum Obstacle {
     /// Obstacle `i` of the scene, in insertion order: an axis-aligned box,
-    /// an oriented box or a capsule obstacle (see [`Scene::solid`]).
+    /// an oriented box, a capsule, a cylinder or a sphere (see [`Scene::solid`]).
     Box(usize),
     /// The floor plane z = 0 of the world.
     Floor,
@@ -107,7 +113,28 @@ pub enum SceneError {
         /// 0-based obstacle index.
         index: usize,
     },
-    /// The scene already holds its capacity of obstacles (boxes and capsules together).
+    /// Cylinder obstacle `index` has a non-finite centre, a rotation that
+    /// is not orthonormal with determinant +1, or a height or radius that is
+    /// not a finite number `>= 0`.
+    BadCylinder {
+        /// 0-based obstacle index.
+        index: usize,
+    },
+    /// Sphere obstacle `index` has a non-finite centre or a radius that is
+    /// not a finite number `>= 0`.
+    BadSphere {
+        /// 0-based obstacle index.
+        index: usize,
+    },
+    /// [`Scene::set_exempt`] named an obstacle that does not exist, or a
+    /// capsule at or beyond [`MAX_CAPSULES`].
+    BadExemption {
+        /// The obstacle index given.
+        index: usize,
+        /// The capsule mask given.
+        capsules: CapsuleMask,
+    },
+    /// The scene already holds its capacity of obstacles (all kinds together).
     TooManyBoxes {
         /// The capacity `B`.
         capacity: usize,
@@ -156,9 +183,21 @@ impl fmt::Display for SceneError {
                 f,
                 "obstacle {index}: capsule ends or radius not finite, or radius negative"
             ),
+            SceneError::BadCylinder { index } => write!(
+                f,
+                "obstacle {index}: cylinder centre not finite, rotation not a proper rotation matrix, or height or radius not a finite number >= 0"
+            ),
+            SceneError::BadSphere { index } => write!(
+                f,
+                "obstacle {index}: sphere centre not finite, or radius not a finite number >= 0"
+            ),
+            SceneError::BadExemption { index, capsules } => write!(
+                f,
+                "exemption of obstacle {index} for capsules {capsules:#06x}: no such obstacle, or a capsule beyond the arm's {MAX_CAPSULES}"
+            ),
             SceneError::TooManyBoxes { capacity } => write!(
                 f,
-                "more than {capacity} obstacles (boxes and capsules together), the scene's capacity"
+                "more than {capacity} obstacles (all kinds together), the scene's capacity"
             ),
             SceneError::BadTool { field, value } => {
                 write!(f, "tool.{field}: {value} m is not a finite number >= 0")
@@ -176,8 +215,13 @@ pub enum Solid {
     Aabb(Aabb),
     /// An oriented box: queries are put in its frame, then as [`Solid::Aabb`].
     Obb(Obb),
-    /// A capsule obstacle (a post, pipe or cable bundle).
+    /// A capsule obstacle (a post, pipe or cable bundle); a sphere is one
+    /// with both ends at its centre ([`Scene::add_sphere`]).
     Capsule(Capsule),
+    /// A solid cylinder (a can, a post with flat ends). Its distance to a
+    /// segment is a bound, never above the exact value and at most ~5 µm
+    /// below it ([`segment_cylinder_signed_distance`]).
+    Cylinder(Cylinder),
 }
 
 impl Solid {
@@ -190,6 +234,7 @@ impl Solid {
                 let r = Vec3::new(c.radius, c.radius, c.radius);
                 Aabb::new(c.a.min(c.b) - r, c.a.max(c.b) + r)
             }
+            Solid::Cylinder(c) => c.bounding_aabb(),
         }
     }
 
@@ -202,17 +247,22 @@ impl Solid {
             Solid::Capsule(c) => {
                 crate::math::sqrt(point_segment_distance_squared(p, c.a, c.b)) - c.radius
             }
+            Solid::Cylinder(c) => c.signed_distance_to_point(p),
         }
     }
 
     /// Signed distance of segment `a`–`b` to the solid, metres: exact
-    /// (segment–box in the box's frame for boxes, segment–segment for capsules).
+    /// (segment–box in the box's frame for boxes, segment–segment for
+    /// capsules and spheres) but for cylinders, whose distance is never
+    /// above the exact value and at most ~5 µm below it
+    /// ([`segment_cylinder_signed_distance`]).
     #[inline]
     pub fn segment_signed_distance(&self, a: Vec3, b: Vec3) -> f32 {
         match self {
             Solid::Aabb(bx) => segment_aabb_signed_distance(a, b, bx),
             Solid::Obb(bx) => segment_obb_signed_distance(a, b, bx),
             Solid::Capsule(c) => segment_segment_distance(a, b, c.a, c.b) - c.radius,
+            Solid::Cylinder(c) => segment_cylinder_signed_distance(a, b, c),
         }
     }
 
@@ -234,24 +284,28 @@ impl Solid {
                 let tt = t + c.radius;
                 tt <= 0.0 || sq >= tt * tt
             }
+            Solid::Cylinder(c) => c.signed_distance_to_point(p) >= t,
         }
     }
 }
 
 /// A planning scene for the UR3: up to `B` named obstacles (axis-aligned
-/// boxes, oriented boxes and capsules, one capacity for all), the
-/// floor plane z = 0, the robot base pose in the world, a safety margin and
-/// an optional tool capsule on the flange.
+/// boxes, oriented boxes, capsules, solid cylinders and spheres, one
+/// capacity for all), the floor plane z = 0, the robot base pose in the
+/// world, a safety margin and an optional tool capsule on the flange.
 ///
 /// Capsules fixed to DH frame 0 (the static base, resting on its pedestal)
 /// are checked for self-collision only, never against boxes or the floor.
+/// A (capsule, obstacle) pair can be exempted from checking
+/// ([`Scene::set_exempt`]: what MoveIt's allowed collision matrix says of a
+/// link and a world object).
 ///
-/// Size: about `B · (120 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
+/// Size: about `B · (124 + NAME_LEN + 8)` bytes for the obstacles (a [`Solid`] is
 /// 64 bytes: an oriented box's centre, axes and half sizes; an axis-aligned box is
 /// also kept apart with its index, 28 bytes, for the fast path, and any other
-/// solid's bounding box with its index, 28 bytes, for the first test) and their
-/// names plus ~600 bytes of fixed data, ~250 of them the clearance groups'
-/// tables (`core::mem::size_of::<Scene<16>>()`
+/// solid's bounding box with its index and exempt capsules, 32 bytes, for the
+/// first test) and their names plus ~600 bytes of fixed data, ~250 of them the
+/// clearance groups' tables (`core::mem::size_of::<Scene<16>>()`
 /// is checked in the tests).
 #[derive(Clone, Debug)]
 pub struct Scene<const B: usize> {
@@ -259,11 +313,12 @@ pub struct Scene<const B: usize> {
     /// The axis-aligned boxes again, with their obstacle index: the
     /// clearance query's fast path walks these without a match on the kind.
     aabbs: heapless::Vec<(Aabb, u16), B>,
-    /// The oriented boxes and capsules: each one's axis-aligned bounding
-    /// box ([`Solid::bounding_aabb`]) with its obstacle index. The box is
-    /// the queries' cheap first test: a point that far from it is at least
-    /// that far from the solid inside it.
-    others: heapless::Vec<(Aabb, u16), B>,
+    /// The other obstacles (and the axis-aligned boxes with exempt
+    /// capsules), in obstacle order: each one's axis-aligned bounding box
+    /// ([`Solid::bounding_aabb`]) with its obstacle index and the capsules
+    /// exempt from it. The box is the queries' cheap first test: a point
+    /// that far from it is at least that far from the solid inside it.
+    others: heapless::Vec<(Aabb, u16, CapsuleMask), B>,
     names: heapless::Vec<heapless::String<NAME_LEN>, B>,
     base: Frame,
     margin: f32,
@@ -397,6 +452,103 @@ impl<const B: usize> Scene<B> {
         self.push(name, Solid::Obb(Obb::new(c, sz, rotation)))
     }
 
+    /// Adds a solid cylinder: centre (world, metres), full `height` along
+    /// its axis and `radius` (both `>= 0`), and `rotation` cylinder → world,
+    /// row-major (checked by [`check_rotation`]), whose third column is the
+    /// axis (MoveIt's cylinder frame); returns its obstacle index.
+    pub fn add_cylinder(
+        &mut self,
+        name: &str,
+        center: [f32; 3],
+        height: f32,
+        radius: f32,
+        rotation: &[[f32; 3]; 3],
+    ) -> Result<usize, SceneError> {
+        let index = self.boxes.len();
+        let c = Vec3::from_array(center);
+        let ok = |x: f32| x.is_finite() && x >= 0.0;
+        if !(c.is_finite() && ok(height) && ok(radius)) || check_rotation(rotation).is_err() {
+            return Err(SceneError::BadCylinder { index });
+        }
+        self.push(
+            name,
+            Solid::Cylinder(Cylinder::new(c, height, radius, rotation)),
+        )
+    }
+
+    /// Adds a sphere: every point within `radius` (`>= 0`) of `center`
+    /// (world, metres), kept as a capsule with both ends at the centre (the
+    /// segment–point distance is exact); returns its obstacle index.
+    pub fn add_sphere(
+        &mut self,
+        name: &str,
+        center: [f32; 3],
+        radius: f32,
+    ) -> Result<usize, SceneError> {
+        let index = self.boxes.len();
+        let c = Vec3::from_array(center);
+        if !(c.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return Err(SceneError::BadSphere { index });
+        }
+        self.push(name, Solid::Capsule(Capsule::new(c, c, radius)))
+    }
+
+    /// Exempts the capsules of `capsules` from obstacle `obstacle`: those
+    /// pairs are not checked (an allowed collision, as MoveIt's allowed
+    /// collision matrix lets a link touch a world object), by every query
+    /// alike; `0` checks every pair again. Replaces the obstacle's earlier
+    /// exemption. An axis-aligned box with exempt capsules leaves the fast
+    /// path for the general one (the same distances, with the mask tested).
+    pub fn set_exempt(&mut self, obstacle: usize, capsules: CapsuleMask) -> Result<(), SceneError> {
+        let bad = SceneError::BadExemption {
+            index: obstacle,
+            capsules,
+        };
+        if obstacle >= self.boxes.len() || u32::from(capsules) >> MAX_CAPSULES != 0 {
+            return Err(bad);
+        }
+        let Ok(ix) = u16::try_from(obstacle) else {
+            return Err(bad);
+        };
+        if let Some(o) = self.others.iter_mut().find(|o| o.1 == ix) {
+            o.2 = capsules;
+            return Ok(());
+        }
+        if capsules == 0 {
+            return Ok(());
+        }
+        // An axis-aligned box: out of the fast path, into `others` at its
+        // place in obstacle order (the lists share the capacity B, so it fits).
+        let Some(at) = self.aabbs.iter().position(|b| b.1 == ix) else {
+            return Err(bad);
+        };
+        let (bx, _) = self.aabbs.remove(at);
+        let pos = self
+            .others
+            .iter()
+            .position(|o| o.1 > ix)
+            .unwrap_or(self.others.len());
+        self.others
+            .insert(pos, (bx, ix, capsules))
+            .map_err(|_| SceneError::TooManyBoxes { capacity: B })?;
+        Ok(())
+    }
+
+    /// The capsules exempt from obstacle `obstacle` (see [`Scene::set_exempt`]; 0 for none).
+    pub fn exempt(&self, obstacle: usize) -> CapsuleMask {
+        self.others
+            .iter()
+            .find(|o| usize::from(o.1) == obstacle)
+            .map_or(0, |o| o.2)
+    }
+
+    /// `true` when the pair (arm capsule `capsule`, obstacle `obstacle`)
+    /// is checked: not exempt ([`Scene::set_exempt`]). Every query skips
+    /// the exempt pairs; a reference computation must too.
+    pub fn is_checked(&self, capsule: usize, obstacle: usize) -> bool {
+        capsule >= 16 || self.exempt(obstacle) & (1 << capsule) == 0
+    }
+
     /// Adds a capsule obstacle: every point within `radius` (`>= 0`) of the
     /// segment `p`–`q` (world, metres); returns its obstacle index.
     pub fn add_capsule(
@@ -436,7 +588,7 @@ impl<const B: usize> Scene<B> {
                 let _ = self.aabbs.push((b, ix));
             }
             _ => {
-                let _ = self.others.push((bx.bounding_aabb(), ix));
+                let _ = self.others.push((bx.bounding_aabb(), ix, 0));
             }
         }
         let _ = self.boxes.push(bx);
@@ -616,13 +768,13 @@ impl<const B: usize> Scene<B> {
         self.tool.as_ref()
     }
 
-    /// Number of obstacles (boxes of both kinds and capsules).
+    /// Number of obstacles (all kinds).
     pub fn box_count(&self) -> usize {
         self.boxes.len()
     }
 
     /// Obstacle `i` if it is an axis-aligned box (world frame); `None` for
-    /// an oriented box, a capsule or an index that does not exist (see [`Scene::solid`]).
+    /// any other kind or an index that does not exist (see [`Scene::solid`]).
     pub fn box_at(&self, i: usize) -> Option<&Aabb> {
         match self.boxes.get(i) {
             Some(Solid::Aabb(b)) => Some(b),
@@ -821,12 +973,166 @@ mod tests {
         assert_eq!(e, SceneError::TooManyBoxes { capacity: 3 });
         assert_eq!(
             std::format!("{e}"),
-            "more than 3 obstacles (boxes and capsules together), the scene's capacity"
+            "more than 3 obstacles (all kinds together), the scene's capacity"
         );
         assert!(s.box_at(0).is_some() && s.box_at(1).is_none() && s.box_at(2).is_none());
         assert!(matches!(s.solid(1), Some(Solid::Obb(_))));
         assert!(matches!(s.solid(2), Some(Solid::Capsule(_))));
         assert_eq!(s.box_name(2), Some("c"));
+    }
+
+    #[test]
+    fn cylinders_and_spheres_are_checked_and_share_the_capacity() {
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut s: Scene<3> = Scene::new([0.0; 3], 0.0).unwrap();
+        for (h, r) in [
+            (-0.1, 0.1),
+            (0.1, -0.1),
+            (f32::NAN, 0.1),
+            (0.1, f32::INFINITY),
+        ] {
+            assert_eq!(
+                s.add_cylinder("c", [0.0; 3], h, r, &id),
+                Err(SceneError::BadCylinder { index: 0 })
+            );
+        }
+        let skew = [[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert_eq!(
+            s.add_cylinder("c", [0.0; 3], 0.1, 0.1, &skew),
+            Err(SceneError::BadCylinder { index: 0 })
+        );
+        assert_eq!(
+            s.add_cylinder("c", [f32::NAN, 0.0, 0.0], 0.1, 0.1, &id),
+            Err(SceneError::BadCylinder { index: 0 })
+        );
+        assert_eq!(s.add_cylinder("c", [0.5, 0.0, 0.3], 0.2, 0.05, &id), Ok(0));
+        assert_eq!(
+            s.add_sphere("s", [0.0; 3], -0.1),
+            Err(SceneError::BadSphere { index: 1 })
+        );
+        assert_eq!(
+            s.add_sphere("s", [0.0, f32::NAN, 0.0], 0.1),
+            Err(SceneError::BadSphere { index: 1 })
+        );
+        assert_eq!(s.add_sphere("s", [0.0, 0.5, 0.3], 0.05), Ok(1));
+        assert!(matches!(s.solid(0), Some(Solid::Cylinder(_))));
+        // A sphere is a capsule with both ends at its centre.
+        assert!(matches!(s.solid(1), Some(Solid::Capsule(c)) if c.a == c.b && c.radius == 0.05));
+        assert_eq!(s.add_box("b", [0.0; 3], [0.1; 3]), Ok(2));
+        assert_eq!(
+            s.add_sphere("t", [0.0; 3], 0.1),
+            Err(SceneError::TooManyBoxes { capacity: 3 })
+        );
+        assert_eq!(
+            std::format!("{}", SceneError::BadCylinder { index: 4 }),
+            "obstacle 4: cylinder centre not finite, rotation not a proper rotation matrix, or height or radius not a finite number >= 0"
+        );
+        // Point queries: the cylinder's centre is inside, 0.05 deep (its radius).
+        let c = s.solid(0).unwrap();
+        assert!((c.signed_distance_to_point(Vec3::new(0.5, 0.0, 0.3)) + 0.05).abs() < 1e-6);
+        assert!((c.signed_distance_to_point(Vec3::new(0.5, 0.0, 0.6)) - 0.2).abs() < 1e-6);
+        let bb = c.bounding_aabb();
+        assert!((bb.max.z - 0.4).abs() < 1e-6 && (bb.min.x - 0.45).abs() < 1e-6);
+    }
+
+    /// A can and a ball in the arm's way: the clearance reports them, with
+    /// the distance their solids give.
+    #[test]
+    fn a_can_and_a_ball_are_obstacles() {
+        let q = crate::kinematics::UPRIGHT;
+        let free: Scene<2> = Scene::new([0.0; 3], 0.0).unwrap();
+        let caps = free.capsules(&q).unwrap();
+        // The upright arm's top capsule end, and a can and a ball just beside it.
+        let top = caps
+            .iter()
+            .map(|c| if c.a.z > c.b.z { c.a } else { c.b })
+            .fold(Vec3::ZERO, |m, p| if p.z > m.z { p } else { m });
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut s: Scene<2> = Scene::new([0.0; 3], 0.0).unwrap();
+        s.add_cylinder("can", [top.x, top.y, top.z + 0.12], 0.2, 0.03, &id)
+            .unwrap();
+        let c = s.clearance(&q);
+        assert_eq!(s.obstacle_name(c.obstacle), "can");
+        let cap = caps[c.capsule];
+        let want = s.solid(0).unwrap().segment_signed_distance(cap.a, cap.b) - cap.radius;
+        assert_eq!(c.distance, want);
+        let mut b: Scene<2> = Scene::new([0.0; 3], 0.0).unwrap();
+        b.add_sphere("ball", [top.x, top.y, top.z + 0.05], 0.02)
+            .unwrap();
+        let c = b.clearance(&q);
+        assert_eq!(b.obstacle_name(c.obstacle), "ball");
+        let cap = caps[c.capsule];
+        let want = segment_segment_distance(
+            cap.a,
+            cap.b,
+            Vec3::new(top.x, top.y, top.z + 0.05),
+            Vec3::new(top.x, top.y, top.z + 0.05),
+        );
+        assert!((c.distance - (want - cap.radius - 0.02)).abs() < 1e-6);
+    }
+
+    /// An exempt (capsule, obstacle) pair is not checked by any query: the
+    /// box the arm stands in stops counting for the exempt capsules only.
+    #[test]
+    fn exempt_pairs_are_not_checked() {
+        let q = crate::kinematics::UPRIGHT;
+        let mut s: Scene<3> = Scene::new([0.0; 3], 0.0).unwrap();
+        s.add_box("far", [2.0; 3], [2.5; 3]).unwrap();
+        // A box around the whole upright arm.
+        s.add_box("around", [-0.3, -0.3, 0.0], [0.3, 0.3, 1.0])
+            .unwrap();
+        let c = s.clearance(&q);
+        assert_eq!(c.obstacle, Obstacle::Box(1));
+        assert!(c.distance < 0.0 && !s.is_valid(&q));
+        assert_eq!(s.exempt(1), 0);
+        // Every moving capsule may touch it: only the floor and the self
+        // pairs remain, as without the box.
+        let all: CapsuleMask = (1 << UR3_CAPSULE_COUNT) - 1;
+        s.set_exempt(1, all).unwrap();
+        assert_eq!(s.exempt(1), all);
+        assert!(!s.is_checked(4, 1) && s.is_checked(4, 0));
+        let without: Scene<3> = {
+            let mut w = Scene::new([0.0; 3], 0.0).unwrap();
+            w.add_box("far", [2.0; 3], [2.5; 3]).unwrap();
+            w
+        };
+        assert_eq!(s.clearance(&q), without.clearance(&q));
+        assert!(s.is_valid(&q));
+        let inf = [f32::INFINITY; MAX_GROUPS];
+        assert_eq!(
+            s.group_clearances(&q, &inf, f32::NEG_INFINITY),
+            without.group_clearances(&q, &inf, f32::NEG_INFINITY)
+        );
+        assert!(!s.world_closer_than(&q, 0.0));
+        // All but the shoulder: the shoulder is in the box again.
+        let shoulder = (0..UR3_CAPSULE_COUNT)
+            .find(|&i| s.capsule_name(i) == Some("shoulder"))
+            .unwrap();
+        s.set_exempt(1, all & !(1 << shoulder)).unwrap();
+        let c = s.clearance(&q);
+        assert_eq!((c.capsule, c.obstacle), (shoulder, Obstacle::Box(1)));
+        assert!(s.world_closer_than(&q, 0.0));
+        // Back to none: as at first (the box now takes the general path).
+        s.set_exempt(1, 0).unwrap();
+        assert_eq!(s.clearance(&q).obstacle, Obstacle::Box(1));
+        assert_eq!(
+            s.set_exempt(3, 1),
+            Err(SceneError::BadExemption {
+                index: 3,
+                capsules: 1
+            })
+        );
+        assert_eq!(
+            s.set_exempt(0, 1 << MAX_CAPSULES),
+            Err(SceneError::BadExemption {
+                index: 0,
+                capsules: 1 << MAX_CAPSULES
+            })
+        );
+        // A box added after an exemption keeps the obstacle order.
+        s.set_exempt(0, 1).unwrap();
+        assert_eq!(s.add_box("late", [-2.0; 3], [-1.5; 3]), Ok(2));
+        assert_eq!((s.exempt(0), s.exempt(1), s.exempt(2)), (1, 0, 0));
     }
 
     #[test]
@@ -874,7 +1180,7 @@ mod tests {
         let pads = 4 * (MAX_CAPSULES + MAX_PAIRS);
         let movers = 5 * MAX_GROUPS + MAX_CAPSULES + MAX_PAIRS;
         assert!(
-            core::mem::size_of::<Scene<16>>() <= 16 * (120 + NAME_LEN + 8) + 600 + pads + movers
+            core::mem::size_of::<Scene<16>>() <= 16 * (124 + NAME_LEN + 8) + 600 + pads + movers
         );
     }
 }
