@@ -8,7 +8,8 @@
 //! robot: `start_q` and `goal_q` within the UR3 limits, `goal_rotation`,
 //! `robot_base_rotation` and every oriented box's `rotation` rotations (by
 //! `urplan_core::kinematics::check_rotation`, the one check), the obstacle
-//! capacity [`MAX_BOXES`] (boxes and capsules together) and name length.
+//! capacity [`MAX_BOXES`] (all obstacles together), name lengths, and
+//! every cylinder's `rotation`.
 //!
 //! The robot base is placed with its rotation (`robot_base_rotation`), so
 //! FK in the world, goal poses and the floor check follow it. A file with
@@ -27,7 +28,7 @@ use urplan_scene::{BoxShape, SceneFile};
 
 use crate::output::{CliError, err};
 
-/// Most obstacles (boxes and capsules together) a scene file may hold.
+/// Most obstacles (all kinds together) a scene file may hold.
 pub const MAX_BOXES: usize = 32;
 
 /// A scene loaded from a file or a built-in name.
@@ -123,15 +124,24 @@ pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, Str
         .map_err(|e| format!("{e} ('{}')", b.name))?;
     }
     for (i, c) in file.capsules.iter().enumerate() {
-        if c.name.len() > NAME_LEN {
-            return Err(format!(
-                "capsules[{i}].name: {} bytes, at most {NAME_LEN} allowed",
-                c.name.len()
-            ));
-        }
+        name_fits(&c.name, &format!("capsules[{i}]"))?;
         scene
             .add_capsule(&c.name, c.p, c.q, c.radius)
             .map_err(|e| format!("capsules[{i}]: {e} ('{}')", c.name))?;
+    }
+    for (i, c) in file.cylinders.iter().enumerate() {
+        name_fits(&c.name, &format!("cylinders[{i}]"))?;
+        check_rotation(&c.rotation)
+            .map_err(|e| format!("cylinders[{i}].rotation: {e} ('{}')", c.name))?;
+        scene
+            .add_cylinder(&c.name, c.center, c.height, c.radius, &c.rotation)
+            .map_err(|e| format!("cylinders[{i}]: {e} ('{}')", c.name))?;
+    }
+    for (i, c) in file.spheres.iter().enumerate() {
+        name_fits(&c.name, &format!("spheres[{i}]"))?;
+        scene
+            .add_sphere(&c.name, c.center, c.radius)
+            .map_err(|e| format!("spheres[{i}]: {e} ('{}')", c.name))?;
     }
     UR3.limits
         .check(&file.start_q)
@@ -166,6 +176,16 @@ pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, Str
         goal_q_candidates: file.goal_q_candidates,
         notes: file.notes,
     })
+}
+
+fn name_fits(name: &str, at: &str) -> Result<(), String> {
+    if name.len() > NAME_LEN {
+        return Err(format!(
+            "{at}.name: {} bytes, at most {NAME_LEN} allowed",
+            name.len()
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -208,6 +228,50 @@ mod tests {
         assert_eq!(s.name, "mini");
         assert_eq!(s.scene.box_name(0), Some("b"));
         assert!(s.goal_q_candidates.is_empty());
+    }
+
+    /// Cylinders and spheres enter the core scene after the boxes and
+    /// capsules, in file order, as the solids the file describes.
+    #[test]
+    fn cylinders_and_spheres_enter_the_scene() {
+        use urplan_core::collision::Solid;
+        use urplan_core::geometry::Vec3;
+        let text = MINIMAL.replace(
+            "\"margin\"",
+            r#""capsules":[{"name":"pipe","p":[0,0.5,0],"q":[0,0.5,1],"radius":0.02}],
+               "cylinders":[{"name":"can","center":[0.35,0,0.56],"height":0.12,"radius":0.03},
+                 {"name":"log","center":[-0.4,0,0.1],"height":0.6,"radius":0.1,
+                  "rotation":[[0,0,1],[0,1,0],[-1,0,0]]}],
+               "spheres":[{"name":"ball","center":[0,-0.5,0.3],"radius":0.1}],"margin""#,
+        );
+        let s = parse(&text, "t").unwrap().scene;
+        let names: Vec<&str> = (0..s.box_count()).filter_map(|i| s.box_name(i)).collect();
+        assert_eq!(names, ["b", "pipe", "can", "log", "ball"]);
+        let Some(Solid::Cylinder(can)) = s.solid(2) else {
+            panic!("can is not a cylinder")
+        };
+        assert_eq!((can.half_height, can.radius), (0.06, 0.03));
+        assert_eq!(can.axes[2], Vec3::new(0.0, 0.0, 1.0));
+        // The log lies along x: its axis is the rotation's third column.
+        let Some(Solid::Cylinder(log)) = s.solid(3) else {
+            panic!("log is not a cylinder")
+        };
+        assert_eq!(log.axes[2], Vec3::new(1.0, 0.0, 0.0));
+        assert!(
+            (s.solid(3)
+                .unwrap()
+                .signed_distance_to_point(Vec3::new(0.1, 0.0, 0.1))
+                - 0.2)
+                .abs()
+                < 1e-6
+        );
+        // The ball: 0.1 from its centre is its surface.
+        let ball = s.solid(4).unwrap();
+        assert!(
+            ball.signed_distance_to_point(Vec3::new(0.0, -0.5, 0.4))
+                .abs()
+                < 1e-6
+        );
     }
 
     /// The format's own errors are `urplan_scene`'s (tested there); these are
@@ -263,9 +327,32 @@ mod tests {
             r#"{"name":"b","min":[0.3,-0.1,0],"max":[0.4,0.1,0.5]}"#,
             &many.join(","),
         );
-        assert!(parse(&text, "t").unwrap_err().contains(
-            "more than 32 obstacles (boxes and capsules together), the scene's capacity"
-        ));
+        assert!(
+            parse(&text, "t")
+                .unwrap_err()
+                .contains("more than 32 obstacles (all kinds together), the scene's capacity")
+        );
+        let with = |extra: &str| MINIMAL.replace("\"margin\"", &format!("{extra},\"margin\""));
+        for (extra, want) in [
+            (
+                r#""cylinders":[{"name":"can","center":[0.3,0,0.1],"height":0.1,"radius":0.03,"rotation":[1,0,0,0,1,0,0,0,2]}]"#,
+                "cylinders[0].rotation: not a rotation",
+            ),
+            (
+                r#""cylinders":[{"name":"can","center":[0.3,0,0.1],"height":-0.1,"radius":0.03}]"#,
+                "cylinders[0].height: -0.1 m is negative ('can')",
+            ),
+            (
+                &format!(
+                    r#""spheres":[{{"name":"{}","center":[0,0,1],"radius":0.1}}]"#,
+                    "n".repeat(40)
+                ),
+                "spheres[0].name: 40 bytes, at most 32 allowed",
+            ),
+        ] {
+            let e = parse(&with(extra), "t").unwrap_err();
+            assert!(e.contains(want), "{e:?} does not contain {want:?}");
+        }
         let e = load("no-such-scene").unwrap_err().to_string();
         assert!(
             e.contains("unknown scene 'no-such-scene'") && e.contains("exp1, exp2, exp3"),

@@ -34,7 +34,9 @@ mod robot;
 mod scene;
 
 pub use robot::{CapsuleFile, DhFile, RobotFile};
-pub use scene::{BoxFile, BoxShape, CapsuleObstacleFile, IDENTITY, SceneFile};
+pub use scene::{
+    BoxFile, BoxShape, CapsuleObstacleFile, CylinderFile, IDENTITY, SceneFile, SphereFile,
+};
 
 /// The largest scene or robot file read, bytes (1 MiB). The built-in scenes
 /// are about 8 KiB each, notes included.

@@ -1,4 +1,5 @@
-//! The scene file: a planning problem for the UR3 in a world of boxes and capsules.
+//! The scene file: a planning problem for the UR3 in a world of boxes,
+//! capsules, cylinders and spheres.
 //!
 //! ```json
 //! { "name": "exp1",                       (optional; the caller picks a default)
@@ -10,6 +11,10 @@
 //!             {"name": "...", "center": [x, y, z], "size": [sx, sy, sz],    oriented: full edge
 //!              "rotation": [r11, .., r33]}, ...],                           lengths; box → world
 //!   "capsules": [{"name": "...", "p": [x, y, z], "q": [x, y, z], "radius": r}, ...],  (optional)
+//!   "cylinders": [{"name": "...", "center": [x, y, z], "height": h, "radius": r,       (optional)
+//!                  "rotation": [r11, .., r33]}, ...],   (optional, default identity) solid;
+//!                                                        its axis is its local z (MoveIt's)
+//!   "spheres": [{"name": "...", "center": [x, y, z], "radius": r}, ...],              (optional)
 //!   "start_q": [q1, .., q6],              rad
 //!   "goal_q": [q1, .., q6],               (optional) a goal configuration, rad
 //!   "goal_position": [x, y, z],           flange, world frame, m   } optional when
@@ -20,8 +25,12 @@
 //!
 //! Rotations (`rotation`, `robot_base_rotation`) may be written as 9
 //! numbers, row-major, or as 3 rows of 3; `goal_rotation` as 3 rows. A box
-//! has either `min` and `max` or `center`, `size` and `rotation`. The
-//! obstacles' capacity counts boxes and capsules together (the caller's).
+//! has either `min` and `max` or `center`, `size` and `rotation`. A
+//! cylinder is solid: the points within `radius` of its axis and within
+//! `height / 2` of its centre along it; its axis is the third column of
+//! `rotation` (cylinder → world), vertical by default. The obstacles enter
+//! the scene in the order boxes, capsules, cylinders, spheres; their
+//! capacity counts all four kinds together (the caller's).
 //!
 //! World frame: z up, the floor plane at z = 0, metres. Any other key is an
 //! error (a misspelt optional key would otherwise be silently ignored).
@@ -115,6 +124,44 @@ pub struct CapsuleObstacleFile {
     pub radius: f32,
 }
 
+/// A solid cylinder obstacle (a can, a post, a pipe with flat ends), world
+/// frame, metres: the points within `radius` of its axis and within
+/// `height / 2` of `center` along it.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderFile {
+    /// The obstacle's name, used in clearance reports.
+    pub name: String,
+    /// Centre, metres.
+    #[serde(deserialize_with = "vector")]
+    pub center: [f32; 3],
+    /// Length along the axis, metres (`>= 0`).
+    #[serde(deserialize_with = "number")]
+    pub height: f32,
+    /// Radius, metres (`>= 0`).
+    #[serde(deserialize_with = "number")]
+    pub radius: f32,
+    /// Rotation cylinder → world, row-major; the axis is its third column
+    /// (default identity: a vertical axis; not checked here for being a
+    /// rotation: see the crate docs).
+    #[serde(default = "identity", deserialize_with = "rotation")]
+    pub rotation: [[f32; 3]; 3],
+}
+
+/// A ball obstacle, world frame, metres.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereFile {
+    /// The obstacle's name, used in clearance reports.
+    pub name: String,
+    /// Centre, metres.
+    #[serde(deserialize_with = "vector")]
+    pub center: [f32; 3],
+    /// Radius, metres (`>= 0`).
+    #[serde(deserialize_with = "number")]
+    pub radius: f32,
+}
+
 /// The identity rotation, the default of `robot_base_rotation`.
 pub const IDENTITY: [[f32; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -147,6 +194,12 @@ pub struct SceneFile {
     /// The capsule obstacles, in file order (after the boxes in the scene).
     #[serde(default)]
     pub capsules: Vec<CapsuleObstacleFile>,
+    /// The cylinder obstacles, in file order (after the capsules in the scene).
+    #[serde(default)]
+    pub cylinders: Vec<CylinderFile>,
+    /// The sphere obstacles, in file order (after the cylinders in the scene).
+    #[serde(default)]
+    pub spheres: Vec<SphereFile>,
     /// Start joint configuration, radians.
     #[serde(deserialize_with = "vector")]
     pub start_q: [f32; 6],
@@ -235,6 +288,30 @@ impl SceneFile {
                 ));
             }
         }
+        for (i, c) in self.cylinders.iter().enumerate() {
+            if c.name.is_empty() {
+                return Err(Error::field(format!("cylinders[{i}].name"), "empty"));
+            }
+            for (field, v) in [("height", c.height), ("radius", c.radius)] {
+                if v < 0.0 {
+                    return Err(Error::field(
+                        format!("cylinders[{i}].{field}"),
+                        format!("{v} m is negative ('{}')", c.name),
+                    ));
+                }
+            }
+        }
+        for (i, c) in self.spheres.iter().enumerate() {
+            if c.name.is_empty() {
+                return Err(Error::field(format!("spheres[{i}].name"), "empty"));
+            }
+            if c.radius < 0.0 {
+                return Err(Error::field(
+                    format!("spheres[{i}].radius"),
+                    format!("{} m is negative ('{}')", c.radius, c.name),
+                ));
+            }
+        }
         match (self.goal_position.is_some(), self.goal_rotation.is_some()) {
             (true, false) => {
                 return Err(Error::field(
@@ -278,7 +355,26 @@ mod tests {
         assert_eq!(s.goal_rotation.unwrap()[2], [0.0, 0.0, 1.0]);
         assert_eq!(s.robot_base_rotation, IDENTITY);
         assert!(s.capsules.is_empty() && s.goal_q.is_none());
+        assert!(s.cylinders.is_empty() && s.spheres.is_empty());
         assert!(s.goal_q_candidates.is_empty() && s.notes.is_none());
+    }
+
+    #[test]
+    fn cylinders_and_spheres_parse() {
+        let text = MINIMAL.replace(
+            "\"margin\"",
+            r#""cylinders":[{"name":"can","center":[0.5,0,0.3],"height":0.12,"radius":0.03},
+                {"name":"pipe","center":[0,0.5,0.3],"height":1,"radius":0.05,
+                 "rotation":[[1,0,0],[0,0,-1],[0,1,0]]}],
+               "spheres":[{"name":"ball","center":[0.2,0.2,0.9],"radius":0.1}],"margin""#,
+        );
+        let s = SceneFile::parse(&text).unwrap();
+        assert_eq!(s.cylinders.len(), 2);
+        assert_eq!(s.cylinders[0].rotation, IDENTITY);
+        assert_eq!(s.cylinders[1].rotation[1], [0.0, 0.0, -1.0]);
+        assert_eq!((s.cylinders[0].height, s.cylinders[0].radius), (0.12, 0.03));
+        assert_eq!(s.spheres[0].center, [0.2, 0.2, 0.9]);
+        assert_eq!(s.spheres[0].radius, 0.1);
     }
 
     #[test]
@@ -374,6 +470,48 @@ mod tests {
                     "\"capsules\":[{\"name\":\"post\",\"p\":[0,0],\"q\":[0,0,1],\"radius\":0.1}],\"margin\"",
                 ),
                 "capsules[0].p: expected 3 numbers, got 2",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"cylinders\":[{\"name\":\"can\",\"center\":[0,0,0],\"height\":-0.1,\"radius\":0.1}],\"margin\"",
+                ),
+                "cylinders[0].height: -0.1 m is negative ('can')",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"cylinders\":[{\"name\":\"can\",\"center\":[0,0,0],\"height\":0.1,\"radius\":-0.1}],\"margin\"",
+                ),
+                "cylinders[0].radius: -0.1 m is negative ('can')",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"cylinders\":[{\"name\":\"can\",\"center\":[0,0,0],\"height\":0.1,\"radius\":0.1,\"axis\":[0,0,1]}],\"margin\"",
+                ),
+                "cylinders[0].axis: unknown field `axis`",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"cylinders\":[{\"name\":\"can\",\"center\":[0,0,0],\"height\":0.1,\"radius\":0.1,\"rotation\":[1,0,0]}],\"margin\"",
+                ),
+                "cylinders[0].rotation: expected 9 numbers (row-major) or 3 rows of 3 numbers",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"spheres\":[{\"name\":\"ball\",\"center\":[0,0,0],\"radius\":-0.2}],\"margin\"",
+                ),
+                "spheres[0].radius: -0.2 m is negative ('ball')",
+            ),
+            (
+                &MINIMAL.replace(
+                    "\"margin\"",
+                    "\"spheres\":[{\"name\":\"\",\"center\":[0,0,0],\"radius\":0.2}],\"margin\"",
+                ),
+                "spheres[0].name: empty",
             ),
             (
                 &MINIMAL.replace(",\"goal_rotation\":[[1,0,0],[0,1,0],[0,0,1]]", ""),

@@ -324,10 +324,10 @@ pub fn obstacles(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
     solids(c, p, scene);
 }
 
-/// The oriented boxes and capsule obstacles of the scene, farthest first
+/// The oriented boxes, capsules and cylinders of the scene, farthest first
 /// (by their centre), after the axis-aligned boxes: an oriented box as the
-/// convex hull of its projected corners (its silhouette), a capsule as its
-/// projected stadium.
+/// convex hull of its projected corners (its silhouette), a capsule (or
+/// sphere) as its projected stadium, a cylinder as the hull of its rims.
 pub fn solids(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
     let mut items: Vec<(f32, Vec<(f32, f32)>)> = Vec::new();
     for i in 0..scene.box_count() {
@@ -341,6 +341,24 @@ pub fn solids(c: &mut dyn Canvas, p: &Projector, scene: &Scene<MAX_BOXES>) {
                 if let (Some(a), Some(b)) = (p.project(cap.a), p.project(cap.b)) {
                     items.push((0.5 * (a.depth + b.depth), stadium(a, b, cap.radius, 10)));
                 }
+            }
+            Some(Solid::Cylinder(cy)) => {
+                // The hull of its two rims, 16 points each: its silhouette.
+                let d = p.project(cy.center).map_or(f32::MAX, |q| q.depth);
+                let rims = (0..32).map(|k| {
+                    let th = (k % 16) as f32 * std::f32::consts::TAU / 16.0;
+                    let z = if k < 16 {
+                        cy.half_height
+                    } else {
+                        -cy.half_height
+                    };
+                    let [u, v, w] = cy.axes;
+                    p.px(cy.center
+                        + u * (cy.radius * th.cos())
+                        + v * (cy.radius * th.sin())
+                        + w * z)
+                });
+                items.push((d, hull(rims.collect())));
             }
             _ => {}
         }
