@@ -2,7 +2,10 @@
 //!
 //! - [`SceneFile`]: a planning problem (`core/data/scenes/*.json`, and the
 //!   files `urplan --scene FILE` reads);
-//! - [`RobotFile`]: a capsule model of an arm (`core/data/ur3-capsules.json`).
+//! - [`RobotFile`]: a capsule model of an arm (`core/data/ur3-capsules.json`);
+//! - [`moveit`] (feature `moveit`, on by default): MoveIt's YAML messages
+//!   `moveit_msgs/PlanningScene` and `moveit_msgs/MotionPlanRequest`, as
+//!   MotionBenchMaker stores its problems.
 //!
 //! Both `urplan-core`'s build script (which compiles the built-in scenes and
 //! the UR3 capsules into constants, so that `core` itself needs no parser)
@@ -29,6 +32,8 @@ use std::fmt;
 use std::io::Read;
 use std::path::Path;
 
+#[cfg(feature = "moveit")]
+pub mod moveit;
 mod num;
 mod robot;
 mod scene;
@@ -63,6 +68,19 @@ pub enum Error {
         /// serde_json's description, with line and column.
         message: String,
     },
+    /// The text is not YAML, or a YAML field is missing or has the wrong
+    /// type (`serde_yaml_ng`'s description: the field's path, line and column).
+    Yaml {
+        /// The description.
+        message: String,
+    },
+    /// A YAML file holds another MoveIt message than the one asked for.
+    WrongMessage {
+        /// The message asked for (`moveit_msgs/PlanningScene`).
+        expected: &'static str,
+        /// The message its keys are those of.
+        found: &'static str,
+    },
     /// A field is missing, has the wrong type or a value out of range.
     Field {
         /// Where: `margin`, `boxes[2].min[1]`, `ignore_pairs[3][0]`; empty at the top level.
@@ -92,6 +110,10 @@ impl fmt::Display for Error {
             ),
             Error::NotUtf8 { byte } => write!(f, "not UTF-8 text (byte {byte})"),
             Error::Syntax { message } => write!(f, "not valid JSON: {message}"),
+            Error::Yaml { message } => write!(f, "YAML: {message}"),
+            Error::WrongMessage { expected, found } => {
+                write!(f, "not a {expected}: its keys are those of a {found}")
+            }
             Error::Field { field, message } if field.is_empty() => f.write_str(message),
             Error::Field { field, message } => write!(f, "{field}: {message}"),
         }
