@@ -568,7 +568,12 @@ fn pose_goal(c: &ConstraintsMsg, at: &str) -> Result<GoalSpec, Error> {
         orientation,
     }
     .transform_point(offset);
-    let position = [0, 1, 2].map(|k| region_pose.position[k] - turned[k]);
+    let mut position = [0.0; 3];
+    for (k, p) in position.iter_mut().enumerate() {
+        *p = finite(region_pose.position[k] - turned[k], || {
+            format!("{pa}.target_point_offset[{k}] (the link's origin)")
+        })?;
+    }
     let mut tol = [0.0; 3];
     for (k, (t, x)) in tol
         .iter_mut()
