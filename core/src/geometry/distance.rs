@@ -335,32 +335,38 @@ pub fn segment_cylinder_signed_distance(a: Vec3, b: Vec3, c: &Cylinder) -> f32 {
     let d = c.to_local(b) - la;
     let f = |t: f32| cylinder_point_sd(la + d * t, r, hh);
     let len = d.norm();
-    let f0 = f(0.0);
     if !(len > 0.0) {
-        return f0;
+        return f(0.0);
     }
-    let (mut lo, mut hi) = (0.0f32, 1.0f32);
-    let (mut x1, mut x2) = (1.0 - GOLDEN, GOLDEN);
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    let mut best = fmin(fmin(f0, f(1.0)), fmin(f1, f2));
-    while len * (hi - lo) * 0.5 > CYLINDER_SEARCH_TOLERANCE && hi - lo > 1e-6 {
-        if f1 <= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - GOLDEN * (hi - lo);
-            f1 = f(x1);
-            best = fmin(best, f1);
+    // The ends and the two inner points, evaluated in one place (one copy
+    // of the point distance in the code, which the firmware's flash counts).
+    let mut x = [0.0f32, 1.0 - GOLDEN, GOLDEN, 1.0];
+    let mut v = [0.0f32; 4];
+    for (vi, &xi) in v.iter_mut().zip(x.iter()) {
+        *vi = f(xi);
+    }
+    let mut best = fmin(fmin(v[0], v[1]), fmin(v[2], v[3]));
+    // x[0] = lo < x[1] < x[2] < x[3] = hi.
+    while len * (x[3] - x[0]) * 0.5 > CYLINDER_SEARCH_TOLERANCE && x[3] - x[0] > 1e-6 {
+        let keep_low = v[1] <= v[2];
+        let t = if keep_low {
+            // Drop (x2, hi]: x2 is the new hi, x1 the new x2.
+            x = [x[0], 0.0, x[1], x[2]];
+            v = [v[0], 0.0, v[1], v[2]];
+            x[3] - GOLDEN * (x[3] - x[0])
         } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + GOLDEN * (hi - lo);
-            f2 = f(x2);
-            best = fmin(best, f2);
-        }
+            // Drop [lo, x1): x1 is the new lo, x2 the new x1.
+            x = [x[1], x[2], 0.0, x[3]];
+            v = [v[1], v[2], 0.0, v[3]];
+            x[0] + GOLDEN * (x[3] - x[0])
+        };
+        let ft = f(t);
+        let k = if keep_low { 1 } else { 2 };
+        x[k] = t;
+        v[k] = ft;
+        best = fmin(best, ft);
     }
-    best - fmax(len * (hi - lo) * 0.5, CYLINDER_SEARCH_TOLERANCE) - CYLINDER_ROUNDING
+    best - fmax(len * (x[3] - x[0]) * 0.5, CYLINDER_SEARCH_TOLERANCE) - CYLINDER_ROUNDING
 }
 
 impl Cylinder {
