@@ -43,7 +43,8 @@ mod request;
 pub use acm::CollisionMatrix;
 pub use pose::{Pose, QUATERNION_TOLERANCE};
 pub use request::{
-    Goal, GoalSpec, JointGoal, JointLimit, MotionPlanRequest, NamedJoint, PoseGoal, RobotJoints,
+    FIXED_JOINT_TOLERANCE, Goal, GoalSpec, JointGoal, JointLimit, MotionPlanRequest, NamedJoint,
+    PoseGoal, Resolved, RobotJoints,
 };
 
 use msg::{PlanningSceneMsg, PoseMsg, Primitive, PrimitiveType, is_empty};
