@@ -91,7 +91,10 @@ impl<const B: usize> Scene<B> {
     ///
     /// Signed distances: capsule–box as [`Capsule::signed_distance_to_aabb`]
     /// (negative inside), capsule–floor as [`Capsule::signed_distance_to_floor`],
-    /// capsule–capsule as [`Capsule::signed_distance_to_capsule`]. On an
+    /// capsule–capsule (and sphere) as [`Capsule::signed_distance_to_capsule`],
+    /// capsule–cylinder as [`Capsule::signed_distance_to_cylinder`] (never
+    /// above the exact value, at most ~5 µm below it). Exempt pairs
+    /// ([`Scene::set_exempt`]) are not measured. On an
     /// exact tie, which of the tied pairs is reported depends on the bounds
     /// (deterministically).
     ///
