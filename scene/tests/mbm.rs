@@ -5,6 +5,8 @@
 //! (`q v q*`, not the reader's rotation matrices), box corners and cylinder
 //! axis ends computed from those.
 
+#![cfg(feature = "moveit")]
+
 use std::path::{Path, PathBuf};
 
 use serde_yaml_ng::Value;
