@@ -114,6 +114,7 @@ impl Display for Goal<'_> {
                 }
             }
             GoalError::Empty => f.write_str("Empty"),
+            GoalError::Capacity { capacity } => write!(f, "Capacity {capacity}"),
             _ => f.write_str("(a GoalError variant this firmware does not know)"),
         }
     }

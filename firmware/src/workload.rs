@@ -13,7 +13,9 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::Scene;
 use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
-use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
+use urplan_core::plan::{
+    Algorithm, GoalSet, GoalTurns, Outcome, POSE_GOALS, Planner, Settings, Status,
+};
 use urplan_core::scenes::EXP1;
 use urplan_core::space::JointSpace;
 use urplan_core::traj::{self, Trajectory};
@@ -125,7 +127,7 @@ pub struct Report<'a> {
     pub error: Option<Failure>,
     /// Instructions of `Planner::solve` (plan and shortcut).
     pub plan_insns: u64,
-    /// Instructions to compute the goal configurations (IK + clearance).
+    /// Instructions to build the goal set (IK, clearance, the turns).
     pub goal_insns: u64,
     /// Instructions of `Trajectory::new`.
     pub traj_insns: u64,
@@ -209,13 +211,20 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
     };
     let space = JointSpace::new(&scene);
     let goal_pose = pose_from_parts(EXP1.goal_position, EXP1.goal_rotation);
-    let (goal_insns, goals) =
-        counter.count(|| space.goal_configurations(&goal_pose, &EXP1.start_q));
+    let (goal_insns, goals) = counter.count(|| {
+        GoalSet::<6, POSE_GOALS>::pose(
+            &space,
+            &goal_pose,
+            &EXP1.start_q,
+            None,
+            GoalTurns::default(),
+        )
+    });
     report.goal_insns = goal_insns;
-    let goals = match goals {
+    let goals = match &goals {
         Ok(g) => g,
         Err(e) => {
-            report.error = Some(Failure::Goal(e));
+            report.error = Some(Failure::Goal(*e));
             return report;
         }
     };
@@ -227,7 +236,7 @@ pub fn run(counter: &InsnCounter, uart: &mut Uart0) -> Report<'static> {
             &space,
             Algorithm::RrtConnect,
             &EXP1.start_q,
-            &goals,
+            goals,
             &settings,
             &mut rng,
         )

@@ -5,7 +5,7 @@ use clap::{Args, ValueEnum};
 use serde_json::{Map, Value, json};
 use std::time::Instant;
 use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
-use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
+use urplan_core::plan::{Algorithm, GoalSet, Outcome, Planner, Settings, Status};
 use urplan_core::space::{JointSpace, PointSpace};
 
 use crate::kin_cmd::{parse_finite, parse_joints, parse_rotation};
@@ -318,6 +318,7 @@ impl Problem {
                 let mut report = match goals {
                     Ok(goals) => {
                         let p = &mut planners.joint;
+                        let goals = GoalSet::<6, 8>::from_slice(&goals).unwrap_or_default();
                         let outcome = p.solve(&space, algo, &start, &goals, &settings, &mut rng);
                         finish(outcome, p.path(), p.raw_path(), HostPlanner::<6>::BYTES)
                     }
@@ -356,11 +357,11 @@ impl Problem {
                 let space = self.point3d();
                 let t0 = Instant::now();
                 let p = &mut planners.point3;
-                let outcome = p.solve(
+                let outcome = p.solve_to(
                     &space,
                     algo,
                     &self.start_point(),
-                    &[self.goal_position],
+                    &self.goal_position,
                     &settings,
                     &mut rng,
                 );
@@ -374,11 +375,11 @@ impl Problem {
                 let g = self.goal_position;
                 let t0 = Instant::now();
                 let p = &mut planners.point2;
-                let outcome = p.solve(
+                let outcome = p.solve_to(
                     &space,
                     algo,
                     &[s[0], s[1]],
-                    &[[g[0], g[1]]],
+                    &[g[0], g[1]],
                     &settings,
                     &mut rng,
                 );

@@ -5,7 +5,7 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::{Scene, Tool};
 use urplan_core::kinematics::{Joints, UR3, forward};
-use urplan_core::plan::{Algorithm, Planner, Settings, Status};
+use urplan_core::plan::{Algorithm, GoalSet, Planner, Settings, Status};
 use urplan_core::scenes::{ALL, SceneSpec};
 use urplan_core::space::{Counters, JointSpace, Space, lerp};
 
@@ -170,7 +170,7 @@ fn a_one_millimetre_plate_is_never_crossed() {
             &space,
             Algorithm::RrtConnect,
             &a,
-            &[b],
+            &GoalSet::<6, 1>::one(b),
             &Settings::default(),
             &mut rng,
         );
@@ -302,7 +302,7 @@ fn start_or_goal_within_motion_eps_is_invalid_at_once() {
         &s,
         Algorithm::RrtConnect,
         &near,
-        &[free],
+        &GoalSet::<2, 1>::one(free),
         &settings,
         &mut rng,
     );
@@ -316,7 +316,7 @@ fn start_or_goal_within_motion_eps_is_invalid_at_once() {
             .to_string()
             .contains("no certified motion can start there")
     );
-    let out = planner.solve(&s, Algorithm::Rrt, &free, &[near], &settings, &mut rng);
+    let out = planner.solve_to(&s, Algorithm::Rrt, &free, &near, &settings, &mut rng);
     assert!(
         matches!(out.status, Status::InvalidGoal { clearance, .. } if clearance == c),
         "{out:?}"

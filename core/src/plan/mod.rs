@@ -1,8 +1,10 @@
-//! Fixed-capacity trees, RRT, RRT-Connect and path shortcutting.
+//! Fixed-capacity trees, RRT, RRT-Connect, path shortcutting, goal sets.
 //!
 //! All planner state lives in one caller-owned [`Planner`] whose size is a
 //! compile-time constant ([`Planner::BYTES`]); nothing grows. Running out of
-//! tree or path capacity, or of iterations, is a normal [`Status`].
+//! tree or path capacity, or of iterations, is a normal [`Status`]. The
+//! planner plans to a [`GoalSet`] (a joint goal, or a pose's IK solutions
+//! and, as a later stage, their turns); [`Planner::solve_to`] is the one-goal call.
 //!
 //! ```
 //! use rand_core::SeedableRng;
@@ -16,17 +18,19 @@
 //! let mut planner: Planner<2, 512, 64> = Planner::new();
 //! let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
 //! let settings = Settings { step: 0.05, ..Settings::default() };
-//! let out = planner.solve(&space, Algorithm::RrtConnect, &[0.1, 0.1], &[[0.9, 0.9]], &settings, &mut rng);
+//! let out = planner.solve_to(&space, Algorithm::RrtConnect, &[0.1, 0.1], &[0.9, 0.9], &settings, &mut rng);
 //! assert_eq!(out.status, Status::Solved);
 //! assert_eq!(planner.path().first(), Some(&[0.1, 0.1]));
 //! assert_eq!(planner.path().last(), Some(&[0.9, 0.9]));
 //! ```
 
+mod goals;
 mod planner;
 mod shortcut;
 mod tree;
 
 pub use crate::space::Contact;
+pub use goals::{GoalSet, GoalTurns, POSE_GOALS, SAME_GOAL_RAD, TURNED_JOINTS};
 pub use planner::Planner;
 pub use shortcut::path_length;
 pub use tree::{NodeId, Tree};
@@ -54,21 +58,20 @@ pub struct Settings {
     /// RRT only: a new node within this distance of its nearest goal tries
     /// to connect to it by a straight motion. Default ∞: every new node
     /// tries, which is cheap because the certified check measures midpoints
-    /// first and rejects a blocked motion after a few evaluations (measured
-    /// on exp1-3: 150/150 solved with ∞, 71-91 % within 4096 nodes at 0.5 rad).
+    /// first and rejects a blocked motion after a few evaluations.
     pub goal_radius: f32,
-    /// Samples drawn before giving up ([`Status::IterationLimit`]).
+    /// Samples drawn before giving up ([`Status::IterationLimit`]), over
+    /// every stage of the goal set.
     ///
     /// Default 200 000: a plan solved within fewer samples is the same plan
     /// under any larger budget, so the budget decides only how long a hard
-    /// or impossible problem is tried. Measured on the workcell suite
-    /// (`urplan bench suite`, 700 problems, seed 0, 4096 nodes a tree,
-    /// before the suite's turned goals): 20 000 samples solve 674, 200 000
-    /// solve 683, 500 000 solve 686 and 10⁶ solve 687; the 17 that fail at
-    /// 200 000 take 0.2–0.4 s each on the host (4 of them
-    /// `CapacityExhausted`). Every run of the thesis
-    /// scenes (150 seeds, both algorithms) needs at most 389.
+    /// or impossible problem is tried (a fraction of a second on the host).
     pub max_iterations: u32,
+    /// Samples the first stage of a goal set with a later stage may draw
+    /// before the later goals join ([`Planner::solve`]). Default 20 000:
+    /// every thesis scene and most workcell problems solve within it, so
+    /// they keep the path they get to the near goals alone.
+    pub first_stage_iterations: u32,
     /// RRT-Connect only: the trees take turns extending towards the
     /// samples, except that a tree holding more than twice the other's
     /// nodes plus 8 waits (the smaller extends) until they are back within
@@ -77,11 +80,7 @@ pub struct Settings {
     /// pocket (a grasp inside a cage), its tree is trapped on most samples;
     /// taking turns lets the free tree fill its capacity meanwhile,
     /// balancing gives the trapped tree the samples until it gets out. In
-    /// open scenes the trees stay within the ratio and take turns as before.
-    /// Measured (`urplan bench suite`, 700 problems, seed 0, one run each):
-    /// 668 → 674 solved, `CapacityExhausted` 25 → 1; exp1–3 (150 seeds)
-    /// the same clearance evaluations (exp1 median 574). Balancing at every
-    /// step instead solved 675 but cost exp1 26 % more evaluations (721).
+    /// open scenes the trees stay within the ratio and take turns.
     /// `false`: strict turns, as in Kuffner & LaValle.
     pub balance_trees: bool,
     /// Run the thesis's greedy shortcut pass on the solution. Either way
@@ -106,37 +105,34 @@ pub struct Settings {
     pub shortcut_min_gain: f32,
 }
 
-/// Default [`Settings::greedy_pieces`], [`Settings::shortcut_attempts`],
-/// [`Settings::shortcut_candidates`] and [`Settings::shortcut_min_gain`]:
-/// chosen on exp1-3 (150 seeds each, `urplan bench`, RRT-Connect) as few
-/// clearance evaluations after the path is found whose median shortcut path
-/// is no longer than before (the greedy pass over waypoints only, then 16
-/// attempts of 4 pairs with a 3 mrad minimum; with the guard built into the
-/// shortcutting). Median shortcut path: exp1 2.9907 → 2.9858 rad, exp2
-/// 2.9225 → 2.9216, exp3 2.8975 → 2.8975; RRT exp1 3.0381 → 2.9824, exp2
-/// 2.9547 → 2.9204. Evaluations after the path is found, mean: exp1 457 →
-/// 398, exp2 425 → 299, exp3 98 → 98 (744, 652 and 280 with the former two
-/// full re-certification passes). Workcell suite (`urplan bench suite`):
-/// 668/700 solved as before, median path 4.8383 → 4.8100 rad.
+/// Default [`Settings::shortcut_attempts`]: with [`PIECES`], [`CANDIDATES`]
+/// and [`MIN_GAIN`], the shortcut settings that spend the fewest clearance
+/// evaluations after the path is found on exp1–3 (`urplan bench`, 150
+/// seeds, both planners) while the median shortcut path gets no longer
+/// (the rounds that chose them: `docs/experiment-log.md`).
 const ATTEMPTS: u32 = 12;
-/// See [`ATTEMPTS`].
+/// Default [`Settings::greedy_pieces`] (see [`ATTEMPTS`]).
 const PIECES: u32 = 6;
-/// See [`ATTEMPTS`].
+/// Default [`Settings::shortcut_candidates`] (see [`ATTEMPTS`]).
 const CANDIDATES: u32 = 4;
-/// See [`ATTEMPTS`] (radians in the joint space).
+/// Default [`Settings::shortcut_min_gain`], radians in the joint space (see [`ATTEMPTS`]).
 const MIN_GAIN: f32 = 5e-3;
+/// Default [`Settings::first_stage_iterations`].
+const FIRST_STAGE: u32 = 20_000;
 
 impl Default for Settings {
     /// Joint-space defaults: 0.5 rad steps, 5 % goal bias, every new RRT node
-    /// tries the goal, 200 000 samples, RRT-Connect trees balanced when far
-    /// apart, greedy pass over sixths of the edges plus 12 random shortcut
-    /// attempts, each the best of 4 drawn pairs that saves at least 5 mrad.
+    /// tries the goal, 200 000 samples (the first 20 000 to a goal set's
+    /// first stage alone), RRT-Connect trees balanced when far apart, greedy
+    /// pass over sixths of the edges plus 12 random shortcut attempts, each
+    /// the best of 4 drawn pairs that saves at least 5 mrad.
     fn default() -> Self {
         Self {
             step: 0.5,
             goal_bias: 0.05,
             goal_radius: f32::INFINITY,
             max_iterations: 200_000,
+            first_stage_iterations: FIRST_STAGE,
             balance_trees: true,
             greedy_shortcut: true,
             greedy_pieces: PIECES,

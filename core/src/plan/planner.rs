@@ -2,7 +2,7 @@
 
 use super::shortcut::{path_length, shortcut};
 use super::tree::{NodeId, Tree};
-use super::{Algorithm, Capacity, Outcome, Settings, Stats, Status};
+use super::{Algorithm, Capacity, GoalSet, Outcome, Settings, Stats, Status};
 use crate::space::{Counters, MOTION_EPS, Space, unit};
 use heapless::Vec;
 use rand_core::Rng;
@@ -93,10 +93,74 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
         self.trees.get(which)
     }
 
-    /// Plans from `start` to any of `goals` with `algorithm`, drawing
+    /// Plans from `start` to any goal of `goals` with `algorithm`, drawing
     /// samples from `rng`. The same generator state gives the same result
     /// on every target.
-    pub fn solve<S: Space<D>, R: Rng + ?Sized>(
+    ///
+    /// The first stage plans to [`GoalSet::first_stage`] with at most
+    /// [`Settings::first_stage_iterations`] samples when the set has a later
+    /// stage (and the budget is larger), otherwise with the whole budget. If
+    /// that runs out of samples or tree capacity, a fresh run plans to every
+    /// goal with the rest of `settings.max_iterations`, drawing on the same
+    /// `rng`; its statistics count both stages' samples, state checks and
+    /// clearance evaluations (the trees, lengths and shortcut evaluations
+    /// are the last run's). A problem the first stage solves gets the same
+    /// path as without the later goals.
+    pub fn solve<S: Space<D>, R: Rng + ?Sized, const G: usize>(
+        &mut self,
+        space: &S,
+        algorithm: Algorithm,
+        start: &[f32; D],
+        goals: &GoalSet<D, G>,
+        settings: &Settings,
+        rng: &mut R,
+    ) -> Outcome {
+        let staged =
+            !goals.later().is_empty() && settings.max_iterations > settings.first_stage_iterations;
+        let first = Settings {
+            max_iterations: if staged {
+                settings.first_stage_iterations
+            } else {
+                settings.max_iterations
+            },
+            ..*settings
+        };
+        let out = self.solve_stage(space, algorithm, start, goals.first_stage(), &first, rng);
+        if !(staged
+            && matches!(
+                out.status,
+                Status::IterationLimit | Status::CapacityExhausted(_)
+            ))
+        {
+            return out;
+        }
+        let rest = Settings {
+            max_iterations: settings.max_iterations - out.stats.iterations,
+            ..*settings
+        };
+        let mut second = self.solve_stage(space, algorithm, start, goals.all(), &rest, rng);
+        second.stats.iterations += out.stats.iterations;
+        second.stats.state_checks += out.stats.state_checks;
+        second.stats.clearance_evals += out.stats.clearance_evals;
+        second
+    }
+
+    /// [`solve`](Self::solve) to the one configuration `goal`.
+    pub fn solve_to<S: Space<D>, R: Rng + ?Sized>(
+        &mut self,
+        space: &S,
+        algorithm: Algorithm,
+        start: &[f32; D],
+        goal: &[f32; D],
+        settings: &Settings,
+        rng: &mut R,
+    ) -> Outcome {
+        let goals: GoalSet<D, 1> = GoalSet::one(*goal);
+        self.solve(space, algorithm, start, &goals, settings, rng)
+    }
+
+    /// One run from `start` to any of `goals`.
+    fn solve_stage<S: Space<D>, R: Rng + ?Sized>(
         &mut self,
         space: &S,
         algorithm: Algorithm,

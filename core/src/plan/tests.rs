@@ -4,9 +4,14 @@ use super::*;
 use crate::collision::Scene;
 use crate::kinematics::{Joints, forward, pose_from_parts};
 use crate::scenes::{ALL, SceneSpec};
-use crate::space::{JointSpace, PointSpace, Space, lerp};
+use crate::space::{GoalError, JointSpace, PointSpace, Space, lerp};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// One stage of `goals`.
+fn set<const D: usize>(goals: &[[f32; D]]) -> GoalSet<D, 16> {
+    GoalSet::from_slice(goals).unwrap()
+}
 
 fn goal_pose(spec: &SceneSpec) -> crate::kinematics::Pose {
     pose_from_parts(spec.goal_position, spec.goal_rotation)
@@ -40,7 +45,7 @@ fn solve_scene(
         &space,
         algorithm,
         &spec.start_q,
-        &goals,
+        &set(&goals),
         &Settings::default(),
         &mut rng,
     );
@@ -121,7 +126,7 @@ fn failures_are_statuses() {
         &space,
         Algorithm::RrtConnect,
         &spec.start_q,
-        &goals,
+        &set(&goals),
         &s,
         &mut rng,
     );
@@ -135,7 +140,7 @@ fn failures_are_statuses() {
         &space,
         Algorithm::Rrt,
         &spec.start_q,
-        &goals,
+        &set(&goals),
         &few,
         &mut rng,
     );
@@ -146,7 +151,14 @@ fn failures_are_statuses() {
         2.4933495, -0.8465562, 1.620442, -0.7738858, 0.92255324, -1.5707964,
     ];
     assert!(scene.clearance(&inside).distance < 0.0);
-    let out = big.solve(&space, Algorithm::RrtConnect, &inside, &goals, &s, &mut rng);
+    let out = big.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &inside,
+        &set(&goals),
+        &s,
+        &mut rng,
+    );
     assert!(
         matches!(out.status, Status::InvalidStart { clearance, contact } if clearance < 0.0
             && contact.part.and_then(|c| scene.capsule_name(c)) == Some("elbow")
@@ -157,7 +169,7 @@ fn failures_are_statuses() {
         &space,
         Algorithm::RrtConnect,
         &spec.start_q,
-        &[inside],
+        &set(&[inside]),
         &s,
         &mut rng,
     );
@@ -166,13 +178,20 @@ fn failures_are_statuses() {
         &space,
         Algorithm::RrtConnect,
         &spec.start_q,
-        &[],
+        &GoalSet::<6, 1>::new(),
         &s,
         &mut rng,
     );
     assert!(matches!(out.status, Status::InvalidGoal { .. }));
     let nan = [f32::NAN; 6];
-    let out = big.solve(&space, Algorithm::RrtConnect, &nan, &goals, &s, &mut rng);
+    let out = big.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &nan,
+        &set(&goals),
+        &s,
+        &mut rng,
+    );
     assert!(matches!(out.status, Status::InvalidStart { .. }));
     assert!(big.path().is_empty());
 }
@@ -197,7 +216,7 @@ fn point_spaces_plan_around_a_thin_plate() {
                 &space,
                 algorithm,
                 &[0.1, 0.5, 0.2],
-                &[[0.9, 0.5, 0.2]],
+                &set(&[[0.9, 0.5, 0.2]]),
                 &settings,
                 &mut rng,
             );
@@ -303,7 +322,7 @@ fn unusable_settings_name_the_field() {
             &s,
             Algorithm::Rrt,
             &[0.1, 0.1],
-            &[[0.9, 0.1]],
+            &set(&[[0.9, 0.1]]),
             &settings,
             &mut rng,
         );
@@ -325,7 +344,7 @@ fn unusable_settings_name_the_field() {
         &s,
         Algorithm::RrtConnect,
         &[0.1, 0.1],
-        &[[0.9, 0.1]],
+        &set(&[[0.9, 0.1]]),
         &settings,
         &mut rng,
     );
@@ -357,7 +376,7 @@ fn shortcuts_below_the_minimum_gain_cost_nothing() {
                 &space,
                 Algorithm::RrtConnect,
                 &spec.start_q,
-                &goals,
+                &set(&goals),
                 settings,
                 &mut rng,
             );
@@ -481,7 +500,7 @@ fn shortcut_results_pass_the_full_guard() {
                         &space,
                         algorithm,
                         &spec.start_q,
-                        &goals,
+                        &set(&goals),
                         &settings,
                         &mut rng,
                     );
@@ -559,4 +578,189 @@ fn the_greedy_pass_over_pieces_cuts_corners() {
         Status::Solved
     );
     assert_eq!(run::<3>(&s, &raw, 4), quarters);
+}
+
+/// A pose goal set: the IK solutions nearest the start first (duplicates
+/// within `SAME_GOAL_RAD` dropped), then only base and shoulder turns of
+/// them, each a different configuration with the same flange pose; a
+/// listed configuration leads; `Off` has no later stage.
+#[test]
+fn a_pose_goal_set_is_the_near_solutions_then_their_turns() {
+    use core::f32::consts::TAU;
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let world = goal_pose(spec);
+        let near = space.goal_configurations(&world, &spec.start_q).unwrap();
+        let g: GoalSet<6, POSE_GOALS> =
+            GoalSet::pose(&space, &world, &spec.start_q, None, GoalTurns::Staged).unwrap();
+        assert_eq!(g.first_stage(), &near[..], "{}", spec.name);
+        assert!(!g.later().is_empty(), "{}", spec.name);
+        for (i, v) in g.later().iter().enumerate() {
+            let from = g.first_stage().iter().find(|q| {
+                (0..6).all(|j| {
+                    let k = (v[j] - q[j]) / TAU;
+                    (k - k.round()).abs() < 1e-5 && (j < 2 || v[j] == q[j])
+                })
+            });
+            assert!(from.is_some(), "{}: turn {v:?} of no near goal", spec.name);
+            assert!(g.all()[..g.first_stage().len() + i].iter().all(|w| w != v));
+            assert!(scene.limits().contains(v));
+            let (a, b) = (
+                forward(&crate::kinematics::UR3.dh, v),
+                forward(&crate::kinematics::UR3.dh, from.unwrap()),
+            );
+            assert!((a.translation.vector - b.translation.vector).norm() < 1e-4);
+        }
+        let off: GoalSet<6, POSE_GOALS> =
+            GoalSet::pose(&space, &world, &spec.start_q, None, GoalTurns::Off).unwrap();
+        assert_eq!(off.all(), g.first_stage());
+        // A listed configuration leads; the IK solution it duplicates goes.
+        let listed = near[near.len() - 1];
+        let l: GoalSet<6, POSE_GOALS> =
+            GoalSet::pose(&space, &world, &spec.start_q, Some(&listed), GoalTurns::Off).unwrap();
+        assert_eq!(l.first_stage()[0], listed);
+        assert_eq!(l.len(), near.len());
+        assert!(g.len() > 2);
+        let small = GoalSet::<6, 2>::pose(&space, &world, &spec.start_q, None, GoalTurns::Staged);
+        assert!(
+            matches!(small, Err(GoalError::Capacity { capacity: 2 })),
+            "{small:?}"
+        );
+    }
+    let far = pose_from_parts(
+        [5.0, 5.0, 5.0],
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    );
+    let scene: Scene<8> = Scene::from_spec(ALL[0]).unwrap();
+    let space = JointSpace::new(&scene);
+    let start = ALL[0].start_q;
+    let e = GoalSet::<6, POSE_GOALS>::pose(&space, &far, &start, None, GoalTurns::Staged);
+    assert!(matches!(e, Err(GoalError::Ik(_))), "{e:?}");
+    // With a listed configuration, an unreachable pose leaves it alone.
+    let g = GoalSet::<6, POSE_GOALS>::pose(&space, &far, &start, Some(&start), GoalTurns::Off);
+    assert_eq!(g.unwrap().all(), &[start]);
+}
+
+/// The thesis scenes solve in the first stage: the turns change no path.
+#[test]
+fn the_turns_change_no_thesis_path() {
+    let mut planner: std::boxed::Box<Planner<6, 4096, 128>> = std::boxed::Box::default();
+    for spec in ALL {
+        let scene: Scene<8> = Scene::from_spec(spec).unwrap();
+        let space = JointSpace::new(&scene);
+        let world = goal_pose(spec);
+        for algorithm in [Algorithm::RrtConnect, Algorithm::Rrt] {
+            for seed in 0..4 {
+                let mut paths = std::vec::Vec::new();
+                for turns in [GoalTurns::Off, GoalTurns::Staged] {
+                    let g: GoalSet<6, POSE_GOALS> =
+                        GoalSet::pose(&space, &world, &spec.start_q, None, turns).unwrap();
+                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+                    let s = Settings::default();
+                    let out = planner.solve(&space, algorithm, &spec.start_q, &g, &s, &mut rng);
+                    assert_eq!(
+                        out.status,
+                        Status::Solved,
+                        "{} {algorithm:?} {seed}",
+                        spec.name
+                    );
+                    paths.push((planner.path().to_vec(), out.stats));
+                }
+                assert_eq!(
+                    paths[0], paths[1],
+                    "{} {algorithm:?} seed {seed}",
+                    spec.name
+                );
+            }
+        }
+    }
+}
+
+/// The stages: a first stage that runs out of samples hands the rest of
+/// the budget to a fresh run to every goal, on the same random stream; a
+/// budget within the first stage never reaches the later goals.
+#[test]
+fn a_later_stage_runs_only_when_the_first_runs_out() {
+    // The near goal is sealed in a box; the later goal is in the open.
+    let mut space = PointSpace::<2>::new([[0.0, 1.0], [0.0, 1.0]], 0.0);
+    for b in [
+        [[0.70, 0.90], [0.70, 0.72]],
+        [[0.70, 0.90], [0.88, 0.90]],
+        [[0.70, 0.72], [0.70, 0.90]],
+        [[0.88, 0.90], [0.70, 0.90]],
+    ] {
+        space.add_box(b).unwrap();
+    }
+    let mut goals: GoalSet<2, 4> = GoalSet::new();
+    goals.push_later([0.9, 0.1]).unwrap();
+    goals.push([0.8, 0.8]).unwrap();
+    assert_eq!(goals.first_stage(), &[[0.8, 0.8]]);
+    assert_eq!(goals.later(), &[[0.9, 0.1]]);
+    let settings = Settings {
+        step: 0.05,
+        max_iterations: 2000,
+        first_stage_iterations: 300,
+        ..Settings::default()
+    };
+    let mut planner: std::boxed::Box<Planner<2, 1024, 64>> = std::boxed::Box::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &[0.1, 0.1],
+        &goals,
+        &settings,
+        &mut rng,
+    );
+    assert_eq!(out.status, Status::Solved);
+    assert_eq!(planner.path().last(), Some(&[0.9, 0.1]));
+    assert!(out.stats.iterations > 300, "{:?}", out.stats);
+    // The second stage alone, from the first stage's random state.
+    let mut rng2 = Xoshiro256PlusPlus::seed_from_u64(3);
+    let first = Settings {
+        max_iterations: 300,
+        ..settings
+    };
+    let one = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &[0.1, 0.1],
+        &set(goals.first_stage()),
+        &first,
+        &mut rng2,
+    );
+    assert_eq!(one.status, Status::IterationLimit);
+    let rest = Settings {
+        max_iterations: 2000 - 300,
+        ..settings
+    };
+    let two = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &[0.1, 0.1],
+        &set(goals.all()),
+        &rest,
+        &mut rng2,
+    );
+    assert_eq!(two.stats.iterations + 300, out.stats.iterations);
+    assert_eq!(
+        two.stats.clearance_evals + one.stats.clearance_evals,
+        out.stats.clearance_evals
+    );
+    // Within the first stage's budget the later goal never joins.
+    let short = Settings {
+        max_iterations: 300,
+        ..settings
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &[0.1, 0.1],
+        &goals,
+        &short,
+        &mut rng,
+    );
+    assert_eq!(out.status, Status::IterationLimit);
 }

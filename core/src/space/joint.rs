@@ -28,6 +28,12 @@ pub enum GoalError {
     OutOfLimits(crate::kinematics::LimitError),
     /// No goal configuration was given.
     Empty,
+    /// The goal set holds at most this many configurations, fewer than the
+    /// goal's solutions and their turns.
+    Capacity {
+        /// The goal set's capacity.
+        capacity: usize,
+    },
 }
 
 impl fmt::Display for GoalError {
@@ -41,6 +47,10 @@ impl fmt::Display for GoalError {
             ),
             GoalError::OutOfLimits(e) => write!(f, "goal configuration: {e}"),
             GoalError::Empty => write!(f, "no goal configuration given"),
+            GoalError::Capacity { capacity } => write!(
+                f,
+                "the goal set holds {capacity} configurations, fewer than the goal's solutions and their turns"
+            ),
         }
     }
 }

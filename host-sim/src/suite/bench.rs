@@ -8,7 +8,7 @@ use std::time::Instant;
 use clap::Args;
 use serde_json::{Value, json};
 use urplan_core::kinematics::{Joints, UPRIGHT, pose_from_parts};
-use urplan_core::plan::{Algorithm, Planner, Settings, Stats, Status};
+use urplan_core::plan::{Algorithm, GoalSet, POSE_GOALS, Planner, Settings, Stats, Status};
 use urplan_core::space::JointSpace;
 
 use super::families::FAMILIES;
@@ -179,43 +179,28 @@ pub fn run_with<const N: usize, const P: usize>(
     use rand_core::SeedableRng;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let space = JointSpace::new(&loaded.scene);
-    let staged = goals.all.len() > goals.near && settings.max_iterations > NEAR_STAGE;
-    let first = Settings {
-        max_iterations: if staged {
-            NEAR_STAGE
+    let mut set: GoalSet<6, POSE_GOALS> = GoalSet::new();
+    for (i, q) in goals.all.iter().enumerate() {
+        let pushed = if i < goals.near {
+            set.push(*q)
         } else {
-            settings.max_iterations
-        },
+            set.push_later(*q)
+        };
+        pushed.map_err(|_| "more goals than the goal set holds".to_string())?;
+    }
+    let settings = Settings {
+        first_stage_iterations: NEAR_STAGE,
         ..*settings
     };
     let t0 = Instant::now();
-    let solve = |planner: &mut Planner<6, N, P>, goals: &[Joints], s: &Settings, rng: &mut _| {
-        planner.solve(
-            &space,
-            Algorithm::RrtConnect,
-            &loaded.start_q,
-            goals,
-            s,
-            rng,
-        )
-    };
-    let mut out = solve(planner, &goals.all[..goals.near], &first, &mut rng);
-    if staged
-        && matches!(
-            out.status,
-            Status::IterationLimit | Status::CapacityExhausted(_)
-        )
-    {
-        let rest = Settings {
-            max_iterations: settings.max_iterations - out.stats.iterations,
-            ..*settings
-        };
-        let before = out.stats;
-        out = solve(planner, &goals.all, &rest, &mut rng);
-        out.stats.iterations += before.iterations;
-        out.stats.state_checks += before.state_checks;
-        out.stats.clearance_evals += before.clearance_evals;
-    }
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &loaded.start_q,
+        &set,
+        &settings,
+        &mut rng,
+    );
     let time_s = t0.elapsed().as_secs_f64();
     Ok(Run {
         status: out.status,
