@@ -98,7 +98,7 @@ impl Report {
 }
 
 /// What the monitor saw along a sequence of executed configurations.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Chords {
     /// Configurations checked.
     pub configurations: usize,
@@ -111,6 +111,24 @@ pub struct Chords {
     pub first_unsafe: Option<usize>,
     /// Clearance evaluations spent.
     pub clearance_evals: u32,
+}
+
+impl Chords {
+    /// Every configuration and every chord between them is collision-free.
+    pub fn safe(&self) -> bool {
+        self.unsafe_steps == 0 && self.min_clearance >= 0.0
+    }
+}
+
+/// Checks executed configurations (RTDE samples, the simulated UR's
+/// executed periods, a predicted motion) in `scene`: [`chords`] at the
+/// monitor's [`floor`].
+pub fn check_executed<const B: usize>(
+    scene: &urplan_core::collision::Scene<B>,
+    qs: &[Joints],
+) -> Chords {
+    let space = urplan_core::space::JointSpace::new(scene);
+    chords(&space, qs.iter().copied(), floor(&space))
 }
 
 /// Measures every configuration of `qs` and certifies every chord between

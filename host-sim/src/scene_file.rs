@@ -17,15 +17,16 @@
 //! The built-in names `exp1`, `exp2`, `exp3` resolve to the scenes compiled
 //! into `urplan_core::scenes` (the same files, without their `notes`).
 
+use core::fmt;
 use std::path::Path;
 
 use serde_json::Value;
-use urplan_core::collision::{NAME_LEN, Scene, world_frames};
-use urplan_core::kinematics::{Joints, UR3, check_rotation, pose_from_parts};
+use urplan_core::collision::{NAME_LEN, Scene, SceneError as CoreSceneError, world_frames};
+use urplan_core::kinematics::{
+    Joints, LimitError, RotationError, UR3, check_rotation, pose_from_parts,
+};
 use urplan_core::scenes::{self, SceneSpec};
 use urplan_scene::{BoxShape, SceneFile};
-
-use crate::output::{CliError, err};
 
 /// Most obstacles (boxes and capsules together) a scene file may hold.
 pub const MAX_BOXES: usize = 32;
@@ -52,30 +53,205 @@ pub struct LoadedScene {
     pub notes: Option<Value>,
 }
 
+/// Why a scene could not be loaded.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// Neither a built-in scene's name nor an existing file.
+    Unknown {
+        /// The name or path given.
+        name: String,
+    },
+    /// The file could not be read, or is not a scene file by the format's
+    /// own checks (`urplan_scene`): the field and why.
+    File {
+        /// The file (or built-in name) it came from; `None` for text.
+        origin: Option<String>,
+        /// The format's error.
+        error: urplan_scene::Error,
+    },
+    /// A well-formed scene that the robot or the scene's capacity refuses.
+    Check {
+        /// The file (or built-in name) it came from; `None` for text.
+        origin: Option<String>,
+        /// What is wrong.
+        error: SceneCheck,
+    },
+}
+
+/// What the robot or the capacity refuses in a scene file (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum SceneCheck {
+    /// The base or margin (`Scene::new`), or a built-in scene (`Scene::from_spec`).
+    Scene(CoreSceneError),
+    /// `robot_base_rotation` is not a rotation.
+    BaseRotation(RotationError),
+    /// The base pose could not be set.
+    BasePose(CoreSceneError),
+    /// `boxes[index]` has no usable shape.
+    BoxShape {
+        /// Index in `boxes`.
+        index: usize,
+        /// The format's reason.
+        reason: String,
+    },
+    /// `boxes[index].rotation` is not a rotation.
+    BoxRotation {
+        /// Index in `boxes`.
+        index: usize,
+        /// The box's name.
+        name: String,
+        /// Why.
+        error: RotationError,
+    },
+    /// A box the scene refuses (extent, name length, capacity).
+    Box {
+        /// The box's name.
+        name: String,
+        /// Why.
+        error: CoreSceneError,
+    },
+    /// `capsules[index].name` is longer than the scene stores.
+    CapsuleName {
+        /// Index in `capsules`.
+        index: usize,
+        /// Its length, bytes.
+        bytes: usize,
+    },
+    /// A capsule obstacle the scene refuses.
+    Capsule {
+        /// Index in `capsules`.
+        index: usize,
+        /// The capsule's name.
+        name: String,
+        /// Why.
+        error: CoreSceneError,
+    },
+    /// `start_q` breaks the joint limits.
+    Start(LimitError),
+    /// `goal_q` breaks the joint limits.
+    GoalQ(LimitError),
+    /// `goal_rotation` is not a rotation.
+    GoalRotation(RotationError),
+    /// Neither a goal pose nor `goal_q`.
+    NoGoal,
+}
+
+impl fmt::Display for SceneCheck {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneCheck::Scene(e) => write!(f, "{e}"),
+            SceneCheck::BaseRotation(e) => write!(f, "robot_base_rotation: {e}"),
+            SceneCheck::BasePose(e) => write!(f, "robot_base_rotation: {e}"),
+            SceneCheck::BoxShape { index, reason } => write!(f, "boxes[{index}]: {reason}"),
+            SceneCheck::BoxRotation { index, name, error } => {
+                write!(f, "boxes[{index}].rotation: {error} ('{name}')")
+            }
+            SceneCheck::Box { name, error } => write!(f, "{error} ('{name}')"),
+            SceneCheck::CapsuleName { index, bytes } => write!(
+                f,
+                "capsules[{index}].name: {bytes} bytes, at most {NAME_LEN} allowed"
+            ),
+            SceneCheck::Capsule { index, name, error } => {
+                write!(f, "capsules[{index}]: {error} ('{name}')")
+            }
+            SceneCheck::Start(e) => write!(f, "start_q: {e}"),
+            SceneCheck::GoalQ(e) => write!(f, "goal_q: {e}"),
+            SceneCheck::GoalRotation(e) => write!(f, "goal_rotation: {e}"),
+            SceneCheck::NoGoal => {
+                f.write_str("no goal: give goal_position and goal_rotation, or goal_q")
+            }
+        }
+    }
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Unknown { name } => {
+                let names: Vec<&str> = scenes::ALL.iter().map(|s| s.name).collect();
+                write!(
+                    f,
+                    "unknown scene '{name}': not a built-in scene ({}) and no such file",
+                    names.join(", ")
+                )
+            }
+            SceneError::File { origin, error } => match origin {
+                Some(o) => write!(f, "{o}: {error}"),
+                None => write!(f, "{error}"),
+            },
+            SceneError::Check { origin, error } => match origin {
+                Some(o) => write!(f, "{o}: {error}"),
+                None => write!(f, "{error}"),
+            },
+        }
+    }
+}
+
+impl std::error::Error for SceneError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SceneError::File { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+}
+
+impl SceneError {
+    /// The same error, said to come from `origin` (a file or a built-in name).
+    fn from_origin(self, origin: &str) -> Self {
+        match self {
+            SceneError::File { error, .. } => SceneError::File {
+                origin: Some(origin.into()),
+                error,
+            },
+            SceneError::Check { error, .. } => SceneError::Check {
+                origin: Some(origin.into()),
+                error,
+            },
+            other => other,
+        }
+    }
+}
+
+impl From<SceneCheck> for SceneError {
+    fn from(error: SceneCheck) -> Self {
+        SceneError::Check {
+            origin: None,
+            error,
+        }
+    }
+}
+
 /// Loads a built-in scene (`exp1`, `exp2`, `exp3`) or a scene file.
-pub fn load(name_or_path: &str) -> Result<LoadedScene, CliError> {
+pub fn load(name_or_path: &str) -> Result<LoadedScene, SceneError> {
     if let Some(spec) = scenes::by_name(name_or_path) {
         return from_spec(spec);
     }
     let path = Path::new(name_or_path);
     if !path.exists() {
-        let names: Vec<&str> = scenes::ALL.iter().map(|s| s.name).collect();
-        return Err(err(format!(
-            "unknown scene '{name_or_path}': not a built-in scene ({}) and no such file",
-            names.join(", ")
-        )));
+        return Err(SceneError::Unknown {
+            name: name_or_path.into(),
+        });
     }
-    let text = urplan_scene::read_text(path).map_err(|e| err(format!("{name_or_path}: {e}")))?;
+    let text = urplan_scene::read_text(path).map_err(|error| SceneError::File {
+        origin: Some(name_or_path.into()),
+        error,
+    })?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or(name_or_path);
-    parse(&text, stem).map_err(|e| err(format!("{name_or_path}: {e}")))
+    parse(&text, stem).map_err(|e| e.from_origin(name_or_path))
 }
 
 /// A built-in scene as a [`LoadedScene`].
-pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
-    let scene = Scene::from_spec(spec).map_err(|e| err(format!("{}: {e}", spec.name)))?;
+pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, SceneError> {
+    let scene = Scene::from_spec(spec).map_err(|e| SceneError::Check {
+        origin: Some(spec.name.into()),
+        error: SceneCheck::Scene(e),
+    })?;
     Ok(LoadedScene {
         name: spec.name.to_string(),
         scene,
@@ -90,59 +266,74 @@ pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
 
 /// Parses the text of a scene file; `default_name` names it when it has no
 /// `name`. Errors name the field (`boxes[2].min[1]: ...`), not the file.
-pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, String> {
-    let file = SceneFile::parse(text).map_err(|e| e.to_string())?;
+pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, SceneError> {
+    let file = SceneFile::parse(text).map_err(|error| SceneError::File {
+        origin: None,
+        error,
+    })?;
     from_file(file, default_name)
 }
 
 /// A parsed scene file as a [`LoadedScene`], with the checks that need the
 /// robot (see the module docs).
-pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, String> {
+pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, SceneError> {
     let mut scene: Scene<MAX_BOXES> =
-        Scene::new(file.robot_base, file.margin).map_err(|e| e.to_string())?;
-    check_rotation(&file.robot_base_rotation).map_err(|e| format!("robot_base_rotation: {e}"))?;
+        Scene::new(file.robot_base, file.margin).map_err(SceneCheck::Scene)?;
+    check_rotation(&file.robot_base_rotation).map_err(SceneCheck::BaseRotation)?;
     if file.robot_base_rotation != urplan_scene::IDENTITY {
         scene
             .set_base_pose(&pose_from_parts(file.robot_base, file.robot_base_rotation))
-            .map_err(|e| format!("robot_base_rotation: {e}"))?;
+            .map_err(SceneCheck::BasePose)?;
     }
-    for (i, b) in file.boxes.iter().enumerate() {
+    for (index, b) in file.boxes.iter().enumerate() {
         // The format checked that the shape is one of the two (validate).
-        match b.shape().map_err(|e| format!("boxes[{i}]: {e}"))? {
+        let shape = b
+            .shape()
+            .map_err(|reason| SceneCheck::BoxShape { index, reason })?;
+        match shape {
             BoxShape::Aligned { min, max } => scene.add_box(&b.name, min, max),
             BoxShape::Oriented {
                 center,
                 size,
                 rotation,
             } => {
-                check_rotation(&rotation)
-                    .map_err(|e| format!("boxes[{i}].rotation: {e} ('{}')", b.name))?;
+                check_rotation(&rotation).map_err(|error| SceneCheck::BoxRotation {
+                    index,
+                    name: b.name.clone(),
+                    error,
+                })?;
                 scene.add_oriented_box(&b.name, center, size, &rotation)
             }
         }
-        .map_err(|e| format!("{e} ('{}')", b.name))?;
+        .map_err(|error| SceneCheck::Box {
+            name: b.name.clone(),
+            error,
+        })?;
     }
-    for (i, c) in file.capsules.iter().enumerate() {
+    for (index, c) in file.capsules.iter().enumerate() {
         if c.name.len() > NAME_LEN {
-            return Err(format!(
-                "capsules[{i}].name: {} bytes, at most {NAME_LEN} allowed",
-                c.name.len()
-            ));
+            return Err(SceneCheck::CapsuleName {
+                index,
+                bytes: c.name.len(),
+            }
+            .into());
         }
         scene
             .add_capsule(&c.name, c.p, c.q, c.radius)
-            .map_err(|e| format!("capsules[{i}]: {e} ('{}')", c.name))?;
+            .map_err(|error| SceneCheck::Capsule {
+                index,
+                name: c.name.clone(),
+                error,
+            })?;
     }
-    UR3.limits
-        .check(&file.start_q)
-        .map_err(|e| format!("start_q: {e}"))?;
+    UR3.limits.check(&file.start_q).map_err(SceneCheck::Start)?;
     if let Some(q) = &file.goal_q {
-        UR3.limits.check(q).map_err(|e| format!("goal_q: {e}"))?;
+        UR3.limits.check(q).map_err(SceneCheck::GoalQ)?;
     }
     let (goal_position, goal_rotation) = match (file.goal_position, file.goal_rotation, file.goal_q)
     {
         (Some(p), Some(r), _) => {
-            check_rotation(&r).map_err(|e| format!("goal_rotation: {e}"))?;
+            check_rotation(&r).map_err(SceneCheck::GoalRotation)?;
             (p, r)
         }
         (_, _, Some(q)) => {
@@ -154,7 +345,7 @@ pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, Str
             )
         }
         // `SceneFile::validate` refuses a file with neither.
-        _ => return Err("no goal: give goal_position and goal_rotation, or goal_q".into()),
+        _ => return Err(SceneCheck::NoGoal.into()),
     };
     Ok(LoadedScene {
         name: file.name.unwrap_or_else(|| default_name.to_string()),
@@ -253,7 +444,7 @@ mod tests {
             ),
         ];
         for (text, want) in cases {
-            let e = parse(text, "t").unwrap_err();
+            let e = parse(text, "t").unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} does not contain {want:?}");
         }
         let many: Vec<String> = (0..=MAX_BOXES)
@@ -263,7 +454,7 @@ mod tests {
             r#"{"name":"b","min":[0.3,-0.1,0],"max":[0.4,0.1,0.5]}"#,
             &many.join(","),
         );
-        assert!(parse(&text, "t").unwrap_err().contains(
+        assert!(parse(&text, "t").unwrap_err().to_string().contains(
             "more than 32 obstacles (boxes and capsules together), the scene's capacity"
         ));
         let e = load("no-such-scene").unwrap_err().to_string();

@@ -8,9 +8,11 @@ use std::path::{Path, PathBuf};
 use clap::Parser;
 use serde_json::json;
 use urplan_core::geometry::Vec3;
+use urplan_host_sim::cli::plot;
 use urplan_host_sim::cli::{Cli, Command};
-use urplan_host_sim::plan_cmd::{Planners, Problem};
-use urplan_host_sim::plot::{self, anim, cmd, world};
+use urplan_host_sim::plot::{anim, files, world};
+use urplan_host_sim::problem::Planners;
+use urplan_host_sim::trajectory::{Rate, Timed, TrajSettings};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("urplan-plot-{}-{name}", std::process::id()));
@@ -216,10 +218,10 @@ fn pixels_of_a_one_box_scene_are_where_the_projection_puts_them() {
         Command::Plot(a) => a,
         _ => unreachable!(),
     };
-    let problem = Problem::new(&args.problem).unwrap();
+    let problem = args.problem.problem().unwrap();
     let mut planners = Planners::new();
-    let report = problem.run(1, &mut planners);
-    let pic = cmd::picture(&problem, &report, &planners, 1, (-50.0, 30.0), None);
+    let report = problem.plan(1, &mut planners);
+    let pic = files::picture(&problem, &report, &planners, 1, (-50.0, 30.0), None);
     let top = pic.projectors(800, 600)[0];
 
     let centre = top.px(Vec3::new(-0.5, 0.5, 0.2));
@@ -357,15 +359,18 @@ fn animation_has_ceil_duration_times_fps_plus_one_frames_and_the_same_bytes_twic
         Command::Animate(a) => a,
         _ => unreachable!(),
     };
-    let problem = Problem::new(&args.problem).unwrap();
+    let problem = args.problem.problem().unwrap();
     let mut planners = Planners::new();
-    let report = problem.run(2, &mut planners);
-    let path: Vec<[f32; 6]> = report
-        .path
-        .iter()
-        .map(|q| std::array::from_fn(|j| q[j]))
-        .collect();
-    let (sp, period) = cmd::setpoints(&problem, &path, 500).unwrap();
+    let report = problem.plan(2, &mut planners);
+    let path = report.joint_path().unwrap();
+    let settings = TrajSettings {
+        rate: Rate::ESeries,
+        ..TrajSettings::default()
+    };
+    let sp = Timed::new(path, &problem.loaded.scene, &settings)
+        .unwrap()
+        .setpoints;
+    let period = Rate::ESeries.period();
     let duration = f64::from((sp.len() - 1) as f32 * period);
     let expect = (duration * 10.0).ceil() as usize + 1;
     assert_eq!(delays.len(), expect, "duration {duration} s at 10 fps");
@@ -414,10 +419,9 @@ fn run_plot_draws_what_the_box_executed() {
         Command::Run(a) => a,
         other => panic!("{other:?}"),
     };
-    let (report, result) = urplan_host_sim::run::execute(&a);
-    result.unwrap();
-    let report = report.unwrap();
-    let executed = report["link"]["executed"].as_u64().unwrap() as usize;
+    let done = urplan_host_sim::cli::run::execute(&a).unwrap();
+    let executed = done.report.link.as_ref().unwrap().report.executed as usize;
+    done.result().unwrap();
     for stem in ["scene", "trees", "joints"] {
         let png = decode_png(&d.join(format!("{stem}.png")));
         assert_eq!((png.0, png.1), (1200, 900));

@@ -5,7 +5,7 @@
 
 use serde_json::{Value, json};
 use urplan_core::kinematics::Joints;
-use urplan_host_sim::plan_cmd::{Planners, Problem, ProblemArgs};
+use urplan_host_sim::problem::{Goal, PlanSettings, Planners, Problem, SceneGoal};
 use urplan_host_sim::scene_file::{self, LoadedScene};
 
 type M3 = [[f64; 3]; 3];
@@ -57,25 +57,17 @@ fn moved(name: &str, r: &M3, t: [f64; 3]) -> LoadedScene {
     scene_file::parse(&v.to_string(), name).unwrap()
 }
 
-fn args(name: &str) -> ProblemArgs {
-    ProblemArgs::joint(name)
-}
-
 /// Plans `loaded` and checks the path densely: every 2 mrad (largest joint
 /// step) along every segment, the scene's clearance is >= 0.
 fn plans_densely(loaded: LoadedScene) {
     let name = loaded.name.clone();
-    let problem = Problem::with_scene(loaded, &args(&name)).unwrap();
-    let r = problem.run(1, &mut Planners::new());
-    assert_eq!(
-        r.outcome.status.name(),
-        "Solved",
-        "{name}: {:?}",
-        r.goal_error
-    );
+    let problem = Problem::of_scene(loaded, SceneGoal::Default, PlanSettings::default()).unwrap();
+    let r = problem.plan(1, &mut Planners::new());
+    assert_eq!(r.outcome.status.name(), "Solved", "{name}: {:?}", r.error);
     let scene = &problem.loaded.scene;
-    assert!(r.path.len() >= 2);
-    for w in r.path.windows(2) {
+    let path = r.joint_path().unwrap();
+    assert!(path.len() >= 2);
+    for w in path.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         let len = (0..6).map(|i| (b[i] - a[i]).abs()).fold(0.0f32, f32::max);
         let n = (len / 0.002).ceil().max(1.0) as usize;
@@ -190,18 +182,18 @@ fn goal_q_and_capsules_from_a_file() {
         &s.goal_q.unwrap(),
     )[6];
     assert_eq!(s.goal_position, f.origin.to_array());
-    let problem = Problem::with_scene(s, &args("t")).unwrap();
+    let problem = Problem::of_scene(s, SceneGoal::Default, PlanSettings::default()).unwrap();
     assert_eq!(
-        problem.goal_joints(),
-        Some([1.0, -1.2, 0.5, -1.57, 0.0, 0.0])
+        problem.goal,
+        Goal::Joints([1.0, -1.2, 0.5, -1.57, 0.0, 0.0])
     );
     let bad = text.replace("[0.6,0.8,0]", "[0.6,0.9,0]");
-    let e = scene_file::parse(&bad, "t").unwrap_err();
+    let e = scene_file::parse(&bad, "t").unwrap_err().to_string();
     assert!(e.starts_with("boxes[0].rotation: not a rotation"), "{e}");
     let bad = text.replace("0,0,1],\n        \"boxes", "0,0,2],\n        \"boxes");
-    let e = scene_file::parse(&bad, "t").unwrap_err();
+    let e = scene_file::parse(&bad, "t").unwrap_err().to_string();
     assert!(e.starts_with("robot_base_rotation: not a rotation"), "{e}");
     let bad = text.replace("\"goal_q\":[1.0,", "\"goal_q\":[9.0,");
-    let e = scene_file::parse(&bad, "t").unwrap_err();
+    let e = scene_file::parse(&bad, "t").unwrap_err().to_string();
     assert!(e.starts_with("goal_q: joint 1"), "{e}");
 }

@@ -4,8 +4,22 @@
 
 use clap::Parser;
 use serde_json::Value;
+use urplan_host_sim::cli::run::RunArgs;
 use urplan_host_sim::cli::{Cli, Command};
-use urplan_host_sim::run::{RunArgs, execute};
+
+/// `urplan run` without printing: its JSON report, and whether it succeeded.
+fn execute(a: &RunArgs) -> (Option<serde_json::Map<String, Value>>, Result<(), String>) {
+    match urplan_host_sim::cli::run::execute(a) {
+        Ok(run) => {
+            let json = serde_json::to_value(&run.report).expect("a JSON report");
+            let Value::Object(map) = json else {
+                panic!("the report is an object")
+            };
+            (Some(map), run.result().map_err(|e| e.to_string()))
+        }
+        Err(e) => (None, Err(e.to_string())),
+    }
+}
 
 fn args(extra: &[&str]) -> RunArgs {
     let mut argv = vec!["urplan", "run"];
@@ -119,7 +133,8 @@ fn a_line_with_realistic_byte_faults_completes_every_run() {
 
 #[test]
 fn ten_thousand_setpoints_through_the_pty_complete_at_realistic_fault_rates() {
-    use urplan_host_sim::link_cmd::{LinkTestArgs, run_link_test};
+    use urplan_host_sim::cli::link::{LinkTestArgs, run_link_test};
+    use urplan_host_sim::link::LinkOutcome;
     for seed in [1u64, 2, 3] {
         let a = match Cli::try_parse_from([
             "urplan",
@@ -143,7 +158,7 @@ fn ten_thousand_setpoints_through_the_pty_complete_at_realistic_fault_rates() {
         };
         let a: LinkTestArgs = a;
         let (r, baud) = run_link_test(&a, None).expect("the link test runs");
-        assert_eq!(r.outcome, "completed", "seed {seed}: {r:?}");
+        assert_eq!(r.outcome, LinkOutcome::Completed, "seed {seed}: {r:?}");
         assert_eq!(r.executed, 10_000);
         assert_eq!((r.out_of_order_executed, r.mismatched), (0, 0));
         assert_eq!(r.holds, 0, "seed {seed} at {baud} baud: {r:?}");

@@ -8,6 +8,7 @@ use urplan_core::kinematics::{Joints, UR3, forward};
 use urplan_core::plan::{Algorithm, GoalSet, Planner, Settings, Status};
 use urplan_core::scenes::{ALL, SceneSpec};
 use urplan_core::space::{Counters, JointSpace, Space, lerp};
+use urplan_host_sim::problem::{PlanReport, Planners};
 
 type P = Planner<6, 4096, 128>;
 
@@ -186,21 +187,21 @@ fn a_one_millimetre_plate_is_never_crossed() {
 }
 
 /// Plans exactly as `urplan plan ARGS` does (same problem builder, same
-/// spaces, same settings), returning the report.
-fn plan_as_the_cli(args: &[&str]) -> urplan_host_sim::plan_cmd::PlanReport {
+/// spaces, same settings), returning the report, or the problem's refusal.
+fn plan_as_the_cli(args: &[&str]) -> Result<PlanReport, String> {
     use clap::Parser;
     #[derive(Parser)]
     struct Cli {
         #[command(flatten)]
-        problem: urplan_host_sim::plan_cmd::ProblemArgs,
+        problem: urplan_host_sim::cli::args::ProblemArgs,
         #[command(flatten)]
-        space: urplan_host_sim::plan_cmd::SpaceChoice,
+        space: urplan_host_sim::cli::args::SpaceChoice,
     }
     let mut cli = Cli::try_parse_from(std::iter::once("plan").chain(args.iter().copied()))
         .unwrap_or_else(|e| panic!("{args:?}: {e}"));
     cli.problem.space = cli.space.space;
-    let problem = urplan_host_sim::plan_cmd::Problem::new(&cli.problem).unwrap();
-    problem.run(1, &mut urplan_host_sim::plan_cmd::Planners::new())
+    let problem = cli.problem.problem().map_err(|e| e.to_string())?;
+    Ok(problem.plan(1, &mut Planners::new()))
 }
 
 /// Issue 9, wrong answer 1: a step too small to move a state used to make
@@ -222,17 +223,12 @@ fn a_step_too_small_to_move_is_invalid_settings_not_a_path_through_a_wall() {
             "1e-8",
         ][..],
     ] {
-        let r = plan_as_the_cli(args);
+        // The problem refuses it before planning, by the planner's own check.
+        let e = plan_as_the_cli(args).expect_err("refused");
         assert_eq!(
-            r.outcome.status,
-            Status::InvalidSettings {
-                field: "step",
-                reason: "too small to move a state by one f32 ulp"
-            },
+            e, "invalid setting step: too small to move a state by one f32 ulp",
             "{args:?}"
         );
-        assert!(r.path.is_empty(), "{args:?}: no path");
-        assert!(r.outcome.status.to_string().contains("step"));
     }
     // The smallest step the check lets through still plans honestly: every
     // path it returns is certified (the final guard), or it says why not.
@@ -240,6 +236,25 @@ fn a_step_too_small_to_move_is_invalid_settings_not_a_path_through_a_wall() {
     let spec = &urplan_core::scenes::EXP1;
     let (scene, goals) = urplan_tests::scene_and_goals(spec);
     let space = JointSpace::new(&scene);
+    // The planner refuses it too when called directly.
+    let tiny = Settings {
+        step: 1e-30,
+        ..Settings::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    let out = planner.solve(
+        &space,
+        Algorithm::RrtConnect,
+        &spec.start_q,
+        &goals,
+        &tiny,
+        &mut rng,
+    );
+    assert!(
+        matches!(out.status, Status::InvalidSettings { field: "step", .. }),
+        "{out:?}"
+    );
+    assert!(planner.path().is_empty());
     let settings = Settings {
         step: 1.2e-6,
         max_iterations: 300,
@@ -274,7 +289,8 @@ fn the_point3d_problem_of_the_issue_plans_around_the_slab() {
         "0.5",
         "-0.6",
         "0.5",
-    ]);
+    ])
+    .unwrap();
     assert_eq!(r.outcome.status, Status::Solved);
     assert!(r.path.len() >= 2);
 }

@@ -217,34 +217,29 @@ fn planned_paths_in_every_scene_meet_every_guarantee() {
 /// µrad as the wire does, and give the monitor the result as executed.
 fn monitor_a_run(scene: &str, seed: u64, rate: u32) -> Option<urplan_host_sim::monitor::Report> {
     use clap::Parser;
-    use urplan_host_sim::{monitor, plan_cmd, traj_cmd};
+    use urplan_host_sim::cli::args::ProblemArgs;
+    use urplan_host_sim::monitor;
+    use urplan_host_sim::pipeline::plan_and_time;
+    use urplan_host_sim::problem::Planners;
+    use urplan_host_sim::trajectory::{Rate, TrajSettings};
     #[derive(Parser)]
     struct Cli {
         #[command(flatten)]
-        problem: plan_cmd::ProblemArgs,
+        problem: ProblemArgs,
     }
     let cli = Cli::try_parse_from(["run", "--scene", scene]).unwrap();
-    let problem = plan_cmd::Problem::new(&cli.problem).unwrap();
-    let plan = problem.run(seed, &mut plan_cmd::Planners::new());
+    let problem = cli.problem.problem().unwrap();
+    let traj = TrajSettings {
+        rate: Rate::from_hz(rate).unwrap(),
+        ..TrajSettings::default()
+    };
+    let (plan, timed) = plan_and_time(&problem, seed, &mut Planners::new(), &traj);
     if plan.outcome.status != Status::Solved {
         return None;
     }
-    let path: Vec<Joints> = plan
-        .path
-        .iter()
-        .map(|q| core::array::from_fn(|j| q[j]))
-        .collect();
-    let settings = traj_cmd::settings(&traj_cmd::TrajArgs {
-        trajectory: true,
-        rate,
-        speed: 1.0,
-        ..traj_cmd::TrajArgs::default()
-    })
-    .unwrap();
+    let timed = timed.unwrap_or_else(|e| panic!("{scene} seed {seed}: {e}"));
     let space = JointSpace::new(&problem.loaded.scene);
-    let tr = Trajectory::<256>::new(&path, &UR3.limits, &settings, &space)
-        .unwrap_or_else(|e| panic!("{scene} seed {seed}: {e}"));
-    let sent: Vec<Joints> = tr.setpoints().map(|s| s.q).collect();
+    let sent = timed.positions();
     let executed = monitor::quantise(&sent).unwrap();
     Some(monitor::check(&space, &sent, &executed))
 }

@@ -13,14 +13,45 @@ use std::time::{Duration, Instant};
 use urplan_core::kinematics::{Joints, UR3};
 use urplan_core::scenes;
 use urplan_driver::ur::{ControlMode, Emit, ReverseMsg, ServoStreamer, StreamerConfig};
+use urplan_host_sim::cli::args::ProblemArgs;
+use urplan_host_sim::cli::ur::{UrCommand, UrRunArgs};
 use urplan_host_sim::cli::{Cli, Command};
+use urplan_host_sim::monitor::check_executed;
+use urplan_host_sim::pipeline::plan_and_time;
+use urplan_host_sim::problem::Planners;
 use urplan_host_sim::scene_file;
+use urplan_host_sim::trajectory::{Rate, Timed, TrajSettings};
 use urplan_host_sim::ur::export::{joint_trajectory_yaml, parse_servoj_targets, servoj_program};
 use urplan_host_sim::ur::rtde_client::RtdeClient;
-use urplan_host_sim::ur::run::{UrRunArgs, execute, plan_motion, streamed_targets};
+use urplan_host_sim::ur::run::{UrRunReport, streamed_targets};
 use urplan_host_sim::ur::script::{self, ScriptParams};
 use urplan_host_sim::ur::sim::{self, ProgramEnd, SimConfig, SimHandle};
-use urplan_host_sim::ur::{UrCommand, check_executed, tracking_bound, wire_limits};
+use urplan_host_sim::ur::{tracking_bound, wire_limits};
+
+/// `urplan ur run` without printing: whether it succeeded, and its JSON report.
+fn execute(a: &UrRunArgs) -> (Result<(), String>, Map<String, Value>) {
+    let mut report = UrRunReport::default();
+    let r = urplan_host_sim::cli::ur::execute(a, &mut report).map_err(|e| e.to_string());
+    let Value::Object(map) = serde_json::to_value(&report).expect("JSON") else {
+        panic!("the report is an object")
+    };
+    (r, map)
+}
+
+/// The motion `ur run` plans for `args` from `start` (default: the scene's), timed at `rate` Hz.
+fn planned(args: &ProblemArgs, seed: u64, rate: u32, start: Option<Joints>) -> Timed {
+    let mut problem = args.problem().expect("the problem");
+    if let Some(q) = start {
+        problem.start = q;
+    }
+    let traj = TrajSettings {
+        rate: Rate::from_hz(rate).unwrap(),
+        ..TrajSettings::default()
+    };
+    plan_and_time(&problem, seed, &mut Planners::new(), &traj)
+        .1
+        .expect("planned and timed")
+}
 
 fn run_args(sim: &SimHandle, extra: &[&str]) -> UrRunArgs {
     let rtde = sim.rtde_addr.port().to_string();
@@ -95,8 +126,7 @@ fn ur_run_against_ur_sim_reaches_the_goal_in_every_scene_at_both_rates() {
             let sim = sim::start(cfg).expect("the sim starts");
             let rate_s = rate.to_string();
             let a = run_args(&sim, &["--scene", scene, "--rate", &rate_s, "--seed", "2"]);
-            let mut report = Map::new();
-            let r = execute(&a, &mut report);
+            let (r, report) = execute(&a);
             assert!(r.is_ok(), "{scene} at {rate} Hz: {r:?}\n{report:?}");
             assert_eq!(
                 field(&report, &["outcome"]),
@@ -108,10 +138,10 @@ fn ur_run_against_ur_sim_reaches_the_goal_in_every_scene_at_both_rates() {
 
             // What the PC planned, again (same seed, same start): the
             // export's list must be exactly what the sim received.
-            let mut m = Map::new();
             let start: Joints = start_of(scene).map(|x| x as f32);
-            let planned = plan_motion(&a.problem, 2, 1.0, rate, Some(start), &mut m).unwrap();
-            let streamed = streamed_targets(rate, 100, &planned.setpoints).unwrap();
+            let planned = planned(&a.problem, 2, rate, Some(start));
+            let streamed =
+                streamed_targets(Rate::from_hz(rate).unwrap(), 100, &planned.setpoints).unwrap();
             let n = streamed.len();
             assert_eq!(&p.targets[..n], &streamed[..], "{scene} {rate}");
             assert!(
@@ -466,11 +496,7 @@ fn ur_run_reports_a_disconnecting_program_and_fails() {
         &["--scene", "exp3", "--rate", "125", "--speed", "0.3"],
     );
     let h = thread::scope(|sc| {
-        let job = sc.spawn(|| {
-            let mut report = Map::new();
-            let r = execute(&a, &mut report);
-            (r, report)
-        });
+        let job = sc.spawn(|| execute(&a));
         // Wait until the program runs, then stop it on the "pendant".
         let t = Instant::now();
         while !sim.running() && t.elapsed() < Duration::from_secs(5) {
@@ -482,7 +508,7 @@ fn ur_run_reports_a_disconnecting_program_and_fails() {
     });
     let (r, report) = h;
     let e = r.expect_err("ur run must fail");
-    assert!(e.0.contains("the robot's program disconnected"), "{e}");
+    assert!(e.contains("the robot's program disconnected"), "{e}");
     assert!(
         field(&report, &["outcome"])
             .as_str()
@@ -505,9 +531,8 @@ fn ur_run_refuses_a_start_in_collision() {
     assert!(check_executed(&sl.scene, &[q.map(|x| x as f32)]).min_clearance < 0.0);
     let sim = sim::start(SimConfig::local(125, q)).unwrap();
     let a = run_args(&sim, &["--scene", "exp1"]);
-    let mut report = Map::new();
-    let e = execute(&a, &mut report).expect_err("refused");
-    assert!(e.0.contains("refusing the start"), "{e}");
+    let e = execute(&a).0.expect_err("refused");
+    assert!(e.contains("refusing the start"), "{e}");
     assert!(sim.programs().is_empty() && !sim.running());
     sim.shutdown();
 }
@@ -515,8 +540,7 @@ fn ur_run_refuses_a_start_in_collision() {
 #[test]
 fn the_joint_trajectory_yaml_parses_with_increasing_times() {
     let a = run_args_export();
-    let mut m = Map::new();
-    let planned = plan_motion(&a, 1, 1.0, 500, None, &mut m).unwrap();
+    let planned = planned(&a, 1, 500, None);
     let yaml = joint_trajectory_yaml(&planned.setpoints, 0.002);
     let v: serde_yaml_ng::Value = serde_yaml_ng::from_str(&yaml).expect("YAML");
     let names: Vec<&str> = v["joint_names"]
@@ -555,7 +579,7 @@ fn the_joint_trajectory_yaml_parses_with_increasing_times() {
     );
 }
 
-fn run_args_export() -> urplan_host_sim::plan_cmd::ProblemArgs {
+fn run_args_export() -> ProblemArgs {
     match Cli::try_parse_from([
         "urplan",
         "ur",

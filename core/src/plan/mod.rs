@@ -143,6 +143,20 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// The check [`Planner::solve`] makes before planning: a step that is
+    /// finite, positive and large enough to move a state in `space` by an
+    /// `f32` ulp, a goal bias in `[0, 1]`, a non-negative goal radius and
+    /// shortcut gain, candidates for the shortcut attempts. The error is
+    /// [`Status::InvalidSettings`] naming the field.
+    pub fn check<const D: usize, S: crate::space::Space<D>>(
+        &self,
+        space: &S,
+    ) -> Result<(), Status> {
+        planner::check_settings(space, self)
+    }
+}
+
 /// Which fixed capacity ran out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Capacity {

@@ -471,7 +471,10 @@ impl<const D: usize, const N: usize, const P: usize> Planner<D, N, P> {
 /// goal bias outside `[0, 1]`, a goal radius that is negative or NaN, no
 /// shortcut candidates for the attempts, a minimum shortcut gain that is
 /// negative or NaN.
-fn check_settings<const D: usize, S: Space<D>>(space: &S, s: &Settings) -> Result<(), Status> {
+pub(super) fn check_settings<const D: usize, S: Space<D>>(
+    space: &S,
+    s: &Settings,
+) -> Result<(), Status> {
     let bad = |field, reason| Err(Status::InvalidSettings { field, reason });
     if !(s.step > 0.0 && s.step.is_finite()) {
         return bad("step", "must be a finite number > 0");

@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use urplan_core::geometry::Vec3;
 use urplan_core::kinematics::Joints;
 
+use super::PlotError;
 use super::camera::{Projector, View};
 use super::canvas::{Anchor, Canvas, Line, Raster, Rgba, TextSize};
 use super::world::{self, GOAL, INK, Pose, Track};
@@ -180,15 +181,24 @@ pub fn frame(c: &mut dyn Canvas, a: &Animation, projs: &[Projector; 2], t: f32) 
     clearance
 }
 
+fn gif_error(e: gif::EncodingError) -> PlotError {
+    PlotError::Encode {
+        format: "GIF",
+        message: e.to_string(),
+    }
+}
+
 /// The GIF file's bytes and the clearance of every frame. Frames are drawn
 /// without anti-aliasing, so each holds only the colours drawn, and one
 /// global palette covers the animation; more than 256 colours fall back to
 /// per-frame NeuQuant quantisation.
-pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String> {
-    let (w16, h16) = (
-        u16::try_from(w).map_err(|_| format!("--size: width {w} is over 65535"))?,
-        u16::try_from(h).map_err(|_| format!("--size: height {h} is over 65535"))?,
-    );
+pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), PlotError> {
+    let (Ok(w16), Ok(h16)) = (u16::try_from(w), u16::try_from(h)) else {
+        return Err(PlotError::Picture {
+            width: w,
+            height: h,
+        });
+    };
     let projs = projectors(a, w, h);
     let times = frame_times(a.motion.duration(), a.fps);
     let mut frames = Vec::with_capacity(times.len());
@@ -229,10 +239,8 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
         } else {
             Vec::new()
         };
-        let mut enc =
-            gif::Encoder::new(&mut out, w16, h16, &flat).map_err(|e| format!("GIF: {e}"))?;
-        enc.set_repeat(gif::Repeat::Infinite)
-            .map_err(|e| format!("GIF: {e}"))?;
+        let mut enc = gif::Encoder::new(&mut out, w16, h16, &flat).map_err(gif_error)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_error)?;
         let mut prev: Option<Vec<u8>> = None;
         for mut f in frames {
             let mut frame = if fits {
@@ -247,7 +255,7 @@ pub fn gif(a: &Animation, w: u32, h: u32) -> Result<(Vec<u8>, Vec<f32>), String>
                 gif::Frame::from_rgba_speed(w16, h16, &mut f, 10)
             };
             frame.delay = delay;
-            enc.write_frame(&frame).map_err(|e| format!("GIF: {e}"))?;
+            enc.write_frame(&frame).map_err(gif_error)?;
         }
     }
     Ok((out, clearances))

@@ -3,6 +3,7 @@
 
 use urplan_core::geometry::Vec3;
 
+use super::PlotError;
 use super::canvas::Px;
 
 /// Which way a panel looks at the world.
@@ -50,27 +51,31 @@ impl View {
     }
 }
 
-/// Parses `--view azimuth,elevation` (degrees).
-pub fn parse_view(s: &str) -> Result<(f32, f32), String> {
+/// Parses `--view azimuth,elevation` (degrees): the elevation within ±89°.
+pub fn parse_view(s: &str) -> Result<(f32, f32), PlotError> {
+    let bad = |reason: String| PlotError::View {
+        given: s.into(),
+        reason,
+    };
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 2 {
-        return Err(format!(
-            "--view {s}: expected AZIMUTH,ELEVATION in degrees, e.g. -50,30"
+        return Err(bad(
+            "expected AZIMUTH,ELEVATION in degrees, e.g. -50,30".into()
         ));
     }
     let az: f32 = parts[0]
         .parse()
-        .map_err(|_| format!("--view {s}: azimuth '{}' is not a number", parts[0]))?;
+        .map_err(|_| bad(format!("azimuth '{}' is not a number", parts[0])))?;
     let el: f32 = parts[1]
         .parse()
-        .map_err(|_| format!("--view {s}: elevation '{}' is not a number", parts[1]))?;
+        .map_err(|_| bad(format!("elevation '{}' is not a number", parts[1])))?;
     if !az.is_finite() {
-        return Err(format!("--view {s}: azimuth must be finite"));
+        return Err(bad("azimuth must be finite".into()));
     }
     if !(el.is_finite() && (-89.0..=89.0).contains(&el)) {
-        return Err(format!(
-            "--view {s}: elevation must be within -89..89 degrees, got {el}"
-        ));
+        return Err(bad(format!(
+            "elevation must be within -89..89 degrees, got {el}"
+        )));
     }
     Ok((az, el))
 }
@@ -317,9 +322,10 @@ mod tests {
 
     #[test]
     fn view_argument() {
-        assert_eq!(parse_view("-50,30"), Ok((-50.0, 30.0)));
-        assert!(parse_view("10").unwrap_err().contains("AZIMUTH,ELEVATION"));
-        assert!(parse_view("10,95").unwrap_err().contains("elevation"));
-        assert!(parse_view("x,5").unwrap_err().contains("azimuth 'x'"));
+        assert_eq!(parse_view("-50,30").ok(), Some((-50.0, 30.0)));
+        let e = |v: &str| parse_view(v).unwrap_err().to_string();
+        assert!(e("10").contains("AZIMUTH,ELEVATION"));
+        assert!(e("10,95").contains("elevation"));
+        assert!(e("x,5").contains("azimuth 'x'"));
     }
 }

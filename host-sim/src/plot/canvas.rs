@@ -16,6 +16,8 @@ use tiny_skia::{
     FillRule, LineCap, LineJoin, Mask, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform,
 };
 
+use super::PlotError;
+
 /// An sRGB colour with alpha (255 = opaque).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Rgba(pub u8, pub u8, pub u8, pub u8);
@@ -327,8 +329,11 @@ pub struct Raster {
 impl Raster {
     /// A `w`×`h` white picture; `anti_alias` off gives only the colours
     /// drawn (for the GIF's exact palette).
-    pub fn new(w: u32, h: u32, anti_alias: bool) -> Result<Self, String> {
-        let mut pm = Pixmap::new(w, h).ok_or_else(|| format!("cannot draw a {w}x{h} picture"))?;
+    pub fn new(w: u32, h: u32, anti_alias: bool) -> Result<Self, PlotError> {
+        let mut pm = Pixmap::new(w, h).ok_or(PlotError::Picture {
+            width: w,
+            height: h,
+        })?;
         pm.fill(tiny_skia::Color::from_rgba8(
             BACKGROUND.0,
             BACKGROUND.1,
@@ -343,10 +348,11 @@ impl Raster {
         })
     }
     /// The PNG file's bytes.
-    pub fn png(&self) -> Result<Vec<u8>, String> {
-        self.pm
-            .encode_png()
-            .map_err(|e| format!("PNG encoding: {e}"))
+    pub fn png(&self) -> Result<Vec<u8>, PlotError> {
+        self.pm.encode_png().map_err(|e| PlotError::Encode {
+            format: "PNG",
+            message: e.to_string(),
+        })
     }
     /// The pixels, RGBA, row by row (every pixel is opaque).
     pub fn rgba(&self) -> Vec<u8> {

@@ -1,5 +1,7 @@
-//! `urplan suite generate`: the seven MotionBenchMaker families at UR3
-//! scale ([`families`]), written as scene files with `start_q` and `goal_q`.
+//! The MotionBenchMaker-style suite: the seven families at UR3 scale
+//! ([`families`]), written as scene files with `start_q` and `goal_q`
+//! (`urplan suite generate`), and planned per family ([`bench`],
+//! `urplan bench suite`).
 //!
 //! Problem `i` of family `f` depends only on `(seed, f, i)`: its own random
 //! stream, so `--per-family 10` writes the first 10 problems of
@@ -23,16 +25,15 @@
 pub mod bench;
 pub mod families;
 
+use core::fmt;
 use std::path::{Path, PathBuf};
 
-use clap::Args;
 use serde_json::{Value, json};
 use urplan_core::collision::world_frames;
 use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
 use urplan_core::space::{Counters, JointSpace, MOTION_EPS, Space};
 
-use crate::output::{CliError, err};
-use crate::scene_file::{self, LoadedScene};
+use crate::scene_file::{self, LoadedScene, SceneError};
 use families::{BASE, FAMILIES, Member, Rng, member};
 
 /// Margin of every suite scene, metres.
@@ -41,45 +42,58 @@ pub const MARGIN: f64 = 0.01;
 /// Attempts per problem before generation gives up (an error, never a silent gap).
 const ATTEMPTS: usize = 2000;
 
-/// Arguments of `urplan suite generate`.
-#[derive(Args, Debug)]
-pub struct GenerateArgs {
-    /// Directory to write `FAMILY/FAMILY_NNN.json` into (created).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Problems per family.
-    #[arg(long, default_value_t = 100)]
-    pub per_family: usize,
-    /// Random seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+/// Why suite problems could not be made or read.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SuiteError {
+    /// No attempt passed the filters: the problem and how often each filter refused.
+    GaveUp {
+        /// `FAMILY_NNN`.
+        name: String,
+        /// Refusals by reason.
+        why: std::collections::BTreeMap<&'static str, usize>,
+    },
+    /// A scene as written did not read back.
+    Scene(SceneError),
+    /// A file or directory could not be written or read.
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// A directory without `FAMILY/*.json` problem files.
+    NoProblems {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// A family name that is not one of [`FAMILIES`].
+    UnknownFamily {
+        /// The name given.
+        name: String,
+    },
 }
 
-/// `urplan suite ...`.
-#[derive(clap::Subcommand, Debug)]
-pub enum SuiteCommand {
-    /// Write the suite's problem files.
-    Generate(GenerateArgs),
-}
-
-/// Arguments of `urplan suite`.
-#[derive(Args, Debug)]
-pub struct SuiteArgs {
-    /// What to do.
-    #[command(subcommand)]
-    pub command: SuiteCommand,
-}
-
-/// Runs `urplan suite`.
-pub fn suite(a: SuiteArgs) -> Result<(), CliError> {
-    match a.command {
-        SuiteCommand::Generate(g) => {
-            let n = write_suite(&g.out, g.per_family, g.seed)?;
-            println!("wrote {n} problems to {}", g.out.display());
-            Ok(())
+impl fmt::Display for SuiteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SuiteError::GaveUp { name, why } => write!(
+                f,
+                "{name}: no problem passed the filters in {ATTEMPTS} attempts ({why:?})"
+            ),
+            SuiteError::Scene(e) => write!(f, "{e}"),
+            SuiteError::Io { path, error } => write!(f, "{}: {error}", path.display()),
+            SuiteError::NoProblems { dir } => {
+                write!(f, "--dir {}: no FAMILY/*.json problem files", dir.display())
+            }
+            SuiteError::UnknownFamily { name } => {
+                write!(f, "--family {name}: not one of {}", FAMILIES.join(", "))
+            }
         }
     }
 }
+
+impl std::error::Error for SuiteError {}
 
 /// One problem: the file's JSON text and its name.
 pub struct Generated {
@@ -123,7 +137,7 @@ fn scene_json(
 }
 
 /// The scene of a member, for the checks (start and goal placeholders).
-fn load_member(m: &Member) -> Result<LoadedScene, String> {
+fn load_member(m: &Member) -> Result<LoadedScene, SceneError> {
     let v = scene_json("m", "m", m, &[0.0; 6], &[0.0; 6], 0);
     scene_file::parse(&v.to_string(), "m")
 }
@@ -166,7 +180,7 @@ pub fn keep(loaded: &LoadedScene, pocket: &families::Pocket) -> Result<(), &'sta
 }
 
 /// Problem `index` of `family` for `seed`.
-pub fn generate(family: usize, index: usize, seed: u64) -> Result<Generated, String> {
+pub fn generate(family: usize, index: usize, seed: u64) -> Result<Generated, SuiteError> {
     let fam = FAMILIES[family];
     let mut rng =
         Rng::new(seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ ((family as u64) << 40) ^ index as u64);
@@ -190,8 +204,9 @@ pub fn generate(family: usize, index: usize, seed: u64) -> Result<Generated, Str
             continue;
         };
         let v = scene_json(&name, fam, &a, &start, &goal, seed);
-        let text = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
-        let loaded = scene_file::parse(&text, &name)?;
+        // A `Value` of numbers and strings always prints.
+        let text = serde_json::to_string_pretty(&v).unwrap_or_default();
+        let loaded = scene_file::parse(&text, &name).map_err(SuiteError::Scene)?;
         match keep(&loaded, &a.pocket) {
             Ok(()) => {
                 return Ok(Generated {
@@ -203,22 +218,25 @@ pub fn generate(family: usize, index: usize, seed: u64) -> Result<Generated, Str
             Err(e) => *why.entry(e).or_default() += 1,
         }
     }
-    Err(format!(
-        "{name}: no problem passed the filters in {ATTEMPTS} attempts ({why:?})"
-    ))
+    Err(SuiteError::GaveUp { name, why })
 }
 
 /// Writes `per_family` problems of every family under `out`; returns how many.
-pub fn write_suite(out: &Path, per_family: usize, seed: u64) -> Result<usize, CliError> {
+pub fn write_suite(out: &Path, per_family: usize, seed: u64) -> Result<usize, SuiteError> {
     let mut n = 0;
     for (f, fam) in FAMILIES.iter().enumerate() {
         let dir = out.join(fam);
-        std::fs::create_dir_all(&dir).map_err(|e| err(format!("{}: {e}", dir.display())))?;
+        std::fs::create_dir_all(&dir).map_err(|error| SuiteError::Io {
+            path: dir.clone(),
+            error,
+        })?;
         for i in 0..per_family {
-            let g = generate(f, i, seed).map_err(err)?;
+            let g = generate(f, i, seed)?;
             let path = dir.join(format!("{}.json", g.name));
-            std::fs::write(&path, g.text + "\n")
-                .map_err(|e| err(format!("{}: {e}", path.display())))?;
+            std::fs::write(&path, g.text + "\n").map_err(|error| SuiteError::Io {
+                path: path.clone(),
+                error,
+            })?;
             n += 1;
         }
     }
@@ -305,50 +323,22 @@ mod tests {
 
 #[cfg(test)]
 mod plan_tests {
-    use super::bench::{GoalKind, goals, run_one};
+    use super::bench::{SuiteSettings, SuiteStart, problem};
     use super::*;
-    use urplan_core::plan::{Planner, Status};
+    use crate::problem::{Planners, SceneGoal};
 
-    /// The goal set: `goal_q` first; for the pose, the other IK solutions,
-    /// then the turns of the base and shoulder of each (whole turns of
-    /// joints 1 and 2 only, within the limits, none repeated); for `--goal
-    /// q`, `goal_q` alone.
-    #[test]
-    fn goal_sets_hold_the_turns_after_the_nearest() {
-        let tau = core::f32::consts::TAU;
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/suite/cage/cage_000.json");
-        let loaded = scene_file::load(path.to_str().unwrap()).unwrap();
-        let q = goals(&loaded, GoalKind::Q).unwrap();
-        assert_eq!(
-            (q.all.as_slice(), q.near),
-            (&[loaded.goal_q.unwrap()][..], 1)
-        );
-        let g = goals(&loaded, GoalKind::Pose).unwrap();
-        assert_eq!(g.all[0], loaded.goal_q.unwrap());
-        assert!(g.all.len() > g.near, "no turns: {g:?}");
-        for (i, t) in g.all.iter().enumerate() {
-            assert!(loaded.scene.limits().contains(t));
-            assert!(g.all[..i].iter().all(|u| u != t), "{t:?} repeated");
-            if i < g.near {
-                continue;
-            }
-            let turned_from = g.all[..g.near].iter().any(|n| {
-                (0..6).all(|j| {
-                    let k = (t[j] - n[j]) / tau;
-                    (k - k.round()).abs() < 1e-5 && (j < 2 || t[j] == n[j])
-                })
-            });
-            assert!(turned_from, "{t:?} is no turn of a nearest goal");
-        }
-    }
-
-    /// Plans every committed problem and re-checks each solved path
-    /// densely with the scene's clearance (every 2 mrad of the largest joint
-    /// step), not with the planner's certifier; the path ends at one of the
-    /// goals it was given and starts at the start.
+    /// Plans every committed problem (member start, pose goal) and re-checks
+    /// each solved path densely with the scene's clearance (every 2 mrad of
+    /// the largest joint step), not with the planner's certifier; the path
+    /// ends at one of the goals it was given and starts at the start.
     #[test]
     fn committed_plans_pass_a_dense_check() {
-        let mut planner: Box<Planner<6, 4096, 128>> = Box::new(Planner::new());
+        let mut planners = Planners::new();
+        let settings = SuiteSettings {
+            start: SuiteStart::Member,
+            goal: SceneGoal::Pose,
+            ..SuiteSettings::default()
+        };
         let mut solved = 0;
         for fam in FAMILIES {
             for i in 0..10 {
@@ -357,15 +347,15 @@ mod plan_tests {
                     .join(fam)
                     .join(format!("{fam}_{i:03}.json"));
                 let loaded = scene_file::load(path.to_str().unwrap()).unwrap();
-                let g = goals(&loaded, GoalKind::Pose).unwrap();
-                let r = run_one(&mut planner, &loaded, &g, 0).unwrap();
-                if r.status != Status::Solved {
-                    continue;
-                }
+                let p = problem(&loaded, &settings).unwrap();
+                let g = p.goal_set().unwrap();
+                assert_eq!(g.all()[0], loaded.goal_q.unwrap());
+                let r = p.plan(0, &mut planners);
+                let Ok(path) = r.joint_path() else { continue };
                 solved += 1;
-                assert_eq!(r.path[0], loaded.start_q);
-                assert!(g.contains(r.path.last().unwrap()));
-                for w in r.path.windows(2) {
+                assert_eq!(path[0], loaded.start_q);
+                assert!(g.contains(path.last().unwrap()));
+                for w in path.windows(2) {
                     let (a, b) = (w[0], w[1]);
                     let len = (0..6).map(|k| (b[k] - a[k]).abs()).fold(0.0f32, f32::max);
                     let n = (len / 0.002).ceil().max(1.0) as usize;

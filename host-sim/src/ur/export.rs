@@ -1,63 +1,19 @@
-//! `urplan ur export`: the planned motion as a standalone URScript program
-//! (no PC needed) or as a ROS 2 `trajectory_msgs/JointTrajectory` YAML.
+//! The planned motion as a standalone URScript program (no PC needed) or
+//! as a ROS 2 `trajectory_msgs/JointTrajectory` YAML (`urplan ur export`).
 
-use clap::{Args, ValueEnum};
-use serde_json::{Map, Value};
+use core::fmt;
 use std::fmt::Write as _;
-use std::path::PathBuf;
 use urplan_core::kinematics::{Joints, UR3, forward};
 use urplan_core::traj::Setpoint;
 use urplan_driver::msg::MicroRad;
 use urplan_driver::ur::JOINT_NAMES;
 
-use super::ServoArgs;
-use super::run::{HOLD_S, plan_motion, streamed_targets};
-use crate::output::{CliResult, err, print_json};
-use crate::plan_cmd::ProblemArgs;
+use super::run::HOLD_S;
 
 /// The first line of an exported program.
 pub const EXPORT_MARKER: &str = "# urplan-ur-export 1";
 /// Samples per segment when choosing a movej blend radius.
 pub const BLEND_SAMPLES: usize = 200;
-
-/// How the exported program moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ExportMode {
-    /// One `servoj` per control period: exactly the streamed setpoints.
-    Servoj,
-    /// `movej` through the waypoints, blended within the blend tolerance.
-    Movej,
-}
-
-/// Arguments of `urplan ur export`.
-#[derive(Args, Debug, Clone)]
-#[command(allow_negative_numbers = true)]
-pub struct ExportArgs {
-    /// The problem (from the scene's start).
-    #[command(flatten)]
-    pub problem: ProblemArgs,
-    /// Random seed of the planner (Xoshiro256++).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Fraction of the joint speed limits to use, 0 < S ≤ 1.
-    #[arg(long, default_value_t = 1.0)]
-    pub speed: f32,
-    /// The controller rate and servoj's parameters.
-    #[command(flatten)]
-    pub servo: ServoArgs,
-    /// Write a standalone URScript program here.
-    #[arg(long, value_name = "FILE")]
-    pub urscript: Option<PathBuf>,
-    /// How the program moves.
-    #[arg(long, value_enum, default_value = "servoj")]
-    pub mode: ExportMode,
-    /// Write a ROS 2 trajectory_msgs/JointTrajectory YAML here.
-    #[arg(long, value_name = "FILE.yaml")]
-    pub joint_trajectory: Option<PathBuf>,
-    /// Print a JSON summary.
-    #[arg(long)]
-    pub json: bool,
-}
 
 fn urad(v: i32) -> String {
     let sign = if v < 0 { "-" } else { "" };
@@ -136,30 +92,66 @@ pub fn servoj_program(
     s
 }
 
+/// Why an exported program's `servoj` lines do not read back.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ExportParseError {
+    /// A `servoj` line without six joint values.
+    Count {
+        /// 1-based line number.
+        line: usize,
+        /// Values found.
+        values: usize,
+    },
+    /// A joint value that is not a number.
+    Number {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based joint number.
+        joint: usize,
+        /// The text.
+        text: String,
+    },
+}
+
+impl fmt::Display for ExportParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ExportParseError::Count { line, values } => {
+                write!(f, "line {line}: {values} joint values, not 6")
+            }
+            ExportParseError::Number { line, joint, text } => {
+                write!(f, "line {line}: joint {joint}: '{text}' is not a number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ExportParseError {}
+
 /// The `servoj` targets of an exported program, µrad, in order (the hold excluded).
-pub fn parse_servoj_targets(program: &str) -> Result<Vec<MicroRad>, String> {
+pub fn parse_servoj_targets(program: &str) -> Result<Vec<MicroRad>, ExportParseError> {
     let mut out = Vec::new();
     for (n, line) in program.lines().enumerate() {
         let Some(rest) = line.strip_prefix("  servoj([") else {
             continue;
         };
-        let list = rest
-            .split(']')
-            .next()
-            .ok_or_else(|| format!("line {}: no closing bracket", n + 1))?;
+        // `split` always yields a first piece.
+        let list = rest.split(']').next().unwrap_or_default();
         let mut q = [0i32; 6];
         let parts: Vec<&str> = list.split(',').map(str::trim).collect();
         if parts.len() != 6 {
-            return Err(format!(
-                "line {}: {} joint values, not 6",
-                n + 1,
-                parts.len()
-            ));
+            return Err(ExportParseError::Count {
+                line: n + 1,
+                values: parts.len(),
+            });
         }
         for (j, p) in parts.iter().enumerate() {
-            let v: f64 = p
-                .parse()
-                .map_err(|_| format!("line {}: joint {}: '{p}' is not a number", n + 1, j + 1))?;
+            let v: f64 = p.parse().map_err(|_| ExportParseError::Number {
+                line: n + 1,
+                joint: j + 1,
+                text: (*p).to_string(),
+            })?;
             q[j] = (v * 1e6).round() as i32;
         }
         out.push(q);
@@ -277,66 +269,6 @@ pub fn joint_trajectory_yaml(setpoints: &[Setpoint], period: f64) -> String {
         );
     }
     s
-}
-
-/// Runs `urplan ur export`.
-pub fn export(a: ExportArgs) -> CliResult {
-    if a.urscript.is_none() && a.joint_trajectory.is_none() {
-        return Err(err(
-            "ur export: give --urscript FILE and/or --joint-trajectory FILE.yaml",
-        ));
-    }
-    if !(a.speed > 0.0 && a.speed <= 1.0) {
-        return Err(err(format!("--speed {}: must be in (0, 1]", a.speed)));
-    }
-    let params = super::script::ScriptParams {
-        host: "localhost".into(),
-        port: 1,
-        rate: a.servo.rate,
-        lookahead: a.servo.lookahead,
-        gain: a.servo.gain,
-    };
-    params.validate()?;
-    let mut out = Map::new();
-    let planned = plan_motion(&a.problem, a.seed, a.speed, a.servo.rate, None, &mut out)?;
-    let start = planned.problem.loaded.start_q;
-    if let Some(path) = &a.urscript {
-        let text = match a.mode {
-            ExportMode::Servoj => {
-                let targets = streamed_targets(a.servo.rate, 100, &planned.setpoints)?;
-                servoj_program(
-                    &targets,
-                    a.servo.rate,
-                    a.servo.lookahead,
-                    a.servo.gain,
-                    &start,
-                )
-            }
-            ExportMode::Movej => movej_program(&planned.path, planned.settings.tolerance, a.speed),
-        };
-        std::fs::write(path, &text).map_err(|e| err(format!("{}: {e}", path.display())))?;
-        out.insert("urscript".into(), Value::String(path.display().to_string()));
-        out.insert("urscript_lines".into(), text.lines().count().into());
-    }
-    if let Some(path) = &a.joint_trajectory {
-        let text = joint_trajectory_yaml(&planned.setpoints, 1.0 / f64::from(a.servo.rate));
-        std::fs::write(path, &text).map_err(|e| err(format!("{}: {e}", path.display())))?;
-        out.insert(
-            "joint_trajectory".into(),
-            Value::String(path.display().to_string()),
-        );
-        out.insert("points".into(), planned.setpoints.len().into());
-    }
-    if a.json {
-        print_json(&Value::Object(out));
-    } else {
-        for (k, v) in &out {
-            if !matches!(k.as_str(), "plan") {
-                println!("{k:12} {v}");
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -1,227 +1,689 @@
-//! `urplan ur run`: the whole job against a UR controller (or `ur sim`).
+//! `urplan ur run`: the whole job against a UR controller (or `ur sim`),
+//! in the protocol's steps:
 //!
-//! 1. read `actual_q` by RTDE as the start (refused when in collision or
-//!    outside the limits); 2. plan and time the motion; 3. send urplan's
-//!    program to the secondary port; 4. accept the program's connection on
-//!    the reverse port and stream with the `ServoStreamer`; 5. watch every
-//!    RTDE sample: a protective stop, a tracking error beyond
+//! 1. [`read_start`]: the robot's `actual_q` by RTDE is the start (the
+//!    robot must be in NORMAL safety mode);
+//! 2. [`plan_from`]: plan and time the motion from there, the shared
+//!    pipeline ([`crate::pipeline::plan_and_time`]); a start in collision
+//!    or outside the limits is refused;
+//! 3. [`predict`]: servoj's tracking model predicts the executed motion,
+//!    which the one certifier must accept before anything moves;
+//! 4. [`send_program`] to the secondary port and [`accept`] its
+//!    connection on the reverse port;
+//! 5. [`stream`] with the `ServoStreamer` while watching every RTDE
+//!    sample: a protective stop, a tracking error beyond
 //!    [`tracking_bound`], or a lost connection ends the stream (with
-//!    `STOPPED` when the robot still listens) and is reported; 6. check every
-//!    sampled `actual_q` and every step between them with [`check_executed`],
-//!    and report as `urplan run` does.
+//!    `STOPPED` when the robot still listens);
+//! 6. [`finish`]: wait for the program's end, then check every sampled
+//!    `actual_q` and every step between them ([`check_executed`]).
 
-use clap::Args;
-use serde_json::{Map, Value, json};
+use core::fmt;
 use std::collections::HashMap;
 use std::io::{ErrorKind, Write};
 use std::net::{IpAddr, SocketAddr, TcpListener, TcpStream};
 use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
-use urplan_core::kinematics::{Joints, UR3};
-use urplan_core::plan::Status;
-use urplan_core::traj::{Setpoint, Settings};
+
+use serde::Serialize;
+use urplan_core::kinematics::Joints;
+use urplan_core::traj::Setpoint;
 use urplan_driver::msg::{DOF, MicroRad, rad_to_urad};
 use urplan_driver::ur::rtde::{self, RobotState};
-use urplan_driver::ur::{Emit, REVERSE_MSG_LEN, ServoStreamer, StreamerConfig};
+use urplan_driver::ur::{
+    Emit, REVERSE_MSG_LEN, ReverseMsg, ServoStreamer, StreamError, StreamerConfig, StreamerError,
+};
 
 use super::rtde_client::{RtdeClient, resolve, state_json};
-use super::script::{self, ScriptParams};
-use super::{ServoArgs, check_executed, period_us, to_joints, tracking_bound, wire_limits};
-use crate::output::{CliError, CliResult, err, num, nums, print_json, text_at};
-use crate::plan_cmd::{Planners, Problem, ProblemArgs, SpaceArg, report_json};
-use crate::traj_cmd::{self};
+use super::script::{self, ScriptError, ScriptParams};
+use super::{to_joints, tracking_bound, wire_limits};
+use crate::monitor::{Chords, check_executed};
+use crate::pipeline::{MotionError, plan_and_time};
+use crate::problem::{PlanError, PlanReport, Planners, Problem, StartError, display_opt};
+use crate::trajectory::{Rate, Timed, TimedReport, TrajSettings};
 
 /// Seconds the last target is held after the stream, before `IDLE`.
 pub const HOLD_S: f64 = 0.5;
 /// How close the arm must end to the goal, radians per joint.
 pub const GOAL_TOLERANCE_RAD: f64 = 1e-3;
+/// How long the robot's program has to connect back, seconds.
+pub const CONNECT_S: u64 = 10;
 
-/// Arguments of `urplan ur run`.
-#[derive(Args, Debug, Clone)]
-#[command(allow_negative_numbers = true)]
-pub struct UrRunArgs {
+/// The controller rate and servoj's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoSettings {
+    /// The controller rate.
+    pub rate: Rate,
+    /// servoj lookahead_time, seconds, in [0.03, 0.2].
+    pub lookahead: f64,
+    /// servoj gain, in [100, 2000].
+    pub gain: f64,
+}
+
+impl Default for ServoSettings {
+    /// 125 Hz, lookahead 0.03 s, gain 2000.
+    fn default() -> Self {
+        Self {
+            rate: Rate::Cb3,
+            lookahead: 0.03,
+            gain: 2000.0,
+        }
+    }
+}
+
+impl ServoSettings {
+    /// The program's parameters for a PC at `host:port`, checked.
+    pub fn script(&self, host: &str, port: u16) -> Result<ScriptParams, ScriptError> {
+        let p = ScriptParams {
+            host: host.into(),
+            port,
+            rate: self.rate.hz(),
+            lookahead: self.lookahead,
+            gain: self.gain,
+        };
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// Periods the last target is held ([`HOLD_S`]).
+    pub fn hold_periods(&self) -> usize {
+        (HOLD_S / f64::from(self.rate.period())).ceil() as usize
+    }
+}
+
+/// How `ur run` reaches the robot and moves it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrRunSettings {
     /// The robot's address.
-    #[arg(long)]
     pub robot: String,
-    /// The problem (the start is the robot's actual joints).
-    #[command(flatten)]
-    pub problem: ProblemArgs,
-    /// Random seed of the planner (Xoshiro256++).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Fraction of the joint speed limits to use, 0 < S ≤ 1.
-    #[arg(long, default_value_t = 1.0)]
-    pub speed: f32,
-    /// The controller rate and servoj's parameters.
-    #[command(flatten)]
-    pub servo: ServoArgs,
-    /// Port the PC serves the reverse interface on (0: any free port).
-    #[arg(long, default_value_t = urplan_driver::ur::REVERSE_PORT)]
-    pub reverse_port: u16,
-    /// The robot's secondary-interface port.
-    #[arg(long, default_value_t = urplan_driver::ur::SECONDARY_PORT)]
-    pub secondary_port: u16,
     /// The robot's RTDE port.
-    #[arg(long, default_value_t = urplan_driver::ur::RTDE_PORT)]
     pub rtde_port: u16,
+    /// The robot's secondary-interface port.
+    pub secondary_port: u16,
+    /// The port the PC serves the reverse interface on (0: any free port).
+    pub reverse_port: u16,
     /// The PC's address as the robot reaches it (default: this end of the RTDE connection).
-    #[arg(long)]
     pub local_host: Option<IpAddr>,
     /// The robot's read timeout for each next message, ms, in [period, 200].
-    #[arg(long, default_value_t = 100)]
     pub timeout_ms: i32,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// A planned, timed motion.
-pub struct Planned {
-    /// The problem (scene, start).
-    pub problem: Problem,
-    /// The shortcut path, radians.
-    pub path: Vec<Joints>,
-    /// One setpoint per period.
-    pub setpoints: Vec<Setpoint>,
-    /// The trajectory settings used.
-    pub settings: Settings,
-}
-
-/// Plans from `start` (or the scene's start) and times the path at `rate`;
-/// fills `out` with the `plan` and `trajectory` reports.
-pub fn plan_motion(
-    args: &ProblemArgs,
-    seed: u64,
-    speed: f32,
-    rate: u32,
-    start: Option<Joints>,
-    out: &mut Map<String, Value>,
-) -> Result<Planned, CliError> {
-    if args.space != SpaceArg::Joint {
-        return Err(err("--space must be joint (the robot moves its joints)"));
-    }
-    let mut problem = Problem::new(args)?;
-    if let Some(q) = start {
-        UR3.limits
-            .check(&q)
-            .map_err(|e| err(format!("the robot's start: {e}")))?;
-        problem.loaded.start_q = q;
-    }
-    out.insert("scene".into(), json!(problem.loaded.name));
-    out.insert("seed".into(), json!(seed));
-    out.insert("start_q".into(), nums(&problem.loaded.start_q));
-    let mut planners = Planners::new();
-    let plan = problem.run(seed, &mut planners);
-    out.insert("plan".into(), Value::Object(report_json(&plan)));
-    if plan.outcome.status != Status::Solved {
-        if let Some(why) = plan.start_error.clone() {
-            return Err(err(format!(
-                "refusing the start (the robot's actual joints): {why}"
-            )));
-        }
-        let why = plan
-            .goal_error
-            .clone()
-            .unwrap_or_else(|| plan.outcome.status.name().into());
-        return Err(err(format!("planning failed: {why}")));
-    }
-    let path: Vec<Joints> = plan
-        .path
-        .iter()
-        .map(|q| core::array::from_fn(|j| q[j]))
-        .collect();
-    let settings = traj_cmd::settings(&traj_cmd::TrajArgs {
-        rate,
-        speed,
-        ..traj_cmd::TrajArgs::default()
-    })?;
-    let setpoints: Vec<Setpoint> = {
-        let traj = traj_cmd::time_path(&path, &problem.loaded.scene, &settings).map_err(err)?;
-        out.insert(
-            "trajectory".into(),
-            json!({
-                "duration_s": num(traj.duration()),
-                "setpoints": traj.setpoint_count(),
-                "rate_hz": rate,
-                "blend_tolerance_rad": num(settings.tolerance),
-            }),
-        );
-        traj.setpoints().collect()
-    };
-    Ok(Planned {
-        problem,
-        path,
-        setpoints,
-        settings,
-    })
-}
-
-/// The streamer for a motion at `rate` from `start`.
-pub fn streamer(rate: u32, timeout_ms: i32, start: &Joints) -> Result<ServoStreamer, CliError> {
-    let start_q: MicroRad = core::array::from_fn(|j| rad_to_urad(start[j]).unwrap_or(0));
-    let t = f64::from(period_us(rate)) * 1e-6;
-    ServoStreamer::new(StreamerConfig {
-        period_us: period_us(rate),
-        timeout_ms,
-        limits: wire_limits()?,
-        hold_periods: (HOLD_S / t).ceil() as u32,
-        start_q,
-    })
-    .map_err(|e| err(format!("--timeout-ms: {e}")))
-}
-
-/// Every `SERVOJ` target the streamer sends for `setpoints`, µrad, in order
-/// (without the hold repeats): what `ur export --mode servoj` writes.
-pub fn streamed_targets(
-    rate: u32,
-    timeout_ms: i32,
-    setpoints: &[Setpoint],
-) -> Result<Vec<MicroRad>, CliError> {
-    let start = setpoints.first().map_or([0.0; DOF], |s| s.q);
-    let mut s = streamer(rate, timeout_ms, &start)?;
-    let mut it = setpoints.iter().map(|p| p.q);
-    let mut now = 0;
-    let mut out = Vec::new();
-    loop {
-        match s.poll(now, &mut it).map_err(|e| err(e.to_string()))? {
-            Emit::Send(b) => {
-                if s.targets() as usize > out.len() {
-                    let m = urplan_driver::ur::ReverseMsg::decode(&b)
-                        .map_err(|e| err(e.to_string()))?;
-                    out.push(m.q);
-                }
-            }
-            Emit::Wait { until_us } => now = until_us,
-            Emit::Done => return Ok(out),
-        }
-    }
+    /// The rate and servoj's parameters.
+    pub servo: ServoSettings,
+    /// Fraction of the joint speed limits, 0 < S ≤ 1.
+    pub speed: f32,
+    /// The planner's seed.
+    pub seed: u64,
 }
 
 /// Why the stream ended early.
-#[derive(Debug, PartialEq)]
-enum Abort {
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Abort {
+    /// The robot went into a protective stop (with its message, if it gave one).
     ProtectiveStop(Option<String>),
-    Tracking(String),
+    /// A joint strayed beyond the tracking bound.
+    Tracking {
+        /// 1-based joint.
+        joint: usize,
+        /// Its distance from the setpoint, radians.
+        error: f64,
+        /// The bound, radians.
+        bound: f64,
+    },
+    /// The robot's program closed the connection.
     Disconnected,
+    /// The RTDE connection failed.
     Rtde(String),
-    Refused(String),
+    /// The streamer refused a setpoint before sending it.
+    Refused(StreamError),
 }
 
-impl Abort {
-    fn describe(&self) -> String {
+impl fmt::Display for Abort {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Abort::ProtectiveStop(Some(m)) => format!("protective stop: {m}"),
-            Abort::ProtectiveStop(None) => "protective stop (the robot gave no reason)".into(),
-            Abort::Tracking(m) => format!("tracking error: {m}"),
-            Abort::Disconnected => "the robot's program disconnected".into(),
-            Abort::Rtde(m) => format!("RTDE: {m}"),
-            Abort::Refused(m) => format!("setpoint refused before sending: {m}"),
+            Abort::ProtectiveStop(Some(m)) => write!(f, "protective stop: {m}"),
+            Abort::ProtectiveStop(None) => {
+                f.write_str("protective stop (the robot gave no reason)")
+            }
+            Abort::Tracking {
+                joint,
+                error,
+                bound,
+            } => write!(
+                f,
+                "tracking error: joint {joint} is {error:.4} rad from its setpoint, bound {bound:.4} rad"
+            ),
+            Abort::Disconnected => f.write_str("the robot's program disconnected"),
+            Abort::Rtde(m) => write!(f, "RTDE: {m}"),
+            Abort::Refused(e) => write!(f, "setpoint refused before sending: {e}"),
         }
     }
 }
 
+/// Why `ur run` failed.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum UrError {
+    /// The program's parameters.
+    Script(ScriptError),
+    /// The RTDE client's error (connecting, reading, the robot's refusals).
+    Rtde(String),
+    /// The robot is not in NORMAL safety mode.
+    NotReady {
+        /// Its safety mode.
+        safety_mode: i32,
+    },
+    /// The robot's actual joints cannot be planned from.
+    Start(StartError),
+    /// Planning or timing gave no motion.
+    Motion(MotionError),
+    /// The UR3's limits do not fit the wire.
+    Limits(urplan_driver::limits::LimitsError),
+    /// The streamer refused its configuration (`--timeout-ms`).
+    Streamer(StreamerError),
+    /// servoj's predicted lag cuts a corner out of the certified clearance.
+    Predicted {
+        /// The first period whose step does not certify.
+        period: usize,
+        /// The predicted motion's smallest clearance, metres.
+        min_clearance: f32,
+        /// servoj's lookahead, seconds.
+        lookahead: f64,
+        /// servoj's gain.
+        gain: f64,
+    },
+    /// The reverse port could not be served.
+    Reverse {
+        /// The address.
+        addr: SocketAddr,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The program could not be sent to the secondary interface.
+    Secondary {
+        /// The address.
+        addr: SocketAddr,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The robot's program did not connect back in time.
+    NotConnected {
+        /// Where it was to connect.
+        addr: SocketAddr,
+        /// What the robot said meanwhile.
+        messages: Vec<String>,
+    },
+    /// An executed step is not collision-free.
+    Unsafe,
+    /// The stream ended early.
+    Stopped(Abort),
+    /// The arm did not end at the goal (its distance, radians, if sampled).
+    StoppedShort(Option<f64>),
+}
+
+impl fmt::Display for UrError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            UrError::Script(e) => write!(f, "{e}"),
+            UrError::Rtde(e) => write!(f, "{e}"),
+            UrError::NotReady { safety_mode } => write!(
+                f,
+                "the robot is not ready: safety_mode {safety_mode} (1 is NORMAL)"
+            ),
+            UrError::Start(e) => {
+                write!(f, "refusing the start (the robot's actual joints): {e}")
+            }
+            UrError::Motion(e) => write!(f, "{e}"),
+            UrError::Limits(e) => write!(f, "UR3 limits: {e}"),
+            UrError::Streamer(e) => write!(f, "--timeout-ms: {e}"),
+            UrError::Predicted {
+                period,
+                min_clearance,
+                lookahead,
+                gain,
+            } => write!(
+                f,
+                "refusing to move: servoj's lag would cut a corner out of the certified clearance at period {period} \
+                 (min clearance {min_clearance:.5} m with lookahead {lookahead} s, gain {gain}); plan with another seed, a lower --speed or a larger margin"
+            ),
+            UrError::Reverse { addr, error } => write!(f, "reverse port {addr}: {error}"),
+            UrError::Secondary { addr, error } => {
+                write!(f, "sending the program to {addr}: {error}")
+            }
+            UrError::NotConnected { addr, messages } => {
+                write!(
+                    f,
+                    "the robot's program did not connect to {addr} within {CONNECT_S} s"
+                )?;
+                if !messages.is_empty() {
+                    write!(f, "; the robot said: {}", messages.join(" | "))?;
+                }
+                Ok(())
+            }
+            UrError::Unsafe => {
+                f.write_str("ur run: the monitor saw an executed step that is not collision-free")
+            }
+            UrError::Stopped(a) => write!(f, "ur run: {a}"),
+            UrError::StoppedShort(e) => write!(f, "ur run: {}", UrOutcome::StoppedShort(*e)),
+        }
+    }
+}
+
+impl std::error::Error for UrError {}
+
+/// How a `ur run` that moved the robot ended.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum UrOutcome {
+    /// At the goal, every sampled step collision-free.
+    Completed,
+    /// A sampled step is not collision-free.
+    Unsafe,
+    /// The stream ended early.
+    Stopped(Abort),
+    /// The arm ended this far from the goal, radians (if sampled at all).
+    StoppedShort(Option<f64>),
+}
+
+impl fmt::Display for UrOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            UrOutcome::Completed => {
+                f.write_str("completed: goal reached, every executed step collision-free")
+            }
+            UrOutcome::Unsafe => f.write_str("UNSAFE: an executed step is not collision-free"),
+            UrOutcome::Stopped(a) => write!(f, "stopped: {a}"),
+            UrOutcome::StoppedShort(e) => write!(
+                f,
+                "stopped short: {} rad from the goal",
+                e.map_or("?".into(), |e| format!("{e:.5}"))
+            ),
+        }
+    }
+}
+
+/// The predicted motion (step 3).
+#[derive(Clone, Debug, Serialize)]
+pub struct Predicted {
+    /// The model.
+    pub model: &'static str,
+    /// Periods predicted.
+    pub periods: usize,
+    /// Smallest clearance, metres.
+    pub min_clearance_m: f32,
+    /// Steps the certifier refuses.
+    pub unsafe_steps: usize,
+}
+
+/// The stream (step 5).
+#[derive(Clone, Debug, Serialize)]
+pub struct StreamReport {
+    /// Reverse-interface messages sent.
+    pub messages_sent: u32,
+    /// Of those, new targets.
+    pub targets_sent: u32,
+    /// Setpoints of the trajectory.
+    pub setpoints: usize,
+    /// Bytes a message.
+    pub bytes_per_message: usize,
+    /// The robot's read timeout, ms.
+    pub timeout_ms: i32,
+    /// servoj's lookahead, seconds.
+    pub lookahead_s: f64,
+    /// servoj's gain.
+    pub gain: f64,
+    /// The reverse interface's address.
+    pub reverse: String,
+    /// Wall-clock time of the stream, seconds.
+    pub wall_s: f64,
+    /// The robot closed the program's connection at the end.
+    pub program_ended: bool,
+}
+
+/// RTDE during the stream.
+#[derive(Clone, Debug, Serialize)]
+pub struct RtdeReport {
+    /// Samples received.
+    pub samples: usize,
+    /// Bytes a data package.
+    pub bytes_per_package: usize,
+}
+
+/// Median and largest time from sending a target to the first sample reporting it.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Latency {
+    /// Median, seconds.
+    pub median: f64,
+    /// Largest, seconds.
+    pub max: f64,
+    /// Targets seen.
+    pub samples: usize,
+}
+
+/// The delay that best explains the samples as the targets sent earlier.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Lag {
+    /// The delay, seconds.
+    pub lag_s: f64,
+    /// The RMS error at that delay, radians.
+    pub rms_error_rad: f64,
+}
+
+/// How closely the arm tracked the setpoints.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrackingReport {
+    /// The bound per joint, radians ([`tracking_bound`]).
+    pub bound_rad: [f64; DOF],
+    /// The largest error per joint, radians.
+    pub max_error_rad: [f64; DOF],
+    /// Setpoint to the robot's `target_q` (when it reports our targets verbatim).
+    pub setpoint_to_target_s: Option<Latency>,
+    /// Setpoint to execution.
+    pub setpoint_to_execution_lag_s: Option<Lag>,
+}
+
+/// The monitor of the sampled motion (step 6).
+#[derive(Clone, Debug, Serialize)]
+pub struct UrMonitorReport {
+    /// Configurations checked.
+    pub configurations: usize,
+    /// Smallest clearance, metres.
+    pub min_clearance_m: f32,
+    /// Steps the certifier refuses.
+    pub unsafe_steps: usize,
+    /// Index of the first refused sample.
+    pub first_unsafe_sample: Option<usize>,
+    /// Largest gap between RTDE samples, seconds.
+    pub largest_sample_gap_s: f64,
+    /// The last sampled `actual_q`, radians.
+    pub final_q: Option<[f64; DOF]>,
+    /// Its largest joint distance from the goal, radians.
+    pub goal_error_rad: Option<f64>,
+    /// The last RTDE sample.
+    pub final_state: Option<serde_json::Value>,
+}
+
+/// The report of `urplan ur run` (`--json` is this object), filled as far as the run got.
+#[derive(Debug, Default, Serialize)]
+pub struct UrRunReport {
+    /// The robot's address.
+    pub robot: String,
+    /// The controller version (major, minor, bugfix, build).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller_version: Option<[u32; 4]>,
+    /// The controller rate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_hz: Option<Rate>,
+    /// The scene's name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<String>,
+    /// The planner's seed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The start, the robot's actual joints, radians.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_q: Option<Joints>,
+    /// The plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan: Option<PlanReport>,
+    /// The timed motion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TimedReport>,
+    /// The predicted motion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predicted: Option<Predicted>,
+    /// The stream.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stream: Option<StreamReport>,
+    /// RTDE during the stream.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtde: Option<RtdeReport>,
+    /// Tracking.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<TrackingReport>,
+    /// The monitor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub monitor: Option<UrMonitorReport>,
+    /// What the robot said.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub robot_messages: Vec<String>,
+    /// How a run that moved the robot ended.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "display_opt"
+    )]
+    pub outcome: Option<UrOutcome>,
+}
+
+/// Step 1: connects RTDE and reads the robot's state, which must be NORMAL.
+pub fn read_start(
+    s: &UrRunSettings,
+    report: &mut UrRunReport,
+) -> Result<(RtdeClient, RobotState), UrError> {
+    let addr = resolve(&s.robot, s.rtde_port).map_err(UrError::Rtde)?;
+    let rate = f64::from(s.servo.rate.hz());
+    let mut client =
+        RtdeClient::connect(addr, rate, Duration::from_secs(2)).map_err(UrError::Rtde)?;
+    let first = client.next_state().map_err(UrError::Rtde)?;
+    report.controller_version = Some(client.controller);
+    report.rate_hz = Some(s.servo.rate);
+    if first.safety_mode != rtde::SAFETY_MODE_NORMAL {
+        return Err(UrError::NotReady {
+            safety_mode: first.safety_mode,
+        });
+    }
+    Ok((client, first))
+}
+
+/// Step 2: plans `problem` from `start` (the robot's actual joints) and
+/// times it, the pipeline's [`plan_and_time`].
+pub fn plan_from(
+    problem: &Problem,
+    start: Joints,
+    s: &UrRunSettings,
+    report: &mut UrRunReport,
+) -> Result<Timed, UrError> {
+    let mut problem = problem.clone();
+    problem
+        .loaded
+        .scene
+        .limits()
+        .check(&start)
+        .map_err(|e| UrError::Start(StartError::OutOfLimits(e)))?;
+    problem.start = start;
+    report.scene = Some(problem.loaded.name.clone());
+    report.seed = Some(s.seed);
+    report.start_q = Some(start);
+    let traj = TrajSettings {
+        rate: s.servo.rate,
+        speed: s.speed,
+        ..TrajSettings::default()
+    };
+    let (plan, timed) = plan_and_time(&problem, s.seed, &mut Planners::new(), &traj);
+    report.plan = Some(plan);
+    let timed = timed.map_err(|e| match e {
+        MotionError::Plan(PlanError::Start(e)) => UrError::Start(e),
+        e => UrError::Motion(e),
+    })?;
+    report.trajectory = Some(timed.report());
+    Ok(timed)
+}
+
+/// Step 3: servoj lags its target and so cuts the corners of the
+/// certified trajectory. The simulator's tracking model (stated in
+/// driver/UR.md) predicts the executed motion from `start`, and the one
+/// certifier must accept it too. A model, not a certificate of UR's
+/// controller: the RTDE samples are checked again after the motion.
+pub fn predict(
+    problem: &Problem,
+    start: [f64; DOF],
+    targets: &[Joints],
+    servo: &ServoSettings,
+    report: &mut UrRunReport,
+) -> Result<Chords, UrError> {
+    let t = f64::from(servo.rate.period());
+    let predicted: Vec<Joints> = super::sim::predict(
+        start,
+        targets,
+        servo.hold_periods(),
+        super::sim::servoj_alpha(t, servo.lookahead, servo.gain),
+    )
+    .iter()
+    .map(to_joints)
+    .collect();
+    let pred = check_executed(&problem.loaded.scene, &predicted);
+    report.predicted = Some(Predicted {
+        model: "first-order servoj tracking, tau = lookahead*2000/gain",
+        periods: pred.configurations,
+        min_clearance_m: pred.min_clearance,
+        unsafe_steps: pred.unsafe_steps,
+    });
+    if !pred.safe() {
+        return Err(UrError::Predicted {
+            period: pred.first_unsafe.unwrap_or(0),
+            min_clearance: pred.min_clearance,
+            lookahead: servo.lookahead,
+            gain: servo.gain,
+        });
+    }
+    Ok(pred)
+}
+
+/// Step 4a: serves the reverse port on `local` and sends urplan's program,
+/// which connects back to it, to the secondary interface.
+pub fn send_program(
+    s: &UrRunSettings,
+    local: IpAddr,
+) -> Result<(TcpListener, SocketAddr), UrError> {
+    let want = SocketAddr::new(local, s.reverse_port);
+    let listener =
+        TcpListener::bind(want).map_err(|error| UrError::Reverse { addr: want, error })?;
+    let reverse = listener
+        .local_addr()
+        .map_err(|error| UrError::Reverse { addr: want, error })?;
+    let params = s
+        .servo
+        .script(&local.to_string(), reverse.port())
+        .map_err(UrError::Script)?;
+    let program = script::program(&params);
+    let sec = resolve(&s.robot, s.secondary_port).map_err(UrError::Rtde)?;
+    let secondary = |error| UrError::Secondary { addr: sec, error };
+    let mut c = TcpStream::connect_timeout(&sec, Duration::from_secs(2)).map_err(secondary)?;
+    c.write_all(program.as_bytes())
+        .and_then(|()| c.shutdown(std::net::Shutdown::Write))
+        .map_err(secondary)?;
+    Ok((listener, reverse))
+}
+
+/// One RTDE sample as the reader thread hands it over (the client's errors are text).
 type Sample = Result<(Instant, RobotState, Vec<String>), String>;
+
+/// The RTDE samples, read in a thread of their own (the client must read
+/// every package), and what the robot said.
+pub struct Watcher {
+    rx: mpsc::Receiver<Sample>,
+    reader: thread::JoinHandle<()>,
+    /// Samples received, with their arrival times.
+    pub samples: Vec<(Instant, RobotState)>,
+    /// Text messages of the robot.
+    pub messages: Vec<String>,
+    /// The reader's error, when it stopped.
+    pub error: Option<String>,
+}
+
+impl Watcher {
+    /// Moves `client` into its reader thread.
+    pub fn start(mut client: RtdeClient) -> Self {
+        let (tx, rx) = mpsc::channel::<Sample>();
+        let reader = thread::spawn(move || {
+            loop {
+                let r = client
+                    .next_state()
+                    .map(|st| (Instant::now(), st, client.messages.drain(..).collect()));
+                let stop = r.is_err();
+                if tx.send(r).is_err() || stop {
+                    return;
+                }
+            }
+        });
+        Self {
+            rx,
+            reader,
+            samples: Vec::new(),
+            messages: Vec::new(),
+            error: None,
+        }
+    }
+
+    /// Takes every sample that arrives until `until`.
+    pub fn drain(&mut self, until: Instant) {
+        loop {
+            let wait = until.saturating_duration_since(Instant::now());
+            match self.rx.recv_timeout(wait) {
+                Ok(Ok((t, st, m))) => {
+                    self.samples.push((t, st));
+                    self.messages.extend(m);
+                }
+                Ok(Err(e)) => {
+                    self.error = Some(e);
+                    return;
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => return,
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    if self.error.is_none() {
+                        self.error = Some("the RTDE reader stopped".into());
+                    }
+                    thread::sleep(wait);
+                    return;
+                }
+            }
+            if Instant::now() >= until {
+                return;
+            }
+        }
+    }
+
+    /// Stops watching: the reader ends with the connection.
+    fn stop(self) -> (Vec<(Instant, RobotState)>, Vec<String>) {
+        drop(self.rx);
+        let _ = self.reader.join();
+        (self.samples, self.messages)
+    }
+}
+
+/// Step 4b: accepts the robot's program on the reverse port within
+/// [`CONNECT_S`], watching RTDE meanwhile.
+pub fn accept(
+    listener: &TcpListener,
+    reverse: SocketAddr,
+    watch: &mut Watcher,
+) -> Result<TcpStream, UrError> {
+    let io = |error| UrError::Reverse {
+        addr: reverse,
+        error,
+    };
+    listener.set_nonblocking(true).map_err(io)?;
+    let by = Instant::now() + Duration::from_secs(CONNECT_S);
+    let rev = loop {
+        match listener.accept() {
+            Ok((s, _)) => break s,
+            Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                if Instant::now() > by {
+                    return Err(UrError::NotConnected {
+                        addr: reverse,
+                        messages: watch.messages.clone(),
+                    });
+                }
+                watch.drain(Instant::now() + Duration::from_millis(5));
+            }
+            Err(e) => return Err(io(e)),
+        }
+    };
+    rev.set_nonblocking(false).map_err(io)?;
+    let _ = rev.set_nodelay(true);
+    let _ = rev.set_write_timeout(Some(Duration::from_secs(1)));
+    watch.samples.clear();
+    Ok(rev)
+}
 
 /// `true` when the robot closed the reverse connection.
 fn closed(s: &TcpStream) -> bool {
@@ -238,212 +700,36 @@ fn closed(s: &TcpStream) -> bool {
     }
 }
 
-/// Runs `urplan ur run`: prints the report; fails unless the motion completed safely at the goal.
-pub fn run(a: UrRunArgs) -> CliResult {
-    let mut out = Map::new();
-    let r = execute(&a, &mut out);
-    if let Err(e) = &r
-        && !out.contains_key("outcome")
-    {
-        out.insert("outcome".into(), json!(format!("failed: {e}")));
-    }
-    if a.json {
-        print_json(&Value::Object(out));
-    } else {
-        emit_text(&out);
-    }
-    r
+/// What step 5 did.
+pub struct Streamed {
+    /// Every target sent, with its time, radians.
+    pub sent: Vec<(Instant, [f64; DOF])>,
+    /// The largest tracking error per joint, radians.
+    pub max_error: [f64; DOF],
+    /// Why it ended early, if it did.
+    pub abort: Option<Abort>,
+    /// Wall-clock time, seconds.
+    pub wall_s: f64,
 }
 
-/// The whole job without printing; `out` is the report, filled as far as it got.
-pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
-    let params = ScriptParams {
-        host: String::new(),
-        port: 0,
-        rate: a.servo.rate,
-        lookahead: a.servo.lookahead,
-        gain: a.servo.gain,
-    };
-    if !(a.speed > 0.0 && a.speed <= 1.0) {
-        return Err(err(format!("--speed {}: must be in (0, 1]", a.speed)));
-    }
-    ScriptParams {
-        host: "localhost".into(),
-        ..params.clone()
-    }
-    .validate()?;
-    // 1. The start: the robot's actual joints.
-    let addr = resolve(&a.robot, a.rtde_port).map_err(err)?;
-    let mut client =
-        RtdeClient::connect(addr, f64::from(a.servo.rate), Duration::from_secs(2)).map_err(err)?;
-    let first = client.next_state().map_err(err)?;
-    out.insert("robot".into(), json!(a.robot));
-    out.insert("controller_version".into(), json!(client.controller));
-    out.insert("rate_hz".into(), json!(a.servo.rate));
-    if first.safety_mode != rtde::SAFETY_MODE_NORMAL {
-        return Err(err(format!(
-            "the robot is not ready: safety_mode {} (1 is NORMAL)",
-            first.safety_mode
-        )));
-    }
-    let start = to_joints(&first.actual_q);
-    // 2. Plan and time.
-    let planned = plan_motion(&a.problem, a.seed, a.speed, a.servo.rate, Some(start), out)?;
-    let scene = planned.problem.loaded.scene.clone();
-    let targets: Vec<Joints> = planned.setpoints.iter().map(|s| s.q).collect();
-    let goal = *targets.last().unwrap_or(&start);
-    let mut streamer = streamer(a.servo.rate, a.timeout_ms, &start)?;
-    // servoj lags its target and so cuts the corners of the certified
-    // trajectory. Before anything moves, the simulator's tracking model
-    // (stated in driver/UR.md) predicts the executed motion, and the one
-    // certifier must accept it too. A model, not a certificate of UR's
-    // controller: the RTDE samples are checked again after the motion.
-    let t = 1.0 / f64::from(a.servo.rate);
-    let hold = (HOLD_S / t).ceil() as usize;
-    let predicted: Vec<Joints> = super::sim::predict(
-        first.actual_q,
-        &targets,
-        hold,
-        super::sim::servoj_alpha(t, a.servo.lookahead, a.servo.gain),
-    )
-    .iter()
-    .map(to_joints)
-    .collect();
-    let pred = check_executed(&scene, &predicted);
-    out.insert(
-        "predicted".into(),
-        json!({
-            "model": "first-order servoj tracking, tau = lookahead*2000/gain",
-            "periods": pred.configurations,
-            "min_clearance_m": num(pred.min_clearance),
-            "unsafe_steps": pred.unsafe_steps,
-        }),
-    );
-    if !pred.safe() {
-        let at = pred.first_unsafe.unwrap_or(0);
-        return Err(err(format!(
-            "refusing to move: servoj's lag would cut a corner out of the certified clearance at period {at} \
-             (min clearance {:.5} m with lookahead {} s, gain {}); plan with another seed, a lower --speed or a larger margin",
-            pred.min_clearance, a.servo.lookahead, a.servo.gain
-        )));
-    }
-    // 3. The program, connecting back to us.
-    let local = match a.local_host {
-        Some(ip) => ip,
-        None => client.local_ip().map_err(err)?,
-    };
-    let listener = TcpListener::bind(SocketAddr::new(local, a.reverse_port))
-        .map_err(|e| err(format!("reverse port {local}:{}: {e}", a.reverse_port)))?;
-    let reverse_port = listener
-        .local_addr()
-        .map_err(|e| err(e.to_string()))?
-        .port();
-    let params = ScriptParams {
-        host: local.to_string(),
-        port: reverse_port,
-        ..params
-    };
-    params.validate()?;
-    let program = script::program(&params);
-    let sec = resolve(&a.robot, a.secondary_port).map_err(err)?;
-    let mut s = TcpStream::connect_timeout(&sec, Duration::from_secs(2))
-        .map_err(|e| err(format!("secondary interface {sec}: {e}")))?;
-    s.write_all(program.as_bytes())
-        .and_then(|()| s.shutdown(std::net::Shutdown::Write))
-        .map_err(|e| err(format!("sending the program to {sec}: {e}")))?;
-    drop(s);
-
-    // RTDE from here on in its own thread: the client must read every package.
-    let package_len = client.package_len();
-    let (tx, rx) = mpsc::channel::<Sample>();
-    let reader = thread::spawn(move || {
-        loop {
-            let r = client
-                .next_state()
-                .map(|st| (Instant::now(), st, client.messages.drain(..).collect()));
-            let stop = r.is_err();
-            if tx.send(r).is_err() || stop {
-                return;
-            }
-        }
-    });
-    let mut samples: Vec<(Instant, RobotState)> = Vec::new();
-    let mut messages: Vec<String> = Vec::new();
-    let mut rtde_error: Option<String> = None;
-    let drain = |until: Instant,
-                 samples: &mut Vec<(Instant, RobotState)>,
-                 messages: &mut Vec<String>,
-                 rtde_error: &mut Option<String>| {
-        loop {
-            let wait = until.saturating_duration_since(Instant::now());
-            match rx.recv_timeout(wait) {
-                Ok(Ok((t, st, m))) => {
-                    samples.push((t, st));
-                    messages.extend(m);
-                }
-                Ok(Err(e)) => {
-                    *rtde_error = Some(e);
-                    return;
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => return,
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    if rtde_error.is_none() {
-                        *rtde_error = Some("the RTDE reader stopped".into());
-                    }
-                    thread::sleep(wait);
-                    return;
-                }
-            }
-            if Instant::now() >= until {
-                return;
-            }
-        }
-    };
-
-    // 4. Accept the robot's connection.
-    listener
-        .set_nonblocking(true)
-        .map_err(|e| err(e.to_string()))?;
-    let accept_by = Instant::now() + Duration::from_secs(10);
-    let mut rev = loop {
-        match listener.accept() {
-            Ok((s, _)) => break s,
-            Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                if Instant::now() > accept_by {
-                    let said = if messages.is_empty() {
-                        String::new()
-                    } else {
-                        format!("; the robot said: {}", messages.join(" | "))
-                    };
-                    out.insert("robot_messages".into(), json!(messages));
-                    return Err(err(format!(
-                        "the robot's program did not connect to {local}:{reverse_port} within 10 s{said}"
-                    )));
-                }
-                drain(
-                    Instant::now() + Duration::from_millis(5),
-                    &mut samples,
-                    &mut messages,
-                    &mut rtde_error,
-                );
-            }
-            Err(e) => return Err(err(format!("reverse port: {e}"))),
-        }
-    };
-    rev.set_nonblocking(false).map_err(|e| err(e.to_string()))?;
-    let _ = rev.set_nodelay(true);
-    let _ = rev.set_write_timeout(Some(Duration::from_secs(1)));
-    samples.clear();
-
-    // 5. Stream and watch.
-    let bound = tracking_bound(a.servo.lookahead, a.servo.rate);
+/// Step 5: streams `targets` from `start` over `rev`, checking every RTDE
+/// sample against the last target sent (within `bound` per joint) and
+/// for a protective stop; ends early on either, on an RTDE error or on a
+/// lost connection.
+pub fn stream(
+    streamer: &mut ServoStreamer,
+    rev: &mut TcpStream,
+    targets: &[Joints],
+    start: &Joints,
+    bound: &[f64; DOF],
+    watch: &mut Watcher,
+) -> Streamed {
     let base = Instant::now();
     let mut sent: Vec<(Instant, [f64; DOF])> = Vec::new();
     let mut it = targets.iter().copied();
-    let mut max_err = [0.0f64; DOF];
+    let mut max_error = [0.0f64; DOF];
     let mut checked = 0usize;
     let mut abort: Option<Abort> = None;
-    let wall0 = Instant::now();
     loop {
         let now_us = base.elapsed().as_micros() as u64;
         match streamer.poll(now_us, &mut it) {
@@ -452,19 +738,18 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
                     abort = Some(Abort::Disconnected);
                     break;
                 }
-                let q = urplan_driver::ur::ReverseMsg::decode(&b)
+                let q = ReverseMsg::decode(&b)
                     .map(|m| m.joints())
                     .unwrap_or([0.0; DOF]);
                 sent.push((Instant::now(), q));
             }
             Ok(Emit::Wait { until_us }) => {
-                let until = base + Duration::from_micros(until_us);
-                drain(until, &mut samples, &mut messages, &mut rtde_error);
-                if let Some(e) = rtde_error.take() {
+                watch.drain(base + Duration::from_micros(until_us));
+                if let Some(e) = watch.error.take() {
                     abort = Some(Abort::Rtde(e));
                     break;
                 }
-                for (t, st) in &samples[checked..] {
+                for (t, st) in &watch.samples[checked..] {
                     if st.safety_mode != rtde::SAFETY_MODE_NORMAL {
                         abort = Some(Abort::ProtectiveStop(None));
                         break;
@@ -477,21 +762,21 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
                     };
                     for j in 0..DOF {
                         let e = (st.actual_q[j] - reference[j]).abs();
-                        max_err[j] = max_err[j].max(e);
+                        max_error[j] = max_error[j].max(e);
                         if e > bound[j] && abort.is_none() {
-                            abort = Some(Abort::Tracking(format!(
-                                "joint {} is {e:.4} rad from its setpoint, bound {:.4} rad",
-                                j + 1,
-                                bound[j]
-                            )));
+                            abort = Some(Abort::Tracking {
+                                joint: j + 1,
+                                error: e,
+                                bound: bound[j],
+                            });
                         }
                     }
                     if abort.is_some() {
                         break;
                     }
                 }
-                checked = samples.len();
-                if abort.is_none() && closed(&rev) {
+                checked = watch.samples.len();
+                if abort.is_none() && closed(rev) {
                     abort = Some(Abort::Disconnected);
                 }
                 if abort.is_some() {
@@ -500,61 +785,153 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
             }
             Ok(Emit::Done) => break,
             Err(e) => {
-                abort = Some(Abort::Refused(e.to_string()));
+                abort = Some(Abort::Refused(e));
                 break;
             }
         }
     }
-    let stream_wall_s = wall0.elapsed().as_secs_f64();
-    if abort.is_some() && abort != Some(Abort::Disconnected) {
+    Streamed {
+        sent,
+        max_error,
+        abort,
+        wall_s: base.elapsed().as_secs_f64(),
+    }
+}
+
+/// Step 6a: stops the program if the stream ended early, waits up to 3 s
+/// for the robot to close the connection (the program's end), takes a few
+/// more samples, and names a protective stop by the robot's message.
+/// Returns whether the program ended, the samples and the messages.
+fn finish(
+    streamer: &mut ServoStreamer,
+    rev: &mut TcpStream,
+    abort: &mut Option<Abort>,
+    mut watch: Watcher,
+) -> (bool, Vec<(Instant, RobotState)>, Vec<String>) {
+    if abort.is_some() && *abort != Some(Abort::Disconnected) {
         let _ = rev.write_all(&streamer.stop());
     }
-    // The program ends: the robot closes the connection.
     let wait_end = Instant::now() + Duration::from_secs(3);
     let mut program_ended = false;
     while Instant::now() < wait_end {
-        drain(
-            Instant::now() + Duration::from_millis(10),
-            &mut samples,
-            &mut messages,
-            &mut rtde_error,
-        );
-        if closed(&rev) {
+        watch.drain(Instant::now() + Duration::from_millis(10));
+        if closed(rev) {
             program_ended = true;
             break;
         }
     }
     // A few more samples so the final state is after the program's end.
-    drain(
-        Instant::now() + Duration::from_millis(50),
-        &mut samples,
-        &mut messages,
-        &mut rtde_error,
-    );
-    drop(rx);
-    let _ = reader.join();
-    // A protective stop also ends the program; the RTDE sample saying so may come after the close.
-    if abort == Some(Abort::Disconnected)
+    watch.drain(Instant::now() + Duration::from_millis(50));
+    let (samples, messages) = watch.stop();
+    // A protective stop also ends the program; the sample saying so may come after the close.
+    if *abort == Some(Abort::Disconnected)
         && samples
             .iter()
             .any(|(_, s)| s.safety_mode == rtde::SAFETY_MODE_PROTECTIVE_STOP)
     {
-        abort = Some(Abort::ProtectiveStop(None));
+        *abort = Some(Abort::ProtectiveStop(None));
     }
-    if let Some(Abort::ProtectiveStop(why)) = &mut abort {
+    if let Some(Abort::ProtectiveStop(why)) = abort {
         *why = messages
             .iter()
             .rev()
             .find(|m| m.contains("stopped"))
             .cloned();
     }
+    (program_ended, samples, messages)
+}
 
-    // 6. Monitor and report.
+/// The streamer for a motion at `rate` from `start`.
+pub fn streamer(rate: Rate, timeout_ms: i32, start: &Joints) -> Result<ServoStreamer, UrError> {
+    let start_q: MicroRad = core::array::from_fn(|j| rad_to_urad(start[j]).unwrap_or(0));
+    let t = f64::from(rate.period());
+    ServoStreamer::new(StreamerConfig {
+        period_us: rate.period_us(),
+        timeout_ms,
+        limits: wire_limits().map_err(UrError::Limits)?,
+        hold_periods: (HOLD_S / t).ceil() as u32,
+        start_q,
+    })
+    .map_err(UrError::Streamer)
+}
+
+/// Every `SERVOJ` target the streamer sends for `setpoints`, µrad, in order
+/// (without the hold repeats): what `ur export --mode servoj` writes.
+pub fn streamed_targets(
+    rate: Rate,
+    timeout_ms: i32,
+    setpoints: &[Setpoint],
+) -> Result<Vec<MicroRad>, UrError> {
+    let start = setpoints.first().map_or([0.0; DOF], |s| s.q);
+    let mut s = streamer(rate, timeout_ms, &start)?;
+    let mut it = setpoints.iter().map(|p| p.q);
+    let mut now = 0;
+    let mut out = Vec::new();
+    loop {
+        match s
+            .poll(now, &mut it)
+            .map_err(|e| UrError::Stopped(Abort::Refused(e)))?
+        {
+            Emit::Send(b) => {
+                if s.targets() as usize > out.len() {
+                    // The streamer's own bytes always decode.
+                    if let Ok(m) = ReverseMsg::decode(&b) {
+                        out.push(m.q);
+                    }
+                }
+            }
+            Emit::Wait { until_us } => now = until_us,
+            Emit::Done => return Ok(out),
+        }
+    }
+}
+
+/// The whole job: steps 1–6 against the robot `s.robot`, planning
+/// `problem` from the robot's actual joints. `report` holds what was done,
+/// as far as it got; `Ok` only when the arm ended at the goal with every
+/// sampled step collision-free.
+pub fn run(problem: &Problem, s: &UrRunSettings, report: &mut UrRunReport) -> Result<(), UrError> {
+    s.servo.script("localhost", 0).map_err(UrError::Script)?;
+    report.robot = s.robot.clone();
+    // 1. The start: the robot's actual joints.
+    let (client, first) = read_start(s, report)?;
+    let start = to_joints(&first.actual_q);
+    // 2. Plan and time.
+    let timed = plan_from(problem, start, s, report)?;
+    let targets = timed.positions();
+    let goal = *targets.last().unwrap_or(&start);
+    let mut streamer = streamer(s.servo.rate, s.timeout_ms, &start)?;
+    // 3. The predicted motion.
+    predict(problem, first.actual_q, &targets, &s.servo, report)?;
+    // 4. The program, connecting back to us.
+    let local = match s.local_host {
+        Some(ip) => ip,
+        None => client.local_ip().map_err(UrError::Rtde)?,
+    };
+    let package_len = client.package_len();
+    let (listener, reverse) = send_program(s, local)?;
+    let mut watch = Watcher::start(client);
+    let accepted = accept(&listener, reverse, &mut watch);
+    report.robot_messages.clone_from(&watch.messages);
+    let mut rev = accepted?;
+    // 5. Stream and watch.
+    let bound = tracking_bound(s.servo.lookahead, s.servo.rate.hz());
+    let mut streamed = stream(
+        &mut streamer,
+        &mut rev,
+        &targets,
+        &start,
+        &bound,
+        &mut watch,
+    );
+    // 6. The program's end, the monitor, the report.
+    let (program_ended, samples, messages) =
+        finish(&mut streamer, &mut rev, &mut streamed.abort, watch);
     let executed: Vec<Joints> = samples
         .iter()
         .map(|(_, s)| to_joints(&s.actual_q))
         .collect();
-    let mon = check_executed(&scene, &executed);
+    let mon = check_executed(&problem.loaded.scene, &executed);
     let final_state = samples.last().map(|(_, s)| *s);
     let final_q = final_state.map(|s| s.actual_q);
     let goal_error = final_q.map(|q| {
@@ -562,88 +939,66 @@ pub fn execute(a: &UrRunArgs, out: &mut Map<String, Value>) -> CliResult {
             .map(|j| (q[j] - f64::from(goal[j])).abs())
             .fold(0.0, f64::max)
     });
-    let latency = target_latency(&sent, &samples);
-    let lag = fitted_lag(&sent, &samples);
-    out.insert(
-        "stream".into(),
-        json!({
-            "messages_sent": streamer.sent(),
-            "targets_sent": streamer.targets(),
-            "setpoints": targets.len(),
-            "bytes_per_message": REVERSE_MSG_LEN,
-            "timeout_ms": a.timeout_ms,
-            "lookahead_s": a.servo.lookahead,
-            "gain": a.servo.gain,
-            "reverse": format!("{local}:{reverse_port}"),
-            "wall_s": stream_wall_s,
-            "program_ended": program_ended,
-        }),
-    );
-    out.insert(
-        "rtde".into(),
-        json!({
-            "samples": samples.len(),
-            "bytes_per_package": package_len,
-        }),
-    );
-    out.insert(
-        "tracking".into(),
-        json!({
-            "bound_rad": bound,
-            "max_error_rad": max_err,
-            "setpoint_to_target_s": latency,
-            "setpoint_to_execution_lag_s": lag,
-        }),
-    );
-    out.insert(
-        "monitor".into(),
-        json!({
-            "configurations": mon.configurations,
-            "min_clearance_m": num(mon.min_clearance),
-            "unsafe_steps": mon.unsafe_steps,
-            "first_unsafe_sample": mon.first_unsafe,
-            "largest_sample_gap_s": samples
-                .windows(2)
-                .map(|w| w[1].0.duration_since(w[0].0).as_secs_f64())
-                .fold(0.0, f64::max),
-            "final_q": final_q,
-            "goal_error_rad": goal_error,
-            "final_state": final_state.map(|s| state_json(&s)),
-        }),
-    );
-    out.insert("robot_messages".into(), json!(messages));
+    report.stream = Some(StreamReport {
+        messages_sent: streamer.sent(),
+        targets_sent: streamer.targets(),
+        setpoints: targets.len(),
+        bytes_per_message: REVERSE_MSG_LEN,
+        timeout_ms: s.timeout_ms,
+        lookahead_s: s.servo.lookahead,
+        gain: s.servo.gain,
+        reverse: reverse.to_string(),
+        wall_s: streamed.wall_s,
+        program_ended,
+    });
+    report.rtde = Some(RtdeReport {
+        samples: samples.len(),
+        bytes_per_package: package_len,
+    });
+    report.tracking = Some(TrackingReport {
+        bound_rad: bound,
+        max_error_rad: streamed.max_error,
+        setpoint_to_target_s: target_latency(&streamed.sent, &samples),
+        setpoint_to_execution_lag_s: fitted_lag(&streamed.sent, &samples),
+    });
+    report.monitor = Some(UrMonitorReport {
+        configurations: mon.configurations,
+        min_clearance_m: mon.min_clearance,
+        unsafe_steps: mon.unsafe_steps,
+        first_unsafe_sample: mon.first_unsafe,
+        largest_sample_gap_s: samples
+            .windows(2)
+            .map(|w| w[1].0.duration_since(w[0].0).as_secs_f64())
+            .fold(0.0, f64::max),
+        final_q,
+        goal_error_rad: goal_error,
+        final_state: final_state.map(|s| state_json(&s)),
+    });
+    report.robot_messages = messages;
     let reached = goal_error.is_some_and(|e| e <= GOAL_TOLERANCE_RAD);
-    let outcome = match (&abort, mon.safe(), reached) {
-        (_, false, _) => "UNSAFE: an executed step is not collision-free".to_string(),
-        (Some(ab), true, _) => format!("stopped: {}", ab.describe()),
-        (None, true, true) => {
-            "completed: goal reached, every executed step collision-free".to_string()
-        }
-        (None, true, false) => format!(
-            "stopped short: {} rad from the goal",
-            goal_error.map_or("?".into(), |e| format!("{e:.5}"))
-        ),
+    let outcome = match (&streamed.abort, mon.safe(), reached) {
+        (_, false, _) => UrOutcome::Unsafe,
+        (Some(ab), true, _) => UrOutcome::Stopped(ab.clone()),
+        (None, true, true) => UrOutcome::Completed,
+        (None, true, false) => UrOutcome::StoppedShort(goal_error),
     };
-    out.insert("outcome".into(), json!(outcome));
-    if !mon.safe() {
-        return Err(err(
-            "ur run: the monitor saw an executed step that is not collision-free",
-        ));
+    report.outcome = Some(outcome.clone());
+    match outcome {
+        UrOutcome::Completed => Ok(()),
+        UrOutcome::Unsafe => Err(UrError::Unsafe),
+        UrOutcome::Stopped(a) => Err(UrError::Stopped(a)),
+        UrOutcome::StoppedShort(e) => Err(UrError::StoppedShort(e)),
     }
-    if let Some(ab) = abort {
-        return Err(err(format!("ur run: {}", ab.describe())));
-    }
-    if !reached {
-        return Err(err(format!("ur run: {outcome}")));
-    }
-    Ok(())
 }
 
 /// Median and largest time from sending a target to the first RTDE sample
-/// whose `target_q` is that target (to the µrad), seconds; `None` when the
-/// robot never reports our targets verbatim (a real robot's `target_q` is
-/// its own interpolation).
-fn target_latency(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)]) -> Value {
+/// whose `target_q` is that target (to the µrad); `None` when the robot
+/// never reports our targets verbatim (a real robot's `target_q` is its
+/// own interpolation).
+fn target_latency(
+    sent: &[(Instant, [f64; DOF])],
+    samples: &[(Instant, RobotState)],
+) -> Option<Latency> {
     let key = |q: &[f64; DOF]| q.map(|x| (x * 1e6).round() as i64);
     let mut first: HashMap<[i64; DOF], Instant> = HashMap::new();
     for (t, q) in sent {
@@ -661,23 +1016,25 @@ fn target_latency(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotStat
         }
     }
     if lat.len() < 10 {
-        return Value::Null;
+        return None;
     }
     lat.sort_by(f64::total_cmp);
-    json!({"median": lat[lat.len() / 2], "max": lat[lat.len() - 1], "samples": lat.len()})
+    Some(Latency {
+        median: lat[lat.len() / 2],
+        max: lat[lat.len() - 1],
+        samples: lat.len(),
+    })
 }
 
 /// The delay `d` (0 to 300 ms, 1 ms steps) that best explains the sampled
 /// `actual_q` as the target sent `d` earlier (least mean squared error over
-/// the moving part): the latency from setpoint to execution, seconds.
-fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)]) -> Value {
-    let (Some(first), Some(last)) = (sent.first(), sent.last()) else {
-        return Value::Null;
-    };
+/// the moving part): the latency from setpoint to execution.
+fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)]) -> Option<Lag> {
+    let (first, last) = (sent.first()?, sent.last()?);
     // No motion, no delay to find.
     let moved = (0..DOF).any(|j| sent.iter().any(|(_, q)| (q[j] - first.1[j]).abs() > 1e-3));
     if !moved {
-        return Value::Null;
+        return None;
     }
     let mut best: Option<(f64, u32)> = None;
     for d_ms in 0..=300u32 {
@@ -703,58 +1060,8 @@ fn fitted_lag(sent: &[(Instant, [f64; DOF])], samples: &[(Instant, RobotState)])
             }
         }
     }
-    best.map_or(
-        Value::Null,
-        |(m, d)| json!({"lag_s": f64::from(d) / 1000.0, "rms_error_rad": m.sqrt()}),
-    )
-}
-
-fn emit_text(out: &Map<String, Value>) {
-    let get = |path: &[&str]| text_at(out, path);
-    println!(
-        "urplan ur run: robot {}, controller {}, {} Hz, scene {}, seed {}",
-        get(&["robot"]),
-        get(&["controller_version"]),
-        get(&["rate_hz"]),
-        get(&["scene"]),
-        get(&["seed"])
-    );
-    println!("start       {} rad (RTDE actual_q)", get(&["start_q"]));
-    println!(
-        "plan        {} in {} iterations; trajectory {} s, {} setpoints",
-        get(&["plan", "status"]),
-        get(&["plan", "iterations"]),
-        get(&["trajectory", "duration_s"]),
-        get(&["trajectory", "setpoints"])
-    );
-    if out.contains_key("stream") {
-        println!(
-            "stream      {} messages ({} targets) of {} bytes to {}, timeout {} ms, {} s",
-            get(&["stream", "messages_sent"]),
-            get(&["stream", "targets_sent"]),
-            get(&["stream", "bytes_per_message"]),
-            get(&["stream", "reverse"]),
-            get(&["stream", "timeout_ms"]),
-            get(&["stream", "wall_s"])
-        );
-        println!(
-            "tracking    max error {} rad, bound {} rad, lag {}",
-            get(&["tracking", "max_error_rad"]),
-            get(&["tracking", "bound_rad"]),
-            get(&["tracking", "setpoint_to_execution_lag_s"])
-        );
-        println!(
-            "monitor     {} RTDE samples, min clearance {} m, {} unsafe steps, {} rad from the goal",
-            get(&["monitor", "configurations"]),
-            get(&["monitor", "min_clearance_m"]),
-            get(&["monitor", "unsafe_steps"]),
-            get(&["monitor", "goal_error_rad"])
-        );
-    }
-    if let Some(Value::Array(m)) = out.get("robot_messages")
-        && !m.is_empty()
-    {
-        println!("robot said  {}", get(&["robot_messages"]));
-    }
-    println!("outcome     {}", get(&["outcome"]));
+    best.map(|(m, d)| Lag {
+        lag_s: f64::from(d) / 1000.0,
+        rms_error_rad: m.sqrt(),
+    })
 }

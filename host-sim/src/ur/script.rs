@@ -1,4 +1,4 @@
-//! `urplan ur script`: urplan's URScript program, and its parser (the
+//! urplan's URScript program (`urplan ur script`), and its parser (the
 //! simulator accepts only this program, with any parameters).
 //!
 //! The program connects back to the PC, then loops: read 8 integers with
@@ -7,12 +7,8 @@
 //! limit violation or an unknown mode stop the arm (`stopj`), show a popup
 //! naming the reason and halt; `IDLE` ends the program normally.
 
-use clap::Args;
 use std::fmt::Write as _;
 use urplan_core::kinematics::UR3;
-
-use super::ServoArgs;
-use crate::output::{CliError, CliResult, err};
 
 /// The first line of urplan's program; the simulator looks for it.
 pub const MARKER: &str = "# urplan-ur-script 1";
@@ -20,20 +16,6 @@ pub const MARKER: &str = "# urplan-ur-script 1";
 pub const FIRST_TIMEOUT_S: f64 = 2.0;
 /// Speed check allowance, rad: both positions are rounded to the µrad.
 pub const SPEED_SLACK_RAD: f64 = 0.000_002;
-
-/// Arguments of `urplan ur script`.
-#[derive(Args, Debug, Clone)]
-pub struct ScriptArgs {
-    /// The PC's address as the robot reaches it.
-    #[arg(long, default_value = "127.0.0.1")]
-    pub host: String,
-    /// The reverse-interface port the PC listens on.
-    #[arg(long, default_value_t = urplan_driver::ur::REVERSE_PORT)]
-    pub port: u16,
-    /// The controller rate and servoj's parameters.
-    #[command(flatten)]
-    pub servo: ServoArgs,
-}
 
 /// The parameters of one program.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,20 +32,44 @@ pub struct ScriptParams {
     pub gain: f64,
 }
 
+/// A program parameter servoj or the controller does not take.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ScriptError {
+    /// Not 125 or 500 Hz.
+    Rate(u32),
+    /// servoj's lookahead_time outside [0.03, 0.2] s.
+    Lookahead(f64),
+    /// servoj's gain outside [100, 2000].
+    Gain(f64),
+    /// Not an IP address or a host name.
+    Host(String),
+}
+
+impl core::fmt::Display for ScriptError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ScriptError::Rate(r) => write!(f, "rate {r} Hz: must be 125 or 500"),
+            ScriptError::Lookahead(l) => write!(f, "lookahead {l} s: servoj takes [0.03, 0.2]"),
+            ScriptError::Gain(g) => write!(f, "gain {g}: servoj takes [100, 2000]"),
+            ScriptError::Host(h) => write!(f, "host '{h}': must be an IP address or a host name"),
+        }
+    }
+}
+
+impl std::error::Error for ScriptError {}
+
 impl ScriptParams {
     /// Checks the ranges servoj and the controller accept.
-    pub fn validate(&self) -> Result<(), CliError> {
+    pub fn validate(&self) -> Result<(), ScriptError> {
         if self.rate != 125 && self.rate != 500 {
-            return Err(err(format!("rate {} Hz: must be 125 or 500", self.rate)));
+            return Err(ScriptError::Rate(self.rate));
         }
         if !(0.03..=0.2).contains(&self.lookahead) {
-            return Err(err(format!(
-                "lookahead {} s: servoj takes [0.03, 0.2]",
-                self.lookahead
-            )));
+            return Err(ScriptError::Lookahead(self.lookahead));
         }
         if !(100.0..=2000.0).contains(&self.gain) {
-            return Err(err(format!("gain {}: servoj takes [100, 2000]", self.gain)));
+            return Err(ScriptError::Gain(self.gain));
         }
         if self.host.is_empty()
             || !self
@@ -71,10 +77,7 @@ impl ScriptParams {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || ".-:".contains(c))
         {
-            return Err(err(format!(
-                "host '{}': must be an IP address or a host name",
-                self.host
-            )));
+            return Err(ScriptError::Host(self.host.clone()));
         }
         Ok(())
     }
@@ -216,25 +219,11 @@ pub fn parse(text: &str) -> Result<ScriptParams, String> {
         lookahead: num("URPLAN_LOOKAHEAD")?,
         gain: num("URPLAN_GAIN")?,
     };
-    p.validate().map_err(|e| e.0)?;
+    p.validate().map_err(|e| e.to_string())?;
     if program(&p) != text {
         return Err("urplan's program has been edited (it differs from `urplan ur script` with the same parameters)".into());
     }
     Ok(p)
-}
-
-/// Runs `urplan ur script`: prints the program.
-pub fn script(a: ScriptArgs) -> CliResult {
-    let p = ScriptParams {
-        host: a.host,
-        port: a.port,
-        rate: a.servo.rate,
-        lookahead: a.servo.lookahead,
-        gain: a.servo.gain,
-    };
-    p.validate()?;
-    print!("{}", program(&p));
-    Ok(())
 }
 
 #[cfg(test)]
@@ -283,9 +272,9 @@ mod tests {
     fn bad_parameters_are_refused() {
         let mut p = params();
         p.lookahead = 0.01;
-        assert!(p.validate().unwrap_err().0.contains("lookahead"));
+        assert!(p.validate().unwrap_err().to_string().contains("lookahead"));
         p.lookahead = 0.1;
         p.host = "x\"; halt; \"".into();
-        assert!(p.validate().unwrap_err().0.contains("host"));
+        assert!(p.validate().unwrap_err().to_string().contains("host"));
     }
 }

@@ -1,10 +1,10 @@
 //! `urplan fk`, `urplan ik`: the kinematics, exposed.
 
 use clap::Args;
-use serde_json::json;
 use urplan_core::kinematics::{IkOptions, Joints, UR3, forward, inverse, pose_from_parts};
 
-use crate::output::{CliError, CliResult, err, nums, print_json, show};
+use super::output::{CliResult, err, print_json};
+use crate::input::{parse_finite, parse_joints, parse_rotation};
 
 /// Arguments of `urplan fk`.
 #[derive(Args, Debug)]
@@ -21,45 +21,6 @@ pub struct FkArgs {
     pub json: bool,
 }
 
-/// Six joint angles from the command line, in radians: each finite and
-/// within the UR3's position limits (±2π, the elbow ±π), naming the first
-/// bad joint. Angles beyond the limits are refused rather than wrapped,
-/// because the robot cannot take them.
-pub fn parse_joints(what: &str, values: &[f64], deg: bool) -> Result<Joints, CliError> {
-    if values.len() != 6 {
-        return Err(err(format!(
-            "{what}: expected 6 joint angles, got {}",
-            values.len()
-        )));
-    }
-    let unit = if deg { "deg" } else { "rad" };
-    let mut q = [0.0f32; 6];
-    for (i, &v) in values.iter().enumerate() {
-        if !v.is_finite() {
-            return Err(err(format!(
-                "{what}: joint {} is not a finite number ({v})",
-                i + 1
-            )));
-        }
-        let x = if deg { v.to_radians() } else { v } as f32;
-        let [lo, hi] = UR3.limits.position[i];
-        if !(lo..=hi).contains(&x) {
-            let (lo, hi) = if deg {
-                (lo.to_degrees(), hi.to_degrees())
-            } else {
-                (lo, hi)
-            };
-            return Err(err(format!(
-                "{what}: joint {} at {} {unit} is outside its limits [{lo:.4}, {hi:.4}] {unit}",
-                i + 1,
-                show(v)
-            )));
-        }
-        q[i] = x;
-    }
-    Ok(q)
-}
-
 /// Runs `urplan fk`.
 pub fn fk(a: FkArgs) -> CliResult {
     let q = parse_joints("fk", &a.q, a.deg)?;
@@ -67,10 +28,15 @@ pub fn fk(a: FkArgs) -> CliResult {
     let p = t.translation.vector;
     let r = t.rotation.matrix();
     if a.json {
-        print_json(&json!({
-            "position": nums(&[p.x, p.y, p.z]),
-            "rotation": (0..3).map(|i| nums(&[r[(i, 0)], r[(i, 1)], r[(i, 2)]])).collect::<Vec<_>>(),
-        }));
+        #[derive(serde::Serialize)]
+        struct Fk {
+            position: [f32; 3],
+            rotation: [[f32; 3]; 3],
+        }
+        print_json(&Fk {
+            position: [p.x, p.y, p.z],
+            rotation: [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]),
+        });
     } else {
         println!(
             "flange position (m)   x {:+.6}  y {:+.6}  z {:+.6}",
@@ -119,52 +85,6 @@ pub struct IkArgs {
     pub json: bool,
 }
 
-/// Finite numbers from the command line as `f32`, naming the first bad one
-/// (not a number, or too large for `f32`).
-pub fn parse_finite<const N: usize>(
-    what: &str,
-    names: [&str; N],
-    values: &[f64],
-) -> Result<[f32; N], CliError> {
-    if values.len() != N {
-        return Err(err(format!(
-            "{what}: expected {N} numbers, got {}",
-            values.len()
-        )));
-    }
-    let mut out = [0.0f32; N];
-    for (i, &v) in values.iter().enumerate() {
-        if !v.is_finite() {
-            return Err(err(format!(
-                "{what}: {} is not a finite number ({v})",
-                names[i]
-            )));
-        }
-        let x = v as f32;
-        if !x.is_finite() {
-            return Err(err(format!(
-                "{what}: {} = {} is too large (a 32-bit float holds at most 3.4e38)",
-                names[i],
-                show(v)
-            )));
-        }
-        out[i] = x;
-    }
-    Ok(out)
-}
-
-/// A rotation matrix, row-major, from nine command-line numbers.
-pub fn parse_rotation(what: &str, values: &[f64]) -> Result<[[f32; 3]; 3], CliError> {
-    let r = parse_finite(
-        what,
-        [
-            "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
-        ],
-        values,
-    )?;
-    Ok([[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]])
-}
-
 /// Runs `urplan ik`.
 pub fn ik(a: IkArgs) -> CliResult {
     let position = parse_finite("--position", ["x", "y", "z"], &a.position)?;
@@ -182,7 +102,13 @@ pub fn ik(a: IkArgs) -> CliResult {
         Ok(s) => s,
         Err(e) => {
             if a.json {
-                print_json(&json!({ "error": e.to_string() }));
+                #[derive(serde::Serialize)]
+                struct IkError {
+                    error: String,
+                }
+                print_json(&IkError {
+                    error: e.to_string(),
+                });
             }
             return Err(err(format!("ik: {e}")));
         }
@@ -193,8 +119,15 @@ pub fn ik(a: IkArgs) -> CliResult {
             .collect()
     };
     if a.json {
-        let list: Vec<_> = sols.iter().map(|q| nums(&show(q))).collect();
-        print_json(&json!({ "solutions": list, "wrist_singular": sols.wrist_singular }));
+        #[derive(serde::Serialize)]
+        struct Ik {
+            solutions: Vec<Vec<f32>>,
+            wrist_singular: bool,
+        }
+        print_json(&Ik {
+            solutions: sols.iter().map(show).collect(),
+            wrist_singular: sols.wrist_singular,
+        });
     } else {
         let unit = if a.deg { "deg" } else { "rad" };
         println!(

@@ -1,11 +1,10 @@
 //! `urplan clearance`: the clearance of one configuration in a scene.
 
 use clap::Args;
-use serde_json::json;
 
-use crate::kin_cmd::parse_joints;
-use crate::model_cmd::parse_tool;
-use crate::output::{CliResult, err, num, print_json};
+use super::model::parse_tool;
+use super::output::{CliResult, err, print_json};
+use crate::input::parse_joints;
 use crate::scene_file::load;
 
 /// Arguments of `urplan clearance`.
@@ -45,12 +44,19 @@ pub fn clearance(a: ClearanceArgs) -> CliResult {
     let capsule = scene.capsule_name(c.capsule).unwrap_or("?");
     let obstacle = scene.obstacle_name(c.obstacle);
     if a.json {
-        print_json(&json!({
-            "clearance": num(c.distance),
-            "capsule": capsule,
-            "obstacle": obstacle,
-            "valid": c.distance >= 0.0,
-        }));
+        #[derive(serde::Serialize)]
+        struct Clearance<'a> {
+            clearance: f32,
+            capsule: &'a str,
+            obstacle: &'a str,
+            valid: bool,
+        }
+        print_json(&Clearance {
+            clearance: c.distance,
+            capsule,
+            obstacle,
+            valid: c.distance >= 0.0,
+        });
     } else {
         println!(
             "scene          {} (margin {} m, {} boxes)",

@@ -6,7 +6,7 @@ use serde_json::{Value, json};
 use urplan_driver::frame::{MAX_FRAME, decode_cobs, encode};
 use urplan_driver::msg::{Frame, Header, Msg, SetpointMsg, VERSION, rad_to_urad, urad_to_rad};
 
-use crate::output::{CliError, CliResult, err, num, print_json};
+use super::output::{CliError, CliResult, err, num, print_json};
 
 /// Arguments of `urplan frame`.
 #[derive(Args, Debug)]

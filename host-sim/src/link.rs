@@ -1,77 +1,82 @@
-//! `urplan link-test`: the driver's sender streaming a synthetic motion to the
-//! simulated control box over a real pseudo-terminal pair, paced to a baud
-//! rate and through the seeded fault injector, in simulated time.
+//! The serial link to the simulated control box: the driver's sender
+//! streaming setpoints over a real pseudo-terminal pair, paced to a baud
+//! rate and through the seeded fault injector, in simulated time
+//! (`urplan run`, `urplan link-test`).
 
+use core::fmt;
 use std::time::Instant;
 
-use clap::Args;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
-use serde_json::json;
+use serde::Serialize;
 use urplan_core::kinematics::UR3;
 use urplan_driver::frame::{MAX_FRAME, encode};
 use urplan_driver::msg::{
     BoxState, Frame, Header, Msg, NakReason, SetpointMsg, VERSION, rad_to_urad,
 };
-use urplan_driver::serial::PtyEnd;
 use urplan_driver::{
-    Executed, FaultConfig, FaultInjector, JointSetpoint, Paced, Sender, SenderConfig, SenderState,
+    ConfigError, Executed, FaultConfig, FaultInjector, JointSetpoint, Paced, Sender, SenderConfig,
+    SenderState,
 };
 
 use crate::control_box::{ControlBox, fault_text, ur3_config};
-use crate::output::{CliError, CliResult, err, print_json, progress_bar};
+use crate::problem::display;
+use crate::trajectory::Rate;
 
 /// The standard line rates the default baud is chosen from, slowest first.
 pub const STANDARD_BAUDS: [u32; 4] = [115_200, 230_400, 460_800, 921_600];
 
 /// Largest line load the default baud rate is allowed: the setpoint stream
-/// may fill at most 80 % of the line (20 % margin for heartbeats and resends).
+/// may fill at most 80 % (20 % margin for heartbeats and resends).
 pub const DEFAULT_MAX_LOAD: f64 = 0.8;
 
-/// Most setpoints `link-test` streams in one run.
-pub const MAX_SETPOINTS: u32 = 1_000_000;
-
-/// The line to the control box, shared by `link-test` and `run`.
-#[derive(Args, Debug, Clone, Copy)]
-pub struct LineArgs {
-    /// Control rate, Hz: 125 (CB3) or 500 (e-Series).
-    #[arg(long, default_value_t = 125)]
-    pub rate: u16,
-    /// Simulated line rate, baud (8N1, 10 bits a byte); 0 for unlimited.
-    /// Default: the slowest of 115200, 230400, 460800, 921600 that the
-    /// setpoint stream fills to at most 80 % (115200 at 125 Hz, 460800 at 500 Hz).
-    #[arg(long)]
+/// The line to the control box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineSettings {
+    /// The control rate.
+    pub rate: Rate,
+    /// Line rate, baud (8N1, 10 bits a byte); 0 for unlimited; `None`: the
+    /// slowest of [`STANDARD_BAUDS`] the stream fills to at most [`DEFAULT_MAX_LOAD`].
     pub baud: Option<u32>,
     /// Chance that a byte is dropped, each direction, 0..1.
-    #[arg(long, default_value_t = 0.0)]
     pub fault_drop: f64,
     /// Chance that a byte has a bit flipped, each direction, 0..1.
-    #[arg(long, default_value_t = 0.0)]
     pub fault_corrupt: f64,
 }
 
-impl LineArgs {
-    /// Checks the rate and the fault probabilities, naming the bad option.
-    pub fn validate(&self) -> Result<(), CliError> {
-        if self.rate != 125 && self.rate != 500 {
-            return Err(err(format!(
-                "--rate: {} Hz is not a UR control rate (125 or 500)",
-                self.rate
-            )));
+impl Default for LineSettings {
+    /// 125 Hz, the default baud, no faults.
+    fn default() -> Self {
+        Self {
+            rate: Rate::Cb3,
+            baud: None,
+            fault_drop: 0.0,
+            fault_corrupt: 0.0,
         }
-        for (name, p) in [
+    }
+}
+
+impl LineSettings {
+    /// Checks the fault probabilities.
+    pub fn check(&self) -> Result<(), LinkError> {
+        for (option, p) in [
             ("--fault-drop", self.fault_drop),
             ("--fault-corrupt", self.fault_corrupt),
         ] {
             if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
-                return Err(err(format!("{name}: {p} is not a probability in [0, 1]")));
+                return Err(LinkError::Probability { option, value: p });
             }
         }
         Ok(())
     }
 
-    /// The line rate for streaming `motion`: `--baud` as given, or the
-    /// slowest standard rate the stream fills to at most [`DEFAULT_MAX_LOAD`].
+    /// The control rate, Hz, as the link's configuration takes it.
+    pub fn rate_hz(&self) -> u16 {
+        self.rate.hz() as u16
+    }
+
+    /// The line rate for streaming `motion`: the one given, or the slowest
+    /// standard rate the stream fills to at most [`DEFAULT_MAX_LOAD`].
     pub fn baud_for(&self, motion: &[JointSetpoint]) -> u32 {
         if let Some(b) = self.baud {
             return b;
@@ -79,19 +84,94 @@ impl LineArgs {
         let bytes = setpoint_frame_bytes(motion);
         STANDARD_BAUDS
             .into_iter()
-            .find(|&b| line_load(bytes, self.rate, b) <= DEFAULT_MAX_LOAD)
+            .find(|&b| line_load(bytes, self.rate_hz(), b) <= DEFAULT_MAX_LOAD)
             .unwrap_or(STANDARD_BAUDS[STANDARD_BAUDS.len() - 1])
     }
 
     /// The stream set-up for this line, a seed, the robot's position and the line rate.
     pub fn setup(&self, seed: u64, initial_q: [f32; 6], baud: u32) -> StreamSetup {
         StreamSetup {
-            rate: self.rate,
+            rate: self.rate_hz(),
             baud,
             fault_drop: self.fault_drop,
             fault_corrupt: self.fault_corrupt,
             seed,
             initial_q,
+        }
+    }
+}
+
+/// Why a stream could not run.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum LinkError {
+    /// A fault probability outside `[0, 1]`.
+    Probability {
+        /// The option.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// No pseudo-terminal pair.
+    Pty(serialport::Error),
+    /// The sender refused its limits.
+    Sender(urplan_driver::limits::LimitsError),
+    /// The simulated box refused its configuration.
+    Box(ConfigError),
+    /// Reading or writing the host's end of the pty.
+    HostIo(std::io::Error),
+    /// Reading or writing the box's end of the pty.
+    BoxIo(std::io::Error),
+}
+
+impl fmt::Display for LinkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LinkError::Probability { option, value } => {
+                write!(f, "{option}: {value} is not a probability in [0, 1]")
+            }
+            LinkError::Pty(e) => write!(f, "pseudo-terminal pair: {e}"),
+            LinkError::Sender(e) => write!(f, "sender: {e}"),
+            LinkError::Box(e) => write!(f, "control box: {e}"),
+            LinkError::HostIo(e) => write!(f, "host pty: {e}"),
+            LinkError::BoxIo(e) => write!(f, "box pty: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for LinkError {}
+
+/// How a stream ended.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum LinkOutcome {
+    /// Every setpoint executed.
+    Completed,
+    /// The box stopped itself (watchdog, a limit).
+    ControlledStop(String),
+    /// The sender gave up.
+    Aborted(String),
+    /// Neither: where the sender and the box were left.
+    Ended {
+        /// The sender's state.
+        sender: SenderState,
+        /// The box's state.
+        box_state: BoxState,
+    },
+}
+
+impl fmt::Display for LinkOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LinkOutcome::Completed => f.write_str("completed"),
+            LinkOutcome::ControlledStop(reason) => write!(f, "controlled stop: {reason}"),
+            LinkOutcome::Aborted(e) => write!(f, "aborted: {e}"),
+            LinkOutcome::Ended { sender, box_state } => write!(
+                f,
+                "ended with the {} and the box {}",
+                sender_text(*sender),
+                box_text(*box_state)
+            ),
         }
     }
 }
@@ -139,28 +219,6 @@ pub fn line_load(bytes: f64, rate_hz: u16, baud: u32) -> f64 {
     }
 }
 
-/// Arguments of `urplan link-test`.
-#[derive(Args, Debug)]
-pub struct LinkTestArgs {
-    /// Setpoints to stream, 1 to 1 000 000.
-    #[arg(long, default_value_t = 10_000)]
-    pub setpoints: u32,
-    /// The line.
-    #[command(flatten)]
-    pub line: LineArgs,
-    /// Seed of the fault injectors.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// A connected pty pair (host end, box end).
-pub fn pty_pair() -> Result<(PtyEnd, PtyEnd), String> {
-    urplan_driver::serial::pty_pair().map_err(|e| format!("pseudo-terminal pair: {e}"))
-}
-
 /// A smooth motion within the UR3's limits: joint j follows a sine at 40 %
 /// of its speed limit, one setpoint per control period, starting at zero.
 pub fn synthetic_motion(n: u32, rate_hz: u16) -> Vec<JointSetpoint> {
@@ -181,8 +239,8 @@ pub fn synthetic_motion(n: u32, rate_hz: u16) -> Vec<JointSetpoint> {
         .collect()
 }
 
-/// What a link test measured.
-#[derive(Debug)]
+/// What a stream measured.
+#[derive(Clone, Debug, Serialize)]
 pub struct LinkReport {
     /// Setpoints sent (first transmissions).
     pub sent: u64,
@@ -203,7 +261,8 @@ pub struct LinkReport {
     /// Executed setpoints that differ from the one streamed at that place.
     pub mismatched: u64,
     /// How it ended.
-    pub outcome: String,
+    #[serde(serialize_with = "display")]
+    pub outcome: LinkOutcome,
     /// Mean bytes on the wire of a setpoint frame.
     pub bytes_per_setpoint: f64,
     /// Control periods the box held position mid-motion for want of a setpoint.
@@ -214,6 +273,7 @@ pub struct LinkReport {
     pub sim_s: f64,
     /// Time from the first executed setpoint's control tick to the end of
     /// the last one's period, s (0 when nothing was executed).
+    #[serde(rename = "executed_duration_s")]
     pub executed_s: f64,
     /// Nominal duration of the executed setpoints (count × period) over
     /// [`Self::executed_s`]: 1.0 when the box kept the control rate, 0 when
@@ -231,7 +291,7 @@ fn exact(e: &Executed, want: &JointSetpoint) -> bool {
 }
 
 /// How to stream: the line and its faults, and where the robot stands.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StreamSetup {
     /// Control rate, Hz.
     pub rate: u16,
@@ -247,35 +307,17 @@ pub struct StreamSetup {
     pub initial_q: [f32; 6],
 }
 
-/// Runs one link test, showing `progress` (setpoints executed) when given.
-pub fn run_link_test(
-    a: &LinkTestArgs,
-    progress: Option<&indicatif::ProgressBar>,
-) -> Result<(LinkReport, u32), String> {
-    let motion = synthetic_motion(a.setpoints, a.line.rate);
-    let baud = a.line.baud_for(&motion);
-    let setup = a.line.setup(a.seed, [0.0; 6], baud);
-    stream_over_pty_with(&motion, &setup, progress).map(|(report, _)| (report, baud))
-}
-
 /// Streams `motion` with the driver's sender through a real pty pair, paced
 /// to the baud rate and through the fault injectors, to the simulated
 /// control box, in simulated time; returns what was measured and every
-/// setpoint the box executed.
+/// setpoint the box executed. `progress` is told the setpoints executed
+/// so far, every 0.1 s of simulated time.
 pub fn stream_over_pty(
     motion: &[JointSetpoint],
     a: &StreamSetup,
-) -> Result<(LinkReport, Vec<Executed>), String> {
-    stream_over_pty_with(motion, a, None)
-}
-
-/// [`stream_over_pty`], advancing `progress` to the number of setpoints executed.
-pub fn stream_over_pty_with(
-    motion: &[JointSetpoint],
-    a: &StreamSetup,
-    progress: Option<&indicatif::ProgressBar>,
-) -> Result<(LinkReport, Vec<Executed>), String> {
-    let (host, bx) = pty_pair()?;
+    progress: Option<&dyn Fn(u64)>,
+) -> Result<(LinkReport, Vec<Executed>), LinkError> {
+    let (host, bx) = urplan_driver::serial::pty_pair().map_err(LinkError::Pty)?;
     let faults = FaultConfig {
         drop: a.fault_drop as f32,
         corrupt: a.fault_corrupt as f32,
@@ -293,10 +335,10 @@ pub fn stream_over_pty_with(
     );
     let scfg = SenderConfig::new(UR3.limits.position, UR3.limits.velocity, a.rate);
     let mut sender: Sender<64> =
-        Sender::new(&scfg, (a.seed & 0xffff) as u16).map_err(|e| e.to_string())?;
+        Sender::new(&scfg, (a.seed & 0xffff) as u16).map_err(LinkError::Sender)?;
     let mut box_cfg = ur3_config(a.rate);
     box_cfg.initial_q = a.initial_q;
-    let mut cb = ControlBox::new(bx, &box_cfg).map_err(|e| e.to_string())?;
+    let mut cb = ControlBox::new(bx, &box_cfg).map_err(LinkError::Box)?;
     let mut src = motion.iter().copied();
     let period = 1_000_000 / u64::from(a.rate);
     let nominal = motion.len() as u64 * period;
@@ -308,8 +350,8 @@ pub fn stream_over_pty_with(
     while now < t_end {
         let st = sender
             .poll(now, &mut host, &mut src)
-            .map_err(|e| format!("host pty: {e}"))?;
-        cb.poll(now).map_err(|e| format!("box pty: {e}"))?;
+            .map_err(LinkError::HostIo)?;
+        cb.poll(now).map_err(LinkError::BoxIo)?;
         if !matches!(
             st,
             SenderState::Connecting | SenderState::Streaming | SenderState::Stopping
@@ -320,15 +362,15 @@ pub fn stream_over_pty_with(
         } else {
             settle = None;
         }
-        if let Some(bar) = progress
+        if let Some(tell) = progress
             && now.is_multiple_of(100_000)
         {
-            bar.set_position(cb.executed().len() as u64);
+            tell(cb.executed().len() as u64);
         }
         now += dt;
     }
-    if let Some(bar) = progress {
-        bar.set_position(cb.executed().len() as u64);
+    if let Some(tell) = progress {
+        tell(cb.executed().len() as u64);
     }
     let wall_s = wall.elapsed().as_secs_f64();
     let log = cb.executed();
@@ -346,14 +388,13 @@ pub fn stream_over_pty_with(
     let c = *cb.counters();
     let sc = *sender.counters();
     let outcome = match (sender.state(), fault_text(cb.fault())) {
-        (SenderState::Done, _) if log.len() == motion.len() => "completed".to_string(),
-        (_, Some(reason)) => format!("controlled stop: {reason}"),
-        (SenderState::Aborted(e), None) => format!("aborted: {e}"),
-        (s, None) => format!(
-            "ended with the {} and the box {}",
-            sender_text(s),
-            box_text(cb.state())
-        ),
+        (SenderState::Done, _) if log.len() == motion.len() => LinkOutcome::Completed,
+        (_, Some(reason)) => LinkOutcome::ControlledStop(reason),
+        (SenderState::Aborted(e), None) => LinkOutcome::Aborted(e.to_string()),
+        (sender, None) => LinkOutcome::Ended {
+            sender,
+            box_state: cb.state(),
+        },
     };
     // From the first executed tick to the end of the last executed period.
     let span = match (log.first(), log.last()) {
@@ -438,104 +479,4 @@ pub fn box_text(s: BoxState) -> &'static str {
         BoxState::Stopped => "stopped on request",
         BoxState::Faulted => "faulted",
     }
-}
-
-fn r3(x: f64) -> f64 {
-    (x * 1000.0).round() / 1000.0
-}
-
-/// Runs `urplan link-test`: fails unless every setpoint was executed, in
-/// order and unchanged.
-pub fn link_test(a: LinkTestArgs) -> CliResult {
-    a.line.validate()?;
-    if a.setpoints == 0 || a.setpoints > MAX_SETPOINTS {
-        return Err(err(format!(
-            "--setpoints: {} is outside 1..={MAX_SETPOINTS}",
-            a.setpoints
-        )));
-    }
-    let bar = progress_bar(u64::from(a.setpoints), "setpoints executed", a.json);
-    let result = run_link_test(&a, bar.as_ref());
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    let (r, baud) = result.map_err(err)?;
-    let load = line_load(r.bytes_per_setpoint, a.line.rate, baud);
-    if a.json {
-        print_json(&json!({
-            "sent": r.sent,
-            "accepted": r.accepted,
-            "rejected_crc": r.rejected_crc,
-            "rejected_other": r.rejected_other,
-            "duplicates": r.duplicates,
-            "gaps": r.gaps,
-            "out_of_order_executed": r.out_of_order_executed,
-            "mismatched": r.mismatched,
-            "outcome": r.outcome,
-            "bytes_per_setpoint": r3(r.bytes_per_setpoint),
-            "executed": r.executed,
-            "holds": r.holds,
-            "resent": r.resent,
-            "rate_hz": a.line.rate,
-            "baud": baud,
-            "line_load": r3(load),
-            "executed_duration_s": r3(r.executed_s),
-            "pace": r3(r.pace),
-            "sim_s": r3(r.sim_s),
-            "wall_s": r3(r.wall_s),
-            "frames_per_s": r.frames_per_s.round(),
-        }));
-    } else {
-        println!(
-            "link test      {} setpoints at {} Hz, {} baud, drop {} corrupt {} (per byte), seed {}",
-            a.setpoints, a.line.rate, baud, a.line.fault_drop, a.line.fault_corrupt, a.seed
-        );
-        println!("outcome        {}", r.outcome);
-        println!(
-            "sent           {:>8}   accepted {:>8}   executed {:>8}",
-            r.sent, r.accepted, r.executed
-        );
-        println!(
-            "rejected       {:>8} CRC, {} other",
-            r.rejected_crc, r.rejected_other
-        );
-        println!(
-            "ahead of order {:>8} (kept aside), {} duplicates",
-            r.gaps, r.duplicates
-        );
-        println!(
-            "resent         {:>8}   holds {} (control periods held mid-motion)",
-            r.resent, r.holds
-        );
-        println!(
-            "order/content  {} out of order, {} mismatched",
-            r.out_of_order_executed, r.mismatched
-        );
-        println!(
-            "frame          {:.2} bytes a setpoint; line load {:.1} %",
-            r.bytes_per_setpoint,
-            100.0 * load
-        );
-        println!(
-            "pace           {:.3} (1.000: executed at the control rate); executed in {:.3} s",
-            r.pace, r.executed_s
-        );
-        println!(
-            "time           {:.3} s simulated, {:.3} s wall, {:.0} frames/s through the pty",
-            r.sim_s, r.wall_s, r.frames_per_s
-        );
-    }
-    if r.out_of_order_executed > 0 || r.mismatched > 0 {
-        return Err(err(format!(
-            "link broke its guarantees: {} executed out of order, {} mismatched",
-            r.out_of_order_executed, r.mismatched
-        )));
-    }
-    if r.outcome != "completed" {
-        return Err(err(format!(
-            "link-test: the stream did not complete ({} of {} setpoints executed): {}",
-            r.executed, a.setpoints, r.outcome
-        )));
-    }
-    Ok(())
 }

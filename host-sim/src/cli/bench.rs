@@ -2,15 +2,17 @@
 //! beside the thesis's published figures) and kinematics timings.
 
 use clap::{Args, ValueEnum};
-use serde_json::{Value, json};
+use serde::Serialize;
 use std::hint::black_box;
 use std::time::Instant;
-use urplan_core::kinematics::{IkOptions, UR3, forward, inverse};
-use urplan_core::plan::Status;
+use urplan_core::kinematics::{IkOptions, Joints, UR3, forward, inverse};
+use urplan_core::plan::Algorithm;
 
-use crate::output::{CliResult, err, num, print_json, progress_bar};
-use crate::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, SpaceArg, SpaceChoice};
+use super::args::{ProblemArgs, SpaceChoice};
+use super::output::{CliResult, err, print_json, progress_bar};
+use crate::problem::{Planners, SpaceKind, algorithm_name};
 use crate::scene_file::load;
+use crate::stats::Summary;
 
 /// What to benchmark.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -45,7 +47,7 @@ pub struct BenchArgs {
     pub json: bool,
     /// The suite (for `suite`).
     #[command(flatten)]
-    pub suite: crate::suite::bench::SuiteBenchArgs,
+    pub suite: super::suite::SuiteBenchArgs,
 }
 
 /// Most runs one `bench` takes (a joint-space run takes up to a few ms,
@@ -54,51 +56,32 @@ pub const MAX_RUNS: u64 = 100_000;
 
 /// The thesis's published row (Table of chapter 4) for a scene and planner:
 /// mean, median, max, min iterations; mean, median, max, min time (s).
-fn thesis_row(scene: &str, algo: AlgoArg) -> Option<([f64; 4], [f64; 4])> {
+fn thesis_row(scene: &str, algo: Algorithm) -> Option<([f64; 4], [f64; 4])> {
     Some(match (scene, algo) {
-        ("exp1", AlgoArg::Rrt) => (
+        ("exp1", Algorithm::Rrt) => (
             [755.95, 340.0, 4740.0, 100.0],
             [0.4353, 0.1282, 4.5450, 0.0604],
         ),
-        ("exp1", AlgoArg::Connect) => ([38.538, 32.0, 63.0, 26.0], [0.0418, 0.02152, 0.5, 0.0121]),
-        ("exp2", AlgoArg::Rrt) => (
+        ("exp1", Algorithm::RrtConnect) => {
+            ([38.538, 32.0, 63.0, 26.0], [0.0418, 0.02152, 0.5, 0.0121])
+        }
+        ("exp2", Algorithm::Rrt) => (
             [307.0, 180.0, 3570.0, 60.0],
             [0.1353, 0.0882, 4.4199, 0.0304],
         ),
-        ("exp2", AlgoArg::Connect) => (
+        ("exp2", Algorithm::RrtConnect) => (
             [34.811, 32.0, 90.0, 16.0],
             [0.02611, 0.01953, 0.05497, 0.0098],
         ),
-        ("exp3", AlgoArg::Rrt) => (
+        ("exp3", Algorithm::Rrt) => (
             [74.4711, 70.0, 250.0, 40.0],
             [0.02103, 0.01093, 0.05899, 0.00571],
         ),
-        ("exp3", AlgoArg::Connect) => ([7.0671, 5.0, 90.0, 4.0], [0.0019, 0.0011, 0.0506, 0.0009]),
+        ("exp3", Algorithm::RrtConnect) => {
+            ([7.0671, 5.0, 90.0, 4.0], [0.0019, 0.0011, 0.0506, 0.0009])
+        }
         _ => return None,
     })
-}
-
-/// Mean, median, max, min, p95 of a sample (NaN when empty).
-fn summary(xs: &[f64]) -> (f64, f64, f64, f64, f64) {
-    if xs.is_empty() {
-        return (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN);
-    }
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    let median = if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    };
-    let p95 = v[((0.95 * n as f64).ceil() as usize).clamp(1, n) - 1];
-    (
-        v.iter().sum::<f64>() / n as f64,
-        median,
-        v[n - 1],
-        v[0],
-        p95,
-    )
 }
 
 /// Runs `urplan bench`.
@@ -108,12 +91,7 @@ pub fn bench(mut a: BenchArgs) -> CliResult {
         BenchWhat::Plan => bench_plan(a),
         BenchWhat::Kinematics => bench_kinematics(&a.problem.scene, a.json),
         BenchWhat::Memory => bench_memory(a.json),
-        BenchWhat::Suite => crate::suite::bench::bench_suite(
-            &a.suite,
-            a.problem.step,
-            a.problem.max_iterations,
-            a.json,
-        ),
+        BenchWhat::Suite => super::suite::bench_suite(&a.suite, &a.problem, a.json),
     }
 }
 
@@ -121,9 +99,9 @@ pub fn bench(mut a: BenchArgs) -> CliResult {
 /// (64-bit host: pointers and `usize` are 8 bytes; the firmware reports its own).
 fn bench_memory(json_out: bool) -> CliResult {
     use crate::control_box::BOX_SLOTS;
-    use crate::plan_cmd::{HOST_NODES, HOST_PATH, HostPlanner};
+    use crate::problem::{HOST_NODES, HOST_PATH, HostPlanner};
     use crate::scene_file::MAX_BOXES;
-    use crate::traj_cmd::TRAJ_CAPACITY;
+    use crate::trajectory::TRAJ_CAPACITY;
     use std::mem::size_of;
     use urplan_core::collision::Scene;
     use urplan_core::plan::Tree;
@@ -166,11 +144,29 @@ fn bench_memory(json_out: bool) -> CliResult {
         ),
     ];
     if json_out {
-        let v: Vec<Value> = rows
+        #[derive(Serialize)]
+        struct Size<'a> {
+            r#type: &'a str,
+            what: &'a str,
+            bytes: usize,
+        }
+        #[derive(Serialize)]
+        struct Sizes<'a> {
+            sizes: Vec<Size<'a>>,
+            pointer_bytes: usize,
+        }
+        let sizes = rows
             .iter()
-            .map(|(t, what, b)| json!({"type": t, "what": what, "bytes": b}))
+            .map(|(t, what, b)| Size {
+                r#type: t,
+                what,
+                bytes: *b,
+            })
             .collect();
-        print_json(&json!({ "sizes": v, "pointer_bytes": size_of::<usize>() }));
+        print_json(&Sizes {
+            sizes,
+            pointer_bytes: size_of::<usize>(),
+        });
     } else {
         println!("{:<28} {:>9}  what", "type", "bytes");
         for (t, what, b) in &rows {
@@ -180,38 +176,120 @@ fn bench_memory(json_out: bool) -> CliResult {
     Ok(())
 }
 
+/// The thesis's published row, as `bench --json` reports it.
+#[derive(Serialize)]
+struct ThesisJson {
+    iterations: Row4,
+    time_s: Row4,
+    space: &'static str,
+}
+
+/// Mean, median, max, min.
+#[derive(Serialize)]
+struct Row4 {
+    mean: f64,
+    median: f64,
+    max: f64,
+    min: f64,
+}
+
+impl Row4 {
+    fn of(v: [f64; 4]) -> Self {
+        Self {
+            mean: v[0],
+            median: v[1],
+            max: v[2],
+            min: v[3],
+        }
+    }
+}
+
+/// Mean and median.
+#[derive(Serialize)]
+struct MeanMedian {
+    mean: f64,
+    median: f64,
+}
+
+impl MeanMedian {
+    fn of(s: &Summary) -> Self {
+        Self {
+            mean: s.mean,
+            median: s.median,
+        }
+    }
+}
+
+/// Raw and shortcut median path lengths.
+#[derive(Serialize)]
+struct Lengths {
+    raw_median: f64,
+    shortcut_median: f64,
+}
+
+/// One unsolved run.
+#[derive(Serialize)]
+struct BenchFailure {
+    seed: u64,
+    status: &'static str,
+    why: String,
+}
+
+/// `urplan bench --json`.
+#[derive(Serialize)]
+struct BenchReport {
+    scene: String,
+    algo: &'static str,
+    space: &'static str,
+    goal_turns: &'static str,
+    runs: u64,
+    solved: usize,
+    success_rate: f64,
+    iterations: Row4,
+    time_s: Summary,
+    path_length: Lengths,
+    clearance_evals: MeanMedian,
+    shortcut_evals: MeanMedian,
+    result_certify_evals: Option<MeanMedian>,
+    planner_bytes: usize,
+    failures: Vec<BenchFailure>,
+    thesis: Option<ThesisJson>,
+}
+
 fn bench_plan(a: BenchArgs) -> CliResult {
     if !(1..=MAX_RUNS).contains(&a.runs) {
         return Err(err(format!("--runs: {} is outside 1..={MAX_RUNS}", a.runs)));
     }
-    let problem = Problem::new(&a.problem)?;
+    let problem = a.problem.problem()?;
     let mut planners = Planners::new();
     let bar = progress_bar(a.runs, "runs", a.json);
     let (mut iters, mut times, mut raw_len, mut short_len) = (vec![], vec![], vec![], vec![]);
     let (mut evals, mut short_evals, mut result_evals) = (vec![], vec![], vec![]);
-    let joint = (a.problem.space == SpaceArg::Joint)
+    let joint = (problem.settings.space == SpaceKind::Joint)
         .then(|| urplan_core::space::JointSpace::new(&problem.loaded.scene));
-    let mut failures: Vec<(u64, String, String)> = vec![];
+    let mut failures: Vec<BenchFailure> = vec![];
     let mut bytes = 0;
     for seed in 0..a.runs {
-        let r = problem.run(seed, &mut planners);
+        let r = problem.plan(seed, &mut planners);
         bytes = r.planner_bytes;
-        if r.outcome.status == Status::Solved {
-            iters.push(r.outcome.stats.iterations as f64);
-            times.push(r.planning_time_s);
-            raw_len.push(r.outcome.stats.path_length_raw as f64);
-            short_len.push(r.outcome.stats.path_length as f64);
-            evals.push(r.outcome.stats.clearance_evals as f64);
-            short_evals.push(r.outcome.stats.shortcut_evals as f64);
-            if let Some(space) = &joint {
-                result_evals.push(f64::from(certify_from_scratch(space, &r.path)));
+        let st = &r.outcome.stats;
+        match &r.error {
+            None => {
+                iters.push(f64::from(st.iterations));
+                times.push(r.planning_time_s);
+                raw_len.push(f64::from(st.path_length_raw));
+                short_len.push(f64::from(st.path_length));
+                evals.push(f64::from(st.clearance_evals));
+                short_evals.push(f64::from(st.shortcut_evals));
+                if let (Some(space), Some(path)) = (&joint, r.path.joints()) {
+                    result_evals.push(f64::from(certify_from_scratch(space, path)));
+                }
             }
-        } else {
-            failures.push((
+            Some(e) => failures.push(BenchFailure {
                 seed,
-                r.outcome.status.name().to_string(),
-                problem.why_unsolved(&r),
-            ));
+                status: r.outcome.status.name(),
+                why: e.to_string(),
+            }),
         }
         if let Some(b) = &bar {
             b.inc(1);
@@ -221,42 +299,50 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         b.finish_and_clear();
     }
     let solved = iters.len();
-    let it = summary(&iters);
-    let t = summary(&times);
-    let rl = summary(&raw_len);
-    let sl = summary(&short_len);
-    let ev = summary(&evals);
-    let sev = summary(&short_evals);
-    let rev = summary(&result_evals);
-    let thesis = thesis_row(&problem.loaded.name, a.problem.algo);
+    let it = Summary::or_nan(&iters);
+    let t = Summary::or_nan(&times);
+    let rl = Summary::or_nan(&raw_len);
+    let sl = Summary::or_nan(&short_len);
+    let ev = Summary::or_nan(&evals);
+    let sev = Summary::or_nan(&short_evals);
+    let rev = Summary::or_nan(&result_evals);
+    let algo = problem.settings.algorithm;
+    let space = problem.settings.space;
+    let thesis = thesis_row(&problem.loaded.name, algo);
+    let none_solved = (solved == 0).then(|| failures.first()).flatten().map(|f| {
+        format!(
+            "bench: none of {} runs solved; the first (seed {}) ended {}: {}",
+            a.runs, f.seed, f.status, f.why
+        )
+    });
     if a.json {
-        let thesis_json = match thesis {
-            Some((ti, tt)) => json!({
-                "iterations": {"mean": ti[0], "median": ti[1], "max": ti[2], "min": ti[3]},
-                "time_s": {"mean": tt[0], "median": tt[1], "max": tt[2], "min": tt[3]},
-                "space": "point3d (end-effector point, Python)",
+        print_json(&BenchReport {
+            scene: problem.loaded.name.clone(),
+            algo: algorithm_name(algo),
+            space: space.name(),
+            goal_turns: problem.settings.goal_turns.name(),
+            runs: a.runs,
+            solved,
+            success_rate: solved as f64 / a.runs as f64,
+            iterations: Row4::of([it.mean, it.median, it.max, it.min]),
+            time_s: t,
+            path_length: Lengths {
+                raw_median: rl.median,
+                shortcut_median: sl.median,
+            },
+            clearance_evals: MeanMedian::of(&ev),
+            shortcut_evals: MeanMedian::of(&sev),
+            result_certify_evals: joint.is_some().then(|| MeanMedian::of(&rev)),
+            planner_bytes: bytes,
+            failures,
+            thesis: thesis.map(|(ti, tt)| ThesisJson {
+                iterations: Row4::of(ti),
+                time_s: Row4::of(tt),
+                space: "point3d (end-effector point, Python)",
             }),
-            None => Value::Null,
-        };
-        print_json(&json!({
-            "scene": problem.loaded.name,
-            "algo": a.problem.algo.name(),
-            "space": a.problem.space.name(),
-            "runs": a.runs,
-            "solved": solved,
-            "success_rate": solved as f64 / a.runs as f64,
-            "iterations": {"mean": it.0, "median": it.1, "max": it.2, "min": it.3},
-            "time_s": {"mean": t.0, "median": t.1, "p95": t.4, "max": t.2, "min": t.3},
-            "path_length": {"raw_median": rl.1, "shortcut_median": sl.1},
-            "clearance_evals": {"mean": ev.0, "median": ev.1},
-            "shortcut_evals": {"mean": sev.0, "median": sev.1},
-            "result_certify_evals": if joint.is_some() { json!({"mean": rev.0, "median": rev.1}) } else { Value::Null },
-            "planner_bytes": bytes,
-            "failures": failures.iter().map(|(s, w, why)| json!({"seed": s, "status": w, "why": why})).collect::<Vec<_>>(),
-            "thesis": thesis_json,
-        }));
+        });
     } else {
-        let unit = if a.problem.space == SpaceArg::Joint {
+        let unit = if space == SpaceKind::Joint {
             "rad"
         } else {
             "m"
@@ -264,8 +350,8 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         println!(
             "scene {}  algo {}  space {}  runs {}  solved {} ({:.1} %)  planner {} bytes",
             problem.loaded.name,
-            a.problem.algo.name(),
-            a.problem.space.name(),
+            algorithm_name(algo),
+            space.name(),
             a.runs,
             solved,
             100.0 * solved as f64 / a.runs as f64,
@@ -277,7 +363,7 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         );
         println!(
             "{:<22} {:>12.2} {:>12.1} {:>12} {:>12.0} {:>12.0}",
-            "iterations (urplan)", it.0, it.1, "", it.2, it.3
+            "iterations (urplan)", it.mean, it.median, "", it.max, it.min
         );
         if let Some((ti, _)) = thesis {
             println!(
@@ -288,11 +374,11 @@ fn bench_plan(a: BenchArgs) -> CliResult {
         println!(
             "{:<22} {:>12.4} {:>12.4} {:>12.4} {:>12.4} {:>12.4}",
             "time ms (urplan)",
-            t.0 * 1e3,
-            t.1 * 1e3,
-            t.4 * 1e3,
-            t.2 * 1e3,
-            t.3 * 1e3
+            t.mean * 1e3,
+            t.median * 1e3,
+            t.p95 * 1e3,
+            t.max * 1e3,
+            t.min * 1e3
         );
         if let Some((_, tt)) = thesis {
             println!(
@@ -306,40 +392,35 @@ fn bench_plan(a: BenchArgs) -> CliResult {
             );
             println!(
                 "(the thesis planned the end-effector point in Python; urplan plans {} space)",
-                a.problem.space.name()
+                space.name()
             );
         }
         println!(
             "path length median: raw {:.4} {unit}, shortcut {:.4} {unit}",
-            rl.1, sl.1
+            rl.median, sl.median
         );
         println!(
             "clearance evaluations a solved run: mean {:.1}, median {:.1}",
-            ev.0, ev.1
+            ev.mean, ev.median
         );
         println!(
             "  after the path was found: mean {:.1}, median {:.1}",
-            sev.0, sev.1
+            sev.mean, sev.median
         );
         if joint.is_some() {
             println!(
                 "  certifying the result alone (the least a final guard costs): mean {:.1}, median {:.1}",
-                rev.0, rev.1
+                rev.mean, rev.median
             );
         }
-        for (seed, status, why) in failures.iter().take(10) {
-            println!("seed {seed}: {status}: {why}");
+        for f in failures.iter().take(10) {
+            println!("seed {}: {}: {}", f.seed, f.status, f.why);
         }
     }
-    if solved == 0
-        && let Some((seed, status, why)) = failures.first()
-    {
-        return Err(err(format!(
-            "bench: none of {} runs solved; the first (seed {seed}) ended {status}: {why}",
-            a.runs
-        )));
+    match none_solved {
+        Some(e) => Err(err(e)),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// The clearance evaluations that certify `path` from scratch in `space`:
@@ -348,13 +429,9 @@ fn bench_plan(a: BenchArgs) -> CliResult {
 /// costs, whatever the shortcutting before it (`"result_certify_evals"`).
 fn certify_from_scratch<const B: usize>(
     space: &urplan_core::space::JointSpace<'_, B>,
-    path: &[Vec<f32>],
+    q: &[Joints],
 ) -> u32 {
     use urplan_core::space::{Counters, Space};
-    let q: Vec<[f32; 6]> = path
-        .iter()
-        .filter_map(|w| <[f32; 6]>::try_from(w.as_slice()).ok())
-        .collect();
     let mut c = Counters::default();
     let Some(first) = q.first() else {
         return 0;
@@ -418,13 +495,31 @@ fn bench_kinematics(scene_name: &str, json_out: bool) -> CliResult {
     });
     let acc = accuracy(&configs);
     if json_out {
-        print_json(&json!({
-            "fk_ns": num(fk as f32), "ik_ns": num(ik as f32), "clearance_ns": num(clearance as f32),
-            "fk_orthonormality_error": acc.fk_orthonormality,
-            "ik_max_error_m": acc.ik_m, "ik_max_error_rad": acc.ik_rad, "ik_solutions_checked": acc.solutions,
-            "scene": loaded.name,
-            "calls": 200_000, "statistic": "median over 200 batches of 1000 calls, random configurations"
-        }));
+        #[derive(Serialize)]
+        struct Kinematics<'a> {
+            fk_ns: f64,
+            ik_ns: f64,
+            clearance_ns: f64,
+            fk_orthonormality_error: f64,
+            ik_max_error_m: f64,
+            ik_max_error_rad: f64,
+            ik_solutions_checked: usize,
+            scene: &'a str,
+            calls: u32,
+            statistic: &'static str,
+        }
+        print_json(&Kinematics {
+            fk_ns: fk,
+            ik_ns: ik,
+            clearance_ns: clearance,
+            fk_orthonormality_error: acc.fk_orthonormality,
+            ik_max_error_m: acc.ik_m,
+            ik_max_error_rad: acc.ik_rad,
+            ik_solutions_checked: acc.solutions,
+            scene: &loaded.name,
+            calls: 200_000,
+            statistic: "median over 200 batches of 1000 calls, random configurations",
+        });
     } else {
         println!("median time per call (200 batches x 1000 calls, random configurations)");
         println!("  fk          {fk:>9.1} ns   (flange pose)");

@@ -8,7 +8,8 @@ use urplan_core::collision::{
 };
 use urplan_core::kinematics::UR3;
 
-use crate::output::{CliError, CliResult, err, num, nums, print_json, show};
+use super::output::{CliError, CliResult, err, num, nums, print_json};
+use crate::input::show;
 
 /// Arguments of `urplan model`.
 #[derive(Args, Debug)]
