@@ -2,8 +2,9 @@
 
 Angles in radians, lengths in metres. Joint configurations are sequences
 (lists, tuples, 1-D numpy arrays) of 6 numbers; poses are 4x4 homogeneous matrices. Results are numpy float64
-arrays. Bad input raises ValueError, an unsolvable problem raises
-PlanningError; both carry the `urplan` CLI's one-line message.
+arrays. Bad input raises ValueError (SceneError, TrajectoryError are
+ValueErrors too), an unsolvable problem raises PlanningError (GoalError,
+StartError or SearchError); every message is the `urplan` CLI's one line.
 """
 
 import os
@@ -17,8 +18,24 @@ ArrayLike = npt.ArrayLike
 __version__: str
 
 class PlanningError(Exception):
-    """A problem with no solution as posed: invalid start or goal, no IK
-    solution, iteration or tree limit. The message is the CLI's."""
+    """A problem with no solution as posed. The message is the CLI's."""
+
+class GoalError(PlanningError):
+    """No valid goal: no IK solution, every goal configuration in collision
+    or out of bounds."""
+
+class StartError(PlanningError):
+    """The start is in collision, out of the limits, or too close to an
+    obstacle for a certified motion to start there."""
+
+class SearchError(PlanningError):
+    """No path within the sample budget or the planner's capacity."""
+
+class SceneError(ValueError):
+    """A scene that cannot be read, or that the robot refuses."""
+
+class TrajectoryError(ValueError):
+    """A path or settings the time parameterisation refuses."""
 
 class Contact:
     """The closest robot capsule and obstacle at a configuration."""
@@ -59,7 +76,8 @@ class Scene:
     ) -> list[npt.NDArray[np.float64]]:
         """The collision-free IK solutions of a world flange pose (default:
         the scene's goal), each nearest to `near` (default: the scene's
-        start): the goals the planner plans to. Raises PlanningError when
+        start): the first stage of the goal set the planner plans to a pose
+        (without a listed goal_q, without the turns). Raises GoalError when
         there are none."""
     def clearance(self, q: Sequence[float]) -> float:
         """Clearance of q, metres: smallest distance from the arm to any box,
@@ -75,7 +93,7 @@ class Plan:
     """One planning run."""
 
     status: str
-    """"Solved", "InvalidStart", "InvalidGoal", "IterationLimit", "TreeFull", ..."""
+    """"Solved", "InvalidStart", "InvalidGoal", "IterationLimit", "CapacityExhausted", ..."""
     error: Optional[str]
     """Why it did not solve (the CLI's one-line message), or None."""
     path: npt.NDArray[np.float64]
@@ -91,6 +109,11 @@ class Plan:
     """Wall-clock seconds of goal IK, planning and shortcutting (the CLI's figure)."""
     path_length: float
     path_length_raw: float
+    goal_set: npt.NDArray[np.float64]
+    """The goal set planned to, shape (M, 6): the first stage, then the
+    later one (a pose goal's base and shoulder turns)."""
+    first_stage: int
+    """How many rows of goal_set form the first stage."""
 
 def fk(q: Sequence[float]) -> npt.NDArray[np.float64]:
     """The UR3's flange pose in its base frame at q: a 4x4 matrix."""
@@ -98,13 +121,15 @@ def fk(q: Sequence[float]) -> npt.NDArray[np.float64]:
 def ik(pose: ArrayLike, near: Optional[Sequence[float]] = None) -> list[npt.NDArray[np.float64]]:
     """Every IK solution (at most 8) of a flange pose in the UR3's base frame,
     within the joint limits, each the 2*pi-equivalent nearest to `near`.
-    Raises PlanningError when the pose has no solution."""
+    Raises GoalError when the pose has no solution."""
 
 def plan(
     scene: Scene,
     start: Optional[Sequence[float]] = None,
     goal_pose: Optional[ArrayLike] = None,
     goal_q: Optional[Sequence[float]] = None,
+    goal: Optional[str] = None,
+    goal_turns: str = "staged",
     algo: str = "connect",
     seed: int = 1,
     shortcut: bool = True,
@@ -117,11 +142,16 @@ def plan(
     as `urplan plan --seed SEED --json`).
 
     start: default the scene's start. goal_pose: flange pose in the world
-    (4x4), default the scene's goal; or goal_q, a goal configuration.
+    (4x4); or goal_q, a goal configuration; or goal, the scene's own: "q"
+    (its goal_q) or "pose" (its goal pose, goal_q first); default the
+    scene's goal_q if it has one, else its pose (the CLI's --goal).
+    goal_turns: "staged" (a pose goal's base and shoulder turns join when
+    the nearest solutions fail within 20 000 samples) or "off".
     algo: "connect" (RRT-Connect) or "rrt". step (rad), max_iterations,
     goal_bias (RRT): the CLI's --step, --max-iterations, --goal-bias.
-    The GIL is released while planning. An unsolved run raises PlanningError,
-    or with raise_on_failure=False returns a Plan whose status says why."""
+    The GIL is released while planning. An unsolved run raises GoalError,
+    StartError or SearchError (all PlanningErrors), or with
+    raise_on_failure=False returns a Plan whose status says why."""
 
 def trajectory(
     scene: Scene,

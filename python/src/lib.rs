@@ -1,10 +1,11 @@
 //! Python bindings of urplan (`import urplan`).
 //!
-//! A thin layer over the CLI's library (`urplan-host-sim`): scenes come from
-//! its one scene loader, plans from its one problem builder
-//! ([`Problem::with_scene`]) and planner settings, trajectories from its
-//! trajectory settings, and every error carries the CLI's one-line message.
-//! Nothing here re-implements geometry, certification or planning.
+//! A thin layer over urplan's library (`urplan-host-sim`, not its CLI):
+//! scenes come from its one scene loader, plans from its one [`Problem`]
+//! (the same goal set and path as `urplan plan` for the same seed),
+//! trajectories from its [`Timed`]. The library's typed errors become
+//! exception classes here ([`plan_error`]), with the CLI's one-line
+//! messages. Nothing here re-implements geometry, certification or planning.
 
 use std::cell::RefCell;
 
@@ -14,23 +15,70 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use urplan_core::kinematics::{IkOptions, Joints, Pose, UR3, forward, inverse, pose_from_parts};
+use urplan_core::plan::{Algorithm, GoalTurns};
 use urplan_core::scenes;
 use urplan_core::space::{Counters, JointSpace, Space};
-use urplan_host_sim::kin_cmd::{parse_finite, parse_joints, parse_rotation};
-use urplan_host_sim::output::CliError;
-use urplan_host_sim::plan_cmd::{AlgoArg, Planners, Problem, ProblemArgs, failure};
-use urplan_host_sim::scene_file::{self, LoadedScene};
-use urplan_host_sim::traj_cmd::{self, TrajArgs};
+use urplan_host_sim::input::{InputError, parse_finite, parse_joints, parse_rotation};
+use urplan_host_sim::problem::{
+    Goal, PlanError, PlanReport, PlanSettings, Planners, Problem, SceneGoal, SpaceKind,
+};
+use urplan_host_sim::scene_file::{self, LoadedScene, SceneError as LibSceneError};
+use urplan_host_sim::trajectory::{Rate, Timed, TrajSettings};
 
 create_exception!(
     urplan,
     PlanningError,
     PyException,
-    "A planning problem that has no solution as posed (invalid start or goal, iteration or tree limit); the message is the CLI's."
+    "A planning problem that has no solution as posed; the message is the CLI's. Subclasses say which part failed."
+);
+create_exception!(
+    urplan,
+    GoalError,
+    PlanningError,
+    "No valid goal: no IK solution, every goal configuration in collision or out of bounds."
+);
+create_exception!(
+    urplan,
+    StartError,
+    PlanningError,
+    "The start is in collision, out of the limits or too close to an obstacle to move from."
+);
+create_exception!(
+    urplan,
+    SearchError,
+    PlanningError,
+    "No path within the sample budget or the planner's capacity."
+);
+create_exception!(
+    urplan,
+    SceneError,
+    PyValueError,
+    "A scene that cannot be read or that the robot refuses (a ValueError)."
+);
+create_exception!(
+    urplan,
+    TrajectoryError,
+    PyValueError,
+    "A path or settings the time parameterisation refuses (a ValueError)."
 );
 
-fn value_error(e: CliError) -> PyErr {
-    PyValueError::new_err(e.0)
+fn value_error(e: InputError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn scene_error(e: LibSceneError) -> PyErr {
+    SceneError::new_err(e.to_string())
+}
+
+/// The exception class of a planning error, with `message`: bad settings
+/// are a ValueError; the goal, the start and the search have their classes.
+fn plan_error(e: &PlanError, message: String) -> PyErr {
+    match e {
+        PlanError::Goal(_) | PlanError::InvalidGoal { .. } => GoalError::new_err(message),
+        PlanError::Start(_) => StartError::new_err(message),
+        PlanError::Settings { .. } => PyValueError::new_err(message),
+        _ => SearchError::new_err(message),
+    }
 }
 
 /// Six joint angles (radians) from a sequence or 1-D array, with the CLI's
@@ -79,7 +127,7 @@ fn homogeneous<'py>(py: Python<'py>, t: &Pose) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((4, 4), |(i, j)| f64::from(h[(i, j)])).into_pyarray(py)
 }
 
-fn rows<'py>(py: Python<'py>, path: &[Vec<f32>]) -> Bound<'py, PyArray2<f64>> {
+fn rows<'py>(py: Python<'py>, path: &[Joints]) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((path.len(), 6), |(i, j)| f64::from(path[i][j])).into_pyarray(py)
 }
 
@@ -131,7 +179,7 @@ impl Scene {
             ))
         })?;
         Ok(Self {
-            loaded: scene_file::from_spec(spec).map_err(value_error)?,
+            loaded: scene_file::from_spec(spec).map_err(scene_error)?,
         })
     }
 
@@ -141,7 +189,7 @@ impl Scene {
     fn load(path: std::path::PathBuf) -> PyResult<Self> {
         let s = path.to_string_lossy();
         Ok(Self {
-            loaded: scene_file::load(&s).map_err(value_error)?,
+            loaded: scene_file::load(&s).map_err(scene_error)?,
         })
     }
 
@@ -230,17 +278,21 @@ impl Scene {
             Some(q) => joints("near", q)?,
             None => self.loaded.start_q,
         };
-        let space = JointSpace::new(&self.loaded.scene);
-        let goals = py
-            .detach(|| space.goal_configurations(&pose_from_parts(p, r), &near))
-            .map_err(|e| {
-                let args = ProblemArgs::joint(&self.loaded.name);
-                let why = Problem::with_scene(self.loaded.clone(), &args)
-                    .map(|pr| pr.describe_goal(e))
-                    .unwrap_or_else(|_| e.to_string());
-                PlanningError::new_err(format!("goal_configurations: {why}"))
-            })?;
-        Ok(goals.iter().map(|q| joints_array(py, q)).collect())
+        let goal = Goal::Pose {
+            position: p,
+            rotation: r,
+            listed: None,
+        };
+        let settings = PlanSettings {
+            goal_turns: GoalTurns::Off,
+            ..PlanSettings::default()
+        };
+        let problem = Problem::new(self.loaded.clone(), near, goal, settings)
+            .map_err(|e| plan_error(&e, format!("goal_configurations: {e}")))?;
+        let goals = py.detach(|| problem.goal_set()).map_err(|e| {
+            GoalError::new_err(format!("goal_configurations: {e}"))
+        })?;
+        Ok(goals.all().iter().map(|q| joints_array(py, q)).collect())
     }
 
     fn __repr__(&self) -> String {
@@ -278,6 +330,10 @@ struct Plan {
     path_length: f64,
     /// Length of `path_raw`, radians.
     path_length_raw: f64,
+    /// The goal set planned to, M×6: the first stage, then the later one.
+    goal_set: Py<PyArray2<f64>>,
+    /// How many rows of `goal_set` form the first stage.
+    first_stage: usize,
 }
 
 #[pymethods]
@@ -321,15 +377,16 @@ fn ik<'py>(
         free_q6: near.map_or(0.0, |q| q[5]),
     };
     let sols = inverse(&UR3.dh, &UR3.limits, &pose_from_parts(p, r), &opts)
-        .map_err(|e| PlanningError::new_err(format!("ik: {e}")))?;
+        .map_err(|e| GoalError::new_err(format!("ik: {e}")))?;
     Ok(sols.iter().map(|q| joints_array(py, q)).collect())
 }
 
 /// Plans a collision-free joint path with the CLI's planner and defaults.
 #[pyfunction]
 #[pyo3(signature = (
-    scene, start=None, goal_pose=None, goal_q=None, algo="connect", seed=1,
-    shortcut=true, step=None, max_iterations=None, goal_bias=None, raise_on_failure=true
+    scene, start=None, goal_pose=None, goal_q=None, goal=None, goal_turns="staged",
+    algo="connect", seed=1, shortcut=true, step=None, max_iterations=None, goal_bias=None,
+    raise_on_failure=true
 ))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
@@ -338,6 +395,8 @@ fn plan(
     start: Option<Vec<f64>>,
     goal_pose: Option<PyArrayLike2<'_, f64, AllowTypeChange>>,
     goal_q: Option<Vec<f64>>,
+    goal: Option<&str>,
+    goal_turns: &str,
     algo: &str,
     seed: u64,
     shortcut: bool,
@@ -346,54 +405,94 @@ fn plan(
     goal_bias: Option<f32>,
     raise_on_failure: bool,
 ) -> PyResult<Plan> {
-    let algo = match algo {
-        "connect" => AlgoArg::Connect,
-        "rrt" => AlgoArg::Rrt,
+    let mut settings = PlanSettings::new(SpaceKind::Joint);
+    settings.algorithm = match algo {
+        "connect" => Algorithm::RrtConnect,
+        "rrt" => Algorithm::Rrt,
         other => {
             return Err(PyValueError::new_err(format!(
                 "algo: expected 'connect' or 'rrt', got '{other}'"
             )));
         }
     };
-    if goal_pose.is_some() && goal_q.is_some() {
-        return Err(PyValueError::new_err("give goal_pose or goal_q, not both"));
-    }
-    let mut loaded = scene.loaded.clone();
-    if let Some(s) = &start {
-        loaded.start_q = joints_in_limits("start", &scene.loaded, s)?;
-    }
-    let (goal_position, goal_rotation) = match &goal_pose {
-        Some(m) => {
-            let (p, r) = pose_parts("goal_pose", m)?;
-            let r: Vec<f64> = r.iter().flatten().map(|&x| f64::from(x)).collect();
-            (Some(p.iter().map(|&x| f64::from(x)).collect()), Some(r))
+    settings.goal_turns = match goal_turns {
+        "staged" => GoalTurns::Staged,
+        "off" => GoalTurns::Off,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "goal_turns: expected 'staged' or 'off', got '{other}'"
+            )));
         }
-        None => (None, None),
     };
-    let goal_joints = goal_q;
-    let args = ProblemArgs {
-        algo,
-        goal_position,
-        goal_rotation,
-        goal_joints,
-        no_shortcut: !shortcut,
-        step,
-        max_iterations,
-        goal_bias,
-        ..ProblemArgs::joint(&loaded.name)
-    };
-    let problem = Problem::with_scene(loaded, &args).map_err(value_error)?;
-    let r = py.detach(|| PLANNERS.with(|p| problem.run(seed, &mut p.borrow_mut())));
-    let error = failure(&problem, &r);
-    if raise_on_failure && let Some(e) = &error {
-        return Err(PlanningError::new_err(e.clone()));
+    let p = &mut settings.planner;
+    if let Some(s) = step {
+        p.step = s;
     }
+    if let Some(n) = max_iterations {
+        p.max_iterations = n;
+    }
+    if let Some(b) = goal_bias {
+        p.goal_bias = b;
+    }
+    if !shortcut {
+        p.greedy_shortcut = false;
+        p.shortcut_attempts = 0;
+    }
+    let given = [goal_pose.is_some(), goal_q.is_some(), goal.is_some()];
+    if given.iter().filter(|&&g| g).count() > 1 {
+        return Err(PyValueError::new_err(
+            "give one of goal_pose, goal_q and goal",
+        ));
+    }
+    let loaded = scene.loaded.clone();
+    let start = match &start {
+        Some(s) => joints_in_limits("start", &scene.loaded, s)?,
+        None => loaded.start_q,
+    };
+    let goal = if let Some(m) = &goal_pose {
+        let (position, rotation) = pose_parts("goal_pose", m)?;
+        Goal::Pose {
+            position,
+            rotation,
+            listed: None,
+        }
+    } else if let Some(q) = &goal_q {
+        Goal::Joints(joints("goal_q", q)?)
+    } else {
+        let choice = match goal {
+            None => SceneGoal::Default,
+            Some("q") => SceneGoal::Joints,
+            Some("pose") => SceneGoal::Pose,
+            Some(other) => {
+                return Err(PyValueError::new_err(format!(
+                    "goal: expected 'q' or 'pose', got '{other}'"
+                )));
+            }
+        };
+        choice
+            .goal(&loaded, SpaceKind::Joint)
+            .map_err(|e| GoalError::new_err(e.to_string()))?
+    };
+    let problem = Problem::new(loaded, start, goal, settings)
+        .map_err(|e| plan_error(&e, e.to_string()))?;
+    let r = py.detach(|| PLANNERS.with(|p| problem.plan(seed, &mut p.borrow_mut())));
+    let error = r.failure().map(|f| f.to_string());
+    if raise_on_failure
+        && let (Some(e), Some(message)) = (&r.error, &error)
+    {
+        return Err(plan_error(e, message.clone()));
+    }
+    Ok(plan_object(py, &r, error))
+}
+
+fn plan_object(py: Python<'_>, r: &PlanReport, error: Option<String>) -> Plan {
     let s = &r.outcome.stats;
-    Ok(Plan {
+    let none: &[Joints] = &[];
+    Plan {
         status: r.outcome.status.name().to_string(),
         error,
-        path: rows(py, &r.path).unbind(),
-        path_raw: rows(py, &r.path_raw).unbind(),
+        path: rows(py, r.path.joints().unwrap_or(none)).unbind(),
+        path_raw: rows(py, r.path_raw.joints().unwrap_or(none)).unbind(),
         iterations: s.iterations,
         nodes: (s.nodes[0], s.nodes[1]),
         state_checks: u64::from(s.state_checks),
@@ -401,7 +500,9 @@ fn plan(
         planning_time_s: r.planning_time_s,
         path_length: f64::from(s.path_length),
         path_length_raw: f64::from(s.path_length_raw),
-    })
+        goal_set: rows(py, r.goal_set.goals.joints().unwrap_or(none)).unbind(),
+        first_stage: r.goal_set.first_stage,
+    }
 }
 
 /// Times a joint path into setpoints at the controller rate (125 Hz CB3 or
@@ -435,33 +536,28 @@ fn trajectory<'py>(
         waypoints
             .push(parse_joints(&format!("trajectory: path[{i}]"), &v, false).map_err(value_error)?);
     }
-    let settings = traj_cmd::settings(&TrajArgs {
-        trajectory: true,
+    let rate = Rate::from_hz(rate).map_err(|e| PyValueError::new_err(format!("rate: {e}")))?;
+    let settings = TrajSettings {
         rate,
         speed,
         blend_tolerance,
         jerk,
-        csv: None,
-    })
-    .map_err(value_error)?;
+    };
     let model = &scene.loaded.scene;
-    let (t, q, qd) = py
-        .detach(|| -> Result<_, String> {
-            let traj = traj_cmd::time_path(&waypoints, model, &settings)?;
-            let n = traj.setpoint_count();
-            let (mut t, mut q, mut qd) = (
-                Vec::with_capacity(n),
-                Vec::with_capacity(6 * n),
-                Vec::with_capacity(6 * n),
-            );
-            for p in traj.setpoints() {
-                t.push(f64::from(p.t));
-                q.extend(p.q.iter().map(|&x| f64::from(x)));
-                qd.extend(p.qd.iter().map(|&x| f64::from(x)));
-            }
-            Ok((t, q, qd))
-        })
-        .map_err(PyValueError::new_err)?;
+    let timed = py
+        .detach(|| Timed::new(&waypoints, model, &settings))
+        .map_err(|e| TrajectoryError::new_err(e.to_string()))?;
+    let n = timed.setpoints.len();
+    let (mut t, mut q, mut qd) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(6 * n),
+        Vec::with_capacity(6 * n),
+    );
+    for p in &timed.setpoints {
+        t.push(f64::from(p.t));
+        q.extend(p.q.iter().map(|&x| f64::from(x)));
+        qd.extend(p.qd.iter().map(|&x| f64::from(x)));
+    }
     let m = t.len();
     let shape = |v: Vec<f64>| Array2::from_shape_vec((m, 6), v).map(|a| a.into_pyarray(py));
     Ok((
@@ -482,6 +578,11 @@ fn urplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory, m)?)?;
     m.add("PlanningError", m.py().get_type::<PlanningError>())?;
+    m.add("GoalError", m.py().get_type::<GoalError>())?;
+    m.add("StartError", m.py().get_type::<StartError>())?;
+    m.add("SearchError", m.py().get_type::<SearchError>())?;
+    m.add("SceneError", m.py().get_type::<SceneError>())?;
+    m.add("TrajectoryError", m.py().get_type::<TrajectoryError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -124,9 +124,9 @@ def test_trajectory():
         np.testing.assert_array_equal(f32(q[0]), f32(p.path[0]))
         np.testing.assert_array_equal(f32(q[-1]), f32(p.path[-1]))
         np.testing.assert_array_equal(qd[-1], np.zeros(6))
-    with pytest.raises(ValueError, match=r"^--rate 250: must be 125 or 500$"):
+    with pytest.raises(ValueError, match=r"^rate: 250 Hz: the rate must be 125 \(CB3\) or 500 \(e-Series\)$"):
         urplan.trajectory(scene, p.path, rate=250)
-    with pytest.raises(ValueError, match=r"^trajectory: speed fraction 0 is not in \(0, 1\]$"):
+    with pytest.raises(urplan.TrajectoryError, match=r"^trajectory: speed fraction 0 is not in \(0, 1\]$"):
         urplan.trajectory(scene, p.path, speed=0.0)
     with pytest.raises(ValueError, match=r"path must be N×6"):
         urplan.trajectory(scene, p.path[:, :5])
@@ -166,7 +166,7 @@ def test_unsolvable_raises_planning_error_with_the_clis_message(cli):
     scene = urplan.Scene.builtin("exp1")
     far = scene.goal_pose.copy()
     far[:3, 3] = [5, 5, 5]
-    with pytest.raises(urplan.PlanningError) as e:
+    with pytest.raises(urplan.GoalError) as e:
         urplan.plan(scene, goal_pose=far)
     assert str(e.value) == cli.error("plan", "--scene", "exp1", "--goal-position", 5, 5, 5)
     p = urplan.plan(scene, goal_pose=far, raise_on_failure=False)
@@ -210,3 +210,48 @@ def test_gil_is_released_while_planning():
     # With the GIL held for the whole call, this loop could not run during it.
     print(f"plan alone {alone:.3f} s, {ticks} ticks of the main thread meanwhile")
     assert ticks >= 0.3 * alone / 0.002, (ticks, alone)
+
+
+def test_one_suite_problem_plans_the_same_through_every_front_end(root, cli, tmp_path):
+    """A suite problem's pose goal through `urplan plan`, `urplan run`,
+    `urplan bench suite` and the bindings: the same goal set and the same
+    path for the same seed. The path ends at a turned goal (the later
+    stage), so both stages are compared."""
+    src = root / "host-sim" / "data" / "suite" / "cage" / "cage_000.json"
+    plan = cli.json("plan", "--scene", src, "--goal", "pose", "--seed", 0)
+    run = cli.json("run", "--scene", src, "--goal", "pose", "--seed", 0)
+    (tmp_path / "cage").mkdir()
+    (tmp_path / "cage" / "cage_000.json").write_text(src.read_text())
+    bench = cli.json("bench", "suite", "--dir", tmp_path, "--start", "member", "--paths")
+    suite = bench["paths"][0]
+    p = urplan.plan(urplan.Scene.load(src), goal="pose", seed=0)
+    assert p.status == plan["status"] == "Solved"
+    goals, path = plan["goal_set"], plan["path"]
+    for other in (run["plan"], suite):
+        assert other["goal_set"] == goals and other["path"] == path
+    assert p.first_stage == goals["first_stage"] < len(goals["goals"])
+    np.testing.assert_array_equal(f32(p.goal_set), f32(goals["goals"]))
+    np.testing.assert_array_equal(f32(p.path), f32(path))
+    assert p.iterations == plan["iterations"] == suite["iterations"] > 20000
+    last = [i for i, g in enumerate(goals["goals"]) if g == path[-1]]
+    assert last and last[0] >= goals["first_stage"]
+    # The turns off: the first stage alone, in Python as on the command line.
+    q = urplan.plan(urplan.Scene.load(src), goal="pose", goal_turns="off", seed=0, raise_on_failure=False)
+    np.testing.assert_array_equal(f32(q.goal_set), f32(goals["goals"][: goals["first_stage"]]))
+
+
+def test_each_failure_has_its_exception_class():
+    scene = urplan.Scene.builtin("exp1")
+    assert issubclass(urplan.GoalError, urplan.PlanningError)
+    assert issubclass(urplan.StartError, urplan.PlanningError)
+    assert issubclass(urplan.SearchError, urplan.PlanningError)
+    assert issubclass(urplan.SceneError, ValueError)
+    assert issubclass(urplan.TrajectoryError, ValueError)
+    with pytest.raises(urplan.StartError, match=r"^plan: InvalidStart: start configuration: "):
+        urplan.plan(scene, start=[0.0, 0.9, 1.2, 0.0, 0.0, 0.0])
+    with pytest.raises(urplan.SearchError, match=r"^plan: IterationLimit: no path within 1 samples"):
+        urplan.plan(scene, max_iterations=1, seed=3)
+    with pytest.raises(urplan.SceneError, match=r"^unknown scene"):
+        urplan.Scene.load("no-such-scene.json")
+    with pytest.raises(ValueError, match=r"^invalid setting step"):
+        urplan.plan(scene, step=-1.0)

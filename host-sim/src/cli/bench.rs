@@ -104,7 +104,7 @@ fn bench_memory(json_out: bool) -> CliResult {
     use crate::trajectory::TRAJ_CAPACITY;
     use std::mem::size_of;
     use urplan_core::collision::Scene;
-    use urplan_core::plan::Tree;
+    use urplan_core::plan::{GoalSet, POSE_GOALS, Tree};
     use urplan_core::traj::Trajectory;
     let rows: Vec<(String, String, usize)> = vec![
         (
@@ -121,6 +121,11 @@ fn bench_memory(json_out: bool) -> CliResult {
             format!("Planner<3, {HOST_NODES}, {HOST_PATH}>"),
             "3-D point planner".into(),
             HostPlanner::<3>::BYTES,
+        ),
+        (
+            format!("GoalSet<6, {POSE_GOALS}>"),
+            "a pose goal: IK solutions and their base and shoulder turns".into(),
+            size_of::<GoalSet<6, POSE_GOALS>>(),
         ),
         (
             format!("Scene<{MAX_BOXES}>"),

@@ -196,8 +196,7 @@ pub fn bench_suite(a: &SuiteBenchArgs, p: &ProblemArgs, json_out: bool) -> CliRe
             &format!("runs of {fam}"),
             json_out,
         );
-        let mut tally = Tally::default();
-        tally.problems = n;
+        let mut tally = Tally::new(n);
         for sp in &problems[i..i + n] {
             let pr =
                 problem(&sp.loaded, &settings).map_err(|e| err(format!("{}: {e}", sp.name)))?;

@@ -257,6 +257,14 @@ pub struct TallyReport {
 }
 
 impl Tally {
+    /// An empty tally of `problems` problems.
+    pub fn new(problems: usize) -> Self {
+        Self {
+            problems,
+            ..Self::default()
+        }
+    }
+
     /// Adds a run.
     pub fn add(&mut self, r: &PlanReport) {
         let s = &r.outcome.stats;
