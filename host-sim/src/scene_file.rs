@@ -200,7 +200,7 @@ impl std::error::Error for SceneError {
 
 impl SceneError {
     /// The same error, said to come from `origin` (a file or a built-in name).
-    fn from_origin(self, origin: &str) -> Self {
+    fn with_origin(self, origin: &str) -> Self {
         match self {
             SceneError::File { error, .. } => SceneError::File {
                 origin: Some(origin.into()),
@@ -243,7 +243,7 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, SceneError> {
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or(name_or_path);
-    parse(&text, stem).map_err(|e| e.from_origin(name_or_path))
+    parse(&text, stem).map_err(|e| e.with_origin(name_or_path))
 }
 
 /// A built-in scene as a [`LoadedScene`].

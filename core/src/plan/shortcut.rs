@@ -134,10 +134,8 @@ impl Probes {
 
 /// Most points the greedy pass considers: each kept point may try every
 /// later one, so on a long path with many pieces the failed jumps cost more
-/// than the corners they cut (the suite's cage family with up to 127 points:
-/// 1853 evaluations after the path was found instead of 1305, mean of the
-/// suite). Also the firmware's path capacity, so that its result never
-/// outgrows it.
+/// than the corners they cut (the suite's cage family). Also the firmware's
+/// path capacity, so that its result never outgrows it.
 const GREEDY_POINTS: usize = 64;
 
 /// The thesis's pass, over the path as found with each edge cut into `k`

@@ -114,8 +114,8 @@
 //! is still "the group keeps `floor` on `[t₀ − r, t₀ + r]`", which is all
 //! "Done groups" and the rest rely on, and a capped value still certifies
 //! both halves (its reach is at least the one `L_g` gives it). A longer
-//! reach can only make an interval done sooner, so the evaluations fall
-//! (exp1 480 → 372 a plan, `urplan bench`), and every interval certified
+//! reach can only make an interval done sooner, so the evaluations fall,
+//! and every interval certified
 //! is certified by a sound bound. The space gives a local bound only for
 //! the groups it measured exactly (below their caps): a capped group
 //! already certifies both halves. The two ends of [`certify_with_ends`]
@@ -128,8 +128,7 @@
 //! of the two halves of a split interval the one nearer that end is
 //! examined first. A curve that meets an obstacle usually gets closer to it
 //! on the side of its less clear end, so a rejection comes after fewer
-//! evaluations (`urplan bench`, 150 seeds: 7 % fewer evaluations a plan
-//! in exp1, 12 % in exp2, none in exp3, than from `t = 0` always). Only the points between the certified part and the far end
+//! evaluations than from `t = 0` always. Only the points between the certified part and the far end
 //! are kept, each once: a stack of at most one point per level.
 //!
 //! The order changes no verdict. Whether an interval is split, and where,

@@ -1,6 +1,6 @@
 //! The MotionBenchMaker-style suite: the seven families at UR3 scale
 //! ([`families`]), written as scene files with `start_q` and `goal_q`
-//! (`urplan suite generate`), and planned per family ([`bench`],
+//! (`urplan suite generate`), and planned per family ([`bench`](mod@bench),
 //! `urplan bench suite`).
 //!
 //! Problem `i` of family `f` depends only on `(seed, f, i)`: its own random

@@ -14,7 +14,7 @@
 //!    sample: a protective stop, a tracking error beyond
 //!    [`tracking_bound`], or a lost connection ends the stream (with
 //!    `STOPPED` when the robot still listens);
-//! 6. [`finish`]: wait for the program's end, then check every sampled
+//! 6. the end: wait for the program's end, then check every sampled
 //!    `actual_q` and every step between them ([`check_executed`]).
 
 use core::fmt;
