@@ -289,9 +289,9 @@ impl Scene {
         };
         let problem = Problem::new(self.loaded.clone(), near, goal, settings)
             .map_err(|e| plan_error(&e, format!("goal_configurations: {e}")))?;
-        let goals = py.detach(|| problem.goal_set()).map_err(|e| {
-            GoalError::new_err(format!("goal_configurations: {e}"))
-        })?;
+        let goals = py
+            .detach(|| problem.goal_set())
+            .map_err(|e| GoalError::new_err(format!("goal_configurations: {e}")))?;
         Ok(goals.all().iter().map(|q| joints_array(py, q)).collect())
     }
 
@@ -473,13 +473,11 @@ fn plan(
             .goal(&loaded, SpaceKind::Joint)
             .map_err(|e| GoalError::new_err(e.to_string()))?
     };
-    let problem = Problem::new(loaded, start, goal, settings)
-        .map_err(|e| plan_error(&e, e.to_string()))?;
+    let problem =
+        Problem::new(loaded, start, goal, settings).map_err(|e| plan_error(&e, e.to_string()))?;
     let r = py.detach(|| PLANNERS.with(|p| problem.plan(seed, &mut p.borrow_mut())));
     let error = r.failure().map(|f| f.to_string());
-    if raise_on_failure
-        && let (Some(e), Some(message)) = (&r.error, &error)
-    {
+    if raise_on_failure && let (Some(e), Some(message)) = (&r.error, &error) {
         return Err(plan_error(e, message.clone()));
     }
     Ok(plan_object(py, &r, error))
