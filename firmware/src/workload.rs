@@ -13,7 +13,9 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use urplan_core::collision::Scene;
 use urplan_core::kinematics::{Joints, UR3, pose_from_parts};
-use urplan_core::plan::{Algorithm, Outcome, Planner, Settings, Status};
+use urplan_core::plan::{
+    Algorithm, GoalSet, GoalTurns, Outcome, POSE_GOALS, Planner, Settings, Status,
+};
 use urplan_core::scenes::EXP1;
 use urplan_core::space::JointSpace;
 use urplan_core::traj::{self, Trajectory};
@@ -125,7 +127,7 @@ pub struct Report<'a> {
     pub error: Option<Failure>,
     /// Instructions of `Planner::solve` (plan and shortcut).
     pub plan_insns: u64,
-    /// Instructions to compute the goal configurations (IK + clearance).
+    /// Instructions to build the goal set (IK, clearance, the turns).
     pub goal_insns: u64,
     /// Instructions of `Trajectory::new`.
     pub traj_insns: u64,
@@ -213,7 +215,9 @@ pub fn plan(
     let scene = Scene::<SCENE_BOXES>::from_spec(&EXP1).map_err(Failure::Scene)?;
     let space = JointSpace::new(&scene);
     let goal_pose = pose_from_parts(EXP1.goal_position, EXP1.goal_rotation);
-    let (goal_insns, goals) = counter.count(|| space.goal_configurations(&goal_pose, start));
+    let (goal_insns, goals) = counter.count(|| {
+        GoalSet::<6, POSE_GOALS>::pose(&space, &goal_pose, start, None, GoalTurns::default())
+    });
     report.goal_insns = goal_insns;
     let goals = goals.map_err(Failure::Goal)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(SEED);

@@ -18,15 +18,16 @@
 //! The built-in names `exp1`, `exp2`, `exp3` resolve to the scenes compiled
 //! into `urplan_core::scenes` (the same files, without their `notes`).
 
+use core::fmt;
 use std::path::Path;
 
 use serde_json::Value;
-use urplan_core::collision::{NAME_LEN, Scene, world_frames};
-use urplan_core::kinematics::{Joints, UR3, check_rotation, pose_from_parts};
+use urplan_core::collision::{NAME_LEN, Scene, SceneError as CoreSceneError, world_frames};
+use urplan_core::kinematics::{
+    Joints, LimitError, RotationError, UR3, check_rotation, pose_from_parts,
+};
 use urplan_core::scenes::{self, SceneSpec};
 use urplan_scene::{BoxShape, SceneFile};
-
-use crate::output::{CliError, err};
 
 /// Most obstacles (all kinds together) a scene file may hold.
 pub const MAX_BOXES: usize = 32;
@@ -53,30 +54,229 @@ pub struct LoadedScene {
     pub notes: Option<Value>,
 }
 
+/// Why a scene could not be loaded.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// Neither a built-in scene's name nor an existing file.
+    Unknown {
+        /// The name or path given.
+        name: String,
+    },
+    /// The file could not be read, or is not a scene file by the format's
+    /// own checks (`urplan_scene`): the field and why.
+    File {
+        /// The file (or built-in name) it came from; `None` for text.
+        origin: Option<String>,
+        /// The format's error.
+        error: urplan_scene::Error,
+    },
+    /// A well-formed scene that the robot or the scene's capacity refuses.
+    Check {
+        /// The file (or built-in name) it came from; `None` for text.
+        origin: Option<String>,
+        /// What is wrong.
+        error: SceneCheck,
+    },
+}
+
+/// What the robot or the capacity refuses in a scene file (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum SceneCheck {
+    /// The base or margin (`Scene::new`), or a built-in scene (`Scene::from_spec`).
+    Scene(CoreSceneError),
+    /// `robot_base_rotation` is not a rotation.
+    BaseRotation(RotationError),
+    /// The base pose could not be set.
+    BasePose(CoreSceneError),
+    /// `boxes[index]` has no usable shape.
+    BoxShape {
+        /// Index in `boxes`.
+        index: usize,
+        /// The format's reason.
+        reason: String,
+    },
+    /// `boxes[index].rotation` is not a rotation.
+    BoxRotation {
+        /// Index in `boxes`.
+        index: usize,
+        /// The box's name.
+        name: String,
+        /// Why.
+        error: RotationError,
+    },
+    /// A box the scene refuses (extent, name length, capacity).
+    Box {
+        /// The box's name.
+        name: String,
+        /// Why.
+        error: CoreSceneError,
+    },
+    /// `list[index].name` (`capsules`, `cylinders`, `spheres`) is longer than the scene stores.
+    Name {
+        /// The file's list.
+        list: &'static str,
+        /// Index in it.
+        index: usize,
+        /// Its length, bytes.
+        bytes: usize,
+    },
+    /// `list[index].rotation` is not a rotation.
+    ObstacleRotation {
+        /// The file's list.
+        list: &'static str,
+        /// Index in it.
+        index: usize,
+        /// The obstacle's name.
+        name: String,
+        /// Why.
+        error: RotationError,
+    },
+    /// An obstacle of `list` (`capsules`, `cylinders`, `spheres`) the scene refuses.
+    Obstacle {
+        /// The file's list.
+        list: &'static str,
+        /// Index in it.
+        index: usize,
+        /// The obstacle's name.
+        name: String,
+        /// Why.
+        error: CoreSceneError,
+    },
+    /// `start_q` breaks the joint limits.
+    Start(LimitError),
+    /// `goal_q` breaks the joint limits.
+    GoalQ(LimitError),
+    /// `goal_rotation` is not a rotation.
+    GoalRotation(RotationError),
+    /// Neither a goal pose nor `goal_q`.
+    NoGoal,
+}
+
+impl fmt::Display for SceneCheck {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneCheck::Scene(e) => write!(f, "{e}"),
+            SceneCheck::BaseRotation(e) => write!(f, "robot_base_rotation: {e}"),
+            SceneCheck::BasePose(e) => write!(f, "robot_base_rotation: {e}"),
+            SceneCheck::BoxShape { index, reason } => write!(f, "boxes[{index}]: {reason}"),
+            SceneCheck::BoxRotation { index, name, error } => {
+                write!(f, "boxes[{index}].rotation: {error} ('{name}')")
+            }
+            SceneCheck::Box { name, error } => write!(f, "{error} ('{name}')"),
+            SceneCheck::Name { list, index, bytes } => write!(
+                f,
+                "{list}[{index}].name: {bytes} bytes, at most {NAME_LEN} allowed"
+            ),
+            SceneCheck::ObstacleRotation {
+                list,
+                index,
+                name,
+                error,
+            } => write!(f, "{list}[{index}].rotation: {error} ('{name}')"),
+            SceneCheck::Obstacle {
+                list,
+                index,
+                name,
+                error,
+            } => write!(f, "{list}[{index}]: {error} ('{name}')"),
+            SceneCheck::Start(e) => write!(f, "start_q: {e}"),
+            SceneCheck::GoalQ(e) => write!(f, "goal_q: {e}"),
+            SceneCheck::GoalRotation(e) => write!(f, "goal_rotation: {e}"),
+            SceneCheck::NoGoal => {
+                f.write_str("no goal: give goal_position and goal_rotation, or goal_q")
+            }
+        }
+    }
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Unknown { name } => {
+                let names: Vec<&str> = scenes::ALL.iter().map(|s| s.name).collect();
+                write!(
+                    f,
+                    "unknown scene '{name}': not a built-in scene ({}) and no such file",
+                    names.join(", ")
+                )
+            }
+            SceneError::File { origin, error } => match origin {
+                Some(o) => write!(f, "{o}: {error}"),
+                None => write!(f, "{error}"),
+            },
+            SceneError::Check { origin, error } => match origin {
+                Some(o) => write!(f, "{o}: {error}"),
+                None => write!(f, "{error}"),
+            },
+        }
+    }
+}
+
+impl std::error::Error for SceneError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SceneError::File { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+}
+
+impl SceneError {
+    /// The same error, said to come from `origin` (a file or a built-in name).
+    fn with_origin(self, origin: &str) -> Self {
+        match self {
+            SceneError::File { error, .. } => SceneError::File {
+                origin: Some(origin.into()),
+                error,
+            },
+            SceneError::Check { error, .. } => SceneError::Check {
+                origin: Some(origin.into()),
+                error,
+            },
+            other => other,
+        }
+    }
+}
+
+impl From<SceneCheck> for SceneError {
+    fn from(error: SceneCheck) -> Self {
+        SceneError::Check {
+            origin: None,
+            error,
+        }
+    }
+}
+
 /// Loads a built-in scene (`exp1`, `exp2`, `exp3`) or a scene file.
-pub fn load(name_or_path: &str) -> Result<LoadedScene, CliError> {
+pub fn load(name_or_path: &str) -> Result<LoadedScene, SceneError> {
     if let Some(spec) = scenes::by_name(name_or_path) {
         return from_spec(spec);
     }
     let path = Path::new(name_or_path);
     if !path.exists() {
-        let names: Vec<&str> = scenes::ALL.iter().map(|s| s.name).collect();
-        return Err(err(format!(
-            "unknown scene '{name_or_path}': not a built-in scene ({}) and no such file",
-            names.join(", ")
-        )));
+        return Err(SceneError::Unknown {
+            name: name_or_path.into(),
+        });
     }
-    let text = urplan_scene::read_text(path).map_err(|e| err(format!("{name_or_path}: {e}")))?;
+    let text = urplan_scene::read_text(path).map_err(|error| SceneError::File {
+        origin: Some(name_or_path.into()),
+        error,
+    })?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or(name_or_path);
-    parse(&text, stem).map_err(|e| err(format!("{name_or_path}: {e}")))
+    parse(&text, stem).map_err(|e| e.with_origin(name_or_path))
 }
 
 /// A built-in scene as a [`LoadedScene`].
-pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
-    let scene = Scene::from_spec(spec).map_err(|e| err(format!("{}: {e}", spec.name)))?;
+pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, SceneError> {
+    let scene = Scene::from_spec(spec).map_err(|e| SceneError::Check {
+        origin: Some(spec.name.into()),
+        error: SceneCheck::Scene(e),
+    })?;
     Ok(LoadedScene {
         name: spec.name.to_string(),
         scene,
@@ -91,68 +291,97 @@ pub fn from_spec(spec: &SceneSpec) -> Result<LoadedScene, CliError> {
 
 /// Parses the text of a scene file; `default_name` names it when it has no
 /// `name`. Errors name the field (`boxes[2].min[1]: ...`), not the file.
-pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, String> {
-    let file = SceneFile::parse(text).map_err(|e| e.to_string())?;
+pub fn parse(text: &str, default_name: &str) -> Result<LoadedScene, SceneError> {
+    let file = SceneFile::parse(text).map_err(|error| SceneError::File {
+        origin: None,
+        error,
+    })?;
     from_file(file, default_name)
 }
 
 /// A parsed scene file as a [`LoadedScene`], with the checks that need the
 /// robot (see the module docs).
-pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, String> {
+pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, SceneError> {
     let mut scene: Scene<MAX_BOXES> =
-        Scene::new(file.robot_base, file.margin).map_err(|e| e.to_string())?;
-    check_rotation(&file.robot_base_rotation).map_err(|e| format!("robot_base_rotation: {e}"))?;
+        Scene::new(file.robot_base, file.margin).map_err(SceneCheck::Scene)?;
+    check_rotation(&file.robot_base_rotation).map_err(SceneCheck::BaseRotation)?;
     if file.robot_base_rotation != urplan_scene::IDENTITY {
         scene
             .set_base_pose(&pose_from_parts(file.robot_base, file.robot_base_rotation))
-            .map_err(|e| format!("robot_base_rotation: {e}"))?;
+            .map_err(SceneCheck::BasePose)?;
     }
-    for (i, b) in file.boxes.iter().enumerate() {
+    for (index, b) in file.boxes.iter().enumerate() {
         // The format checked that the shape is one of the two (validate).
-        match b.shape().map_err(|e| format!("boxes[{i}]: {e}"))? {
+        let shape = b
+            .shape()
+            .map_err(|reason| SceneCheck::BoxShape { index, reason })?;
+        match shape {
             BoxShape::Aligned { min, max } => scene.add_box(&b.name, min, max),
             BoxShape::Oriented {
                 center,
                 size,
                 rotation,
             } => {
-                check_rotation(&rotation)
-                    .map_err(|e| format!("boxes[{i}].rotation: {e} ('{}')", b.name))?;
+                check_rotation(&rotation).map_err(|error| SceneCheck::BoxRotation {
+                    index,
+                    name: b.name.clone(),
+                    error,
+                })?;
                 scene.add_oriented_box(&b.name, center, size, &rotation)
             }
         }
-        .map_err(|e| format!("{e} ('{}')", b.name))?;
+        .map_err(|error| SceneCheck::Box {
+            name: b.name.clone(),
+            error,
+        })?;
     }
-    for (i, c) in file.capsules.iter().enumerate() {
-        name_fits(&c.name, &format!("capsules[{i}]"))?;
+    for (index, c) in file.capsules.iter().enumerate() {
+        name_fits(&c.name, "capsules", index)?;
         scene
             .add_capsule(&c.name, c.p, c.q, c.radius)
-            .map_err(|e| format!("capsules[{i}]: {e} ('{}')", c.name))?;
+            .map_err(|error| SceneCheck::Obstacle {
+                list: "capsules",
+                index,
+                name: c.name.clone(),
+                error,
+            })?;
     }
-    for (i, c) in file.cylinders.iter().enumerate() {
-        name_fits(&c.name, &format!("cylinders[{i}]"))?;
-        check_rotation(&c.rotation)
-            .map_err(|e| format!("cylinders[{i}].rotation: {e} ('{}')", c.name))?;
+    for (index, c) in file.cylinders.iter().enumerate() {
+        name_fits(&c.name, "cylinders", index)?;
+        check_rotation(&c.rotation).map_err(|error| SceneCheck::ObstacleRotation {
+            list: "cylinders",
+            index,
+            name: c.name.clone(),
+            error,
+        })?;
         scene
             .add_cylinder(&c.name, c.center, c.height, c.radius, &c.rotation)
-            .map_err(|e| format!("cylinders[{i}]: {e} ('{}')", c.name))?;
+            .map_err(|error| SceneCheck::Obstacle {
+                list: "cylinders",
+                index,
+                name: c.name.clone(),
+                error,
+            })?;
     }
-    for (i, c) in file.spheres.iter().enumerate() {
-        name_fits(&c.name, &format!("spheres[{i}]"))?;
+    for (index, c) in file.spheres.iter().enumerate() {
+        name_fits(&c.name, "spheres", index)?;
         scene
             .add_sphere(&c.name, c.center, c.radius)
-            .map_err(|e| format!("spheres[{i}]: {e} ('{}')", c.name))?;
+            .map_err(|error| SceneCheck::Obstacle {
+                list: "spheres",
+                index,
+                name: c.name.clone(),
+                error,
+            })?;
     }
-    UR3.limits
-        .check(&file.start_q)
-        .map_err(|e| format!("start_q: {e}"))?;
+    UR3.limits.check(&file.start_q).map_err(SceneCheck::Start)?;
     if let Some(q) = &file.goal_q {
-        UR3.limits.check(q).map_err(|e| format!("goal_q: {e}"))?;
+        UR3.limits.check(q).map_err(SceneCheck::GoalQ)?;
     }
     let (goal_position, goal_rotation) = match (file.goal_position, file.goal_rotation, file.goal_q)
     {
         (Some(p), Some(r), _) => {
-            check_rotation(&r).map_err(|e| format!("goal_rotation: {e}"))?;
+            check_rotation(&r).map_err(SceneCheck::GoalRotation)?;
             (p, r)
         }
         (_, _, Some(q)) => {
@@ -164,7 +393,7 @@ pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, Str
             )
         }
         // `SceneFile::validate` refuses a file with neither.
-        _ => return Err("no goal: give goal_position and goal_rotation, or goal_q".into()),
+        _ => return Err(SceneCheck::NoGoal.into()),
     };
     Ok(LoadedScene {
         name: file.name.unwrap_or_else(|| default_name.to_string()),
@@ -178,12 +407,13 @@ pub fn from_file(file: SceneFile, default_name: &str) -> Result<LoadedScene, Str
     })
 }
 
-fn name_fits(name: &str, at: &str) -> Result<(), String> {
+fn name_fits(name: &str, list: &'static str, index: usize) -> Result<(), SceneCheck> {
     if name.len() > NAME_LEN {
-        return Err(format!(
-            "{at}.name: {} bytes, at most {NAME_LEN} allowed",
-            name.len()
-        ));
+        return Err(SceneCheck::Name {
+            list,
+            index,
+            bytes: name.len(),
+        });
     }
     Ok(())
 }
@@ -317,7 +547,7 @@ mod tests {
             ),
         ];
         for (text, want) in cases {
-            let e = parse(text, "t").unwrap_err();
+            let e = parse(text, "t").unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} does not contain {want:?}");
         }
         let many: Vec<String> = (0..=MAX_BOXES)
@@ -330,6 +560,7 @@ mod tests {
         assert!(
             parse(&text, "t")
                 .unwrap_err()
+                .to_string()
                 .contains("more than 32 obstacles (all kinds together), the scene's capacity")
         );
         let with = |extra: &str| MINIMAL.replace("\"margin\"", &format!("{extra},\"margin\""));
@@ -350,7 +581,7 @@ mod tests {
                 "spheres[0].name: 40 bytes, at most 32 allowed",
             ),
         ] {
-            let e = parse(&with(extra), "t").unwrap_err();
+            let e = parse(&with(extra), "t").unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} does not contain {want:?}");
         }
         let e = load("no-such-scene").unwrap_err().to_string();

@@ -1,38 +1,20 @@
-//! `urplan ur script`: urplan's URScript program, and its parser (the
-//! simulator accepts only this program, with any parameters).
+//! urplan's URScript program (`urplan ur script`) with an owned host name.
 //!
 //! The text is written by the one generator, `urplan_driver::ur::script`
 //! (no_std: the firmware's Ethernet application sends the same program);
-//! this module holds its parameters with an owned host name and its errors
-//! as the CLI's one-line strings. The program connects back to the PC, then
-//! loops: read 8 integers with the timeout the previous message gave, check
-//! the mode, check the target against the joint limits, `servoj` it. A read
-//! timeout, `STOPPED`, a limit violation or an unknown mode stop the arm
-//! (`stopj`), show a popup naming the reason and halt; `IDLE` ends the
-//! program normally.
+//! this module holds its parameters with an owned host name and its typed
+//! error. The program connects back to the PC, then loops: read 8 integers
+//! with the timeout the previous message gave, check the mode, check the
+//! target against the joint limits, `servoj` it. A read timeout, `STOPPED`,
+//! a limit violation or an unknown mode stop the arm (`stopj`), show a popup
+//! naming the reason and halt; `IDLE` ends the program normally. The
+//! simulated robot recognises the program by its meaning
+//! (`ur::sim::script`), not by these bytes.
 
-use clap::Args;
 use urplan_core::kinematics::UR3;
 use urplan_driver::ur::script as urs;
 
-use super::ServoArgs;
-use crate::output::{CliError, CliResult, err};
-
 pub use urs::{FIRST_TIMEOUT_S, MARKER, SPEED_SLACK_RAD};
-
-/// Arguments of `urplan ur script`.
-#[derive(Args, Debug, Clone)]
-pub struct ScriptArgs {
-    /// The PC's address as the robot reaches it.
-    #[arg(long, default_value = "127.0.0.1")]
-    pub host: String,
-    /// The reverse-interface port the PC listens on.
-    #[arg(long, default_value_t = urplan_driver::ur::REVERSE_PORT)]
-    pub port: u16,
-    /// The controller rate and servoj's parameters.
-    #[command(flatten)]
-    pub servo: ServoArgs,
-}
 
 /// The parameters of one program.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +30,28 @@ pub struct ScriptParams {
     /// servoj gain.
     pub gain: f64,
 }
+
+/// A program parameter servoj or the controller does not take, or a host
+/// name the program cannot carry.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ScriptError {
+    /// The generator's own check (rate, lookahead, gain, digits).
+    Parameter(urs::ScriptError),
+    /// Not an IP address or a host name.
+    Host(String),
+}
+
+impl core::fmt::Display for ScriptError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ScriptError::Parameter(e) => write!(f, "{e}"),
+            ScriptError::Host(h) => write!(f, "host '{h}': must be an IP address or a host name"),
+        }
+    }
+}
+
+impl std::error::Error for ScriptError {}
 
 /// The joint limits the program checks: the UR3's.
 pub fn limits() -> urs::ScriptLimits {
@@ -68,19 +72,16 @@ impl ScriptParams {
         }
     }
 
-    /// Checks the ranges servoj and the controller accept.
-    pub fn validate(&self) -> Result<(), CliError> {
-        self.borrowed().validate().map_err(|e| self.error(e))
+    fn error(&self, e: urs::ScriptError) -> ScriptError {
+        match e {
+            urs::ScriptError::Host => ScriptError::Host(self.host.clone()),
+            e => ScriptError::Parameter(e),
+        }
     }
 
-    fn error(&self, e: urs::ScriptError) -> CliError {
-        match e {
-            urs::ScriptError::Host => err(format!(
-                "host '{}': must be an IP address or a host name",
-                self.host
-            )),
-            e => err(e.to_string()),
-        }
+    /// Checks the ranges servoj and the controller accept.
+    pub fn validate(&self) -> Result<(), ScriptError> {
+        self.borrowed().validate().map_err(|e| self.error(e))
     }
 
     /// The control period, s.
@@ -89,21 +90,18 @@ impl ScriptParams {
     }
 }
 
-/// urplan's URScript program for `p` (validated: the generator refuses
-/// parameters it cannot write; every caller validates them first).
-pub fn program(p: &ScriptParams) -> String {
+/// urplan's URScript program for `p`; refuses parameters the generator
+/// cannot write (as [`ScriptParams::validate`] does).
+pub fn program(p: &ScriptParams) -> Result<String, ScriptError> {
     let mut s = String::with_capacity(4096);
-    if let Err(e) = urs::write_program(&p.borrowed(), &limits(), &mut s) {
-        // Writing into a String cannot fail, so this is a parameter error.
-        panic!("urplan ur script: {}", p.error(e).0);
-    }
-    s
+    urs::write_program(&p.borrowed(), &limits(), &mut s).map_err(|e| p.error(e))?;
+    Ok(s)
 }
 
 /// Reads the parameters back from a program, refusing anything that is not
-/// exactly [`program`] of them (so a simulator executes only what it models).
-pub fn parse(text: &str) -> Result<ScriptParams, String> {
-    let p = urs::parse(text, &limits()).map_err(|e| e.to_string())?;
+/// exactly [`program`] of them.
+pub fn parse(text: &str) -> Result<ScriptParams, urs::ParseError<'_>> {
+    let p = urs::parse(text, &limits())?;
     Ok(ScriptParams {
         host: p.host.to_string(),
         port: p.port,
@@ -111,20 +109,6 @@ pub fn parse(text: &str) -> Result<ScriptParams, String> {
         lookahead: p.lookahead,
         gain: p.gain,
     })
-}
-
-/// Runs `urplan ur script`: prints the program.
-pub fn script(a: ScriptArgs) -> CliResult {
-    let p = ScriptParams {
-        host: a.host,
-        port: a.port,
-        rate: a.servo.rate,
-        lookahead: a.servo.lookahead,
-        gain: a.servo.gain,
-    };
-    p.validate()?;
-    print!("{}", program(&p));
-    Ok(())
 }
 
 #[cfg(test)]
@@ -144,38 +128,36 @@ mod tests {
     #[test]
     fn the_program_parses_back_to_its_parameters() {
         let p = params();
-        let text = program(&p);
+        let text = program(&p).unwrap();
         assert_eq!(parse(&text), Ok(p.clone()));
         assert!(text.contains("servoj(q, t=URPLAN_PERIOD, lookahead_time=URPLAN_LOOKAHEAD"));
         assert!(text.contains("URPLAN_PERIOD = 0.002\n"));
         let cb3 = ScriptParams { rate: 125, ..p };
-        assert!(program(&cb3).contains("URPLAN_PERIOD = 0.008\n"));
-        assert_eq!(parse(&program(&cb3)).unwrap().rate, 125);
+        let cb3_text = program(&cb3).unwrap();
+        assert!(cb3_text.contains("URPLAN_PERIOD = 0.008\n"));
+        assert_eq!(parse(&cb3_text).unwrap().rate, 125);
     }
 
     #[test]
     fn other_scripts_are_refused_with_a_reason() {
-        let text = program(&params());
+        let text = program(&params()).unwrap();
+        let why = |t: &str| parse(t).unwrap_err().to_string();
+        assert!(why("def f():\n  movej([0,0,0,0,0,0])\nend\n").contains("first line"));
+        assert!(why(&text.replace("stopj(4.0)", "sleep(10)")).contains("edited"));
         assert!(
-            parse("def f():\n  movej([0,0,0,0,0,0])\nend\n")
-                .unwrap_err()
-                .contains("first line")
+            why(&text.replace("URPLAN_GAIN = 1000", "URPLAN_GAIN = 5000")).contains("gain 5000")
         );
-        let edited = text.replace("stopj(4.0)", "sleep(10)");
-        assert!(parse(&edited).unwrap_err().contains("edited"));
-        let bad_gain = text.replace("URPLAN_GAIN = 1000", "URPLAN_GAIN = 5000");
-        assert!(parse(&bad_gain).unwrap_err().contains("gain 5000"));
-        let no_port = text.replace("  URPLAN_PORT = 50001\n", "");
-        assert!(parse(&no_port).unwrap_err().contains("URPLAN_PORT"));
+        assert!(why(&text.replace("  URPLAN_PORT = 50001\n", "")).contains("URPLAN_PORT"));
     }
 
     #[test]
     fn bad_parameters_are_refused() {
         let mut p = params();
         p.lookahead = 0.01;
-        assert!(p.validate().unwrap_err().0.contains("lookahead"));
+        assert!(p.validate().unwrap_err().to_string().contains("lookahead"));
+        assert!(program(&p).is_err());
         p.lookahead = 0.1;
         p.host = "x\"; halt; \"".into();
-        assert!(p.validate().unwrap_err().0.contains("host"));
+        assert!(p.validate().unwrap_err().to_string().contains("host"));
     }
 }

@@ -328,10 +328,10 @@ fn bits64(v: &Value, k: &str) -> Result<[f64; 6], String> {
 
 /// The host monitor over the sim's executed periods: (configurations,
 /// min clearance, unsafe steps).
-fn monitor(log: &[(f64, [f64; 6])]) -> Result<urplan_host_sim::ur::Executed, String> {
-    let scene = urplan_host_sim::scene_file::load("exp1").map_err(|e| e.0)?;
+fn monitor(log: &[(f64, [f64; 6])]) -> Result<urplan_host_sim::monitor::Chords, String> {
+    let scene = urplan_host_sim::scene_file::load("exp1").map_err(|e| e.to_string())?;
     let qs: Vec<[f32; 6]> = log.iter().map(|(_, q)| q.map(|x| x as f32)).collect();
-    Ok(urplan_host_sim::ur::check_executed(&scene.scene, &qs))
+    Ok(urplan_host_sim::monitor::check_executed(&scene.scene, &qs))
 }
 
 fn max_abs_diff(a: &[f64; 6], b: &[f32; 6]) -> f64 {

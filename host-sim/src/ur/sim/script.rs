@@ -667,7 +667,7 @@ mod tests {
 
     #[test]
     fn urplans_program_is_recognised_by_meaning() {
-        let text = program(&params());
+        let text = program(&params()).unwrap();
         let p = urplan_of(&text).unwrap();
         assert_eq!(
             (p.host.as_str(), p.port, p.rate()),
@@ -685,7 +685,7 @@ mod tests {
 
     #[test]
     fn an_edited_urplan_program_is_refused_by_name() {
-        let text = program(&params());
+        let text = program(&params()).unwrap();
         let e = urplan_of(&text.replace("stopj(4.0)", "sleep(10)")).unwrap_err();
         assert!(e.contains("'stopj(4.0)' is missing"), "{e}");
         let e = urplan_of(&text.replace("  end\n  stopj", "  movej(prev)\n  end\n  stopj"))
