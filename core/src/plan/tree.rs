@@ -1,23 +1,29 @@
 //! A fixed-capacity tree of configurations in flat arrays.
 
-use crate::space::distance_squared;
+mod kdtree;
+
+use kdtree::Points;
 
 /// Index of a node in a [`Tree`].
 pub type NodeId = u16;
 
 /// Up to `N` configurations of dimension `D`, each with its parent and its
-/// clearance, in flat arrays (structure of arrays: the nearest-neighbour
-/// scan reads only `nodes`). A root is its own parent; a tree may have
+/// clearance, in flat arrays. A root is its own parent; a tree may have
 /// several roots (RRT-Connect's goal tree roots every goal configuration).
 ///
-/// Size: `N·(4·D + 4 + 2)` bytes plus a word, [`Tree::BYTES`] exactly; for
-/// the joint space (D = 6) that is 30 bytes a node.
+/// [`Tree::nearest`] is exact: the node a scan of every node finds. From
+/// 72 nodes on it searches k-d trees that the configurations are kept in
+/// (5 bytes a node more than the coordinates); below, it scans.
+///
+/// Size: [`Tree::BYTES`] = `N·(4·D + 5 + 4 + 2)` bytes, `8·D` bytes for
+/// each of 13 block boxes, and two words and a byte, rounded up to a word;
+/// for the joint space (D = 6) 35 bytes a node and 624 bytes of boxes
+/// (36 476 bytes for N = 1024 on a 32-bit target).
 #[derive(Clone, Debug)]
 pub struct Tree<const D: usize, const N: usize> {
-    nodes: [[f32; D]; N],
+    points: Points<D, N>,
     clearance: [f32; N],
     parent: [NodeId; N],
-    len: usize,
 }
 
 impl<const D: usize, const N: usize> Default for Tree<D, N> {
@@ -39,51 +45,48 @@ impl<const D: usize, const N: usize> Tree<D, N> {
     pub const fn new() -> Self {
         let () = Self::CAPACITY_FITS;
         Self {
-            nodes: [[0.0; D]; N],
+            points: Points::new(),
             clearance: [0.0; N],
             parent: [0; N],
-            len: 0,
         }
     }
 
     /// Number of nodes.
     pub fn len(&self) -> usize {
-        self.len
+        self.points.len()
     }
 
     /// `true` when the tree has no node.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.len() == 0
     }
 
     /// `true` when no node can be added.
     pub fn is_full(&self) -> bool {
-        self.len == N
+        self.len() == N
     }
 
     /// Removes every node.
     pub fn clear(&mut self) {
-        self.len = 0;
+        self.points.clear();
     }
 
     /// Adds a root; gives `q` back when full.
     pub fn add_root(&mut self, q: [f32; D], clearance: f32) -> Result<NodeId, [f32; D]> {
-        let id = self.len as NodeId;
+        let id = self.len() as NodeId;
         self.add(q, clearance, id)
     }
 
     /// Adds `q` under `parent`; gives `q` back when full or when `parent`
     /// is not a node (a root's parent is its own id, which it will receive).
     pub fn add(&mut self, q: [f32; D], clearance: f32, parent: NodeId) -> Result<NodeId, [f32; D]> {
-        if self.len == N || parent as usize > self.len {
+        let id = self.len();
+        if id == N || parent as usize > id {
             return Err(q);
         }
-        let id = self.len;
-        self.nodes[id] = q;
         self.clearance[id] = clearance;
         self.parent[id] = parent;
-        self.len += 1;
-        Ok(id as NodeId)
+        self.points.push(q)
     }
 
     /// The configuration of node `id`.
@@ -91,26 +94,35 @@ impl<const D: usize, const N: usize> Tree<D, N> {
     /// # Panics
     /// If `id` is not a node of this tree (ids come from this tree only).
     pub fn node(&self, id: NodeId) -> &[f32; D] {
-        &self.nodes[..self.len][id as usize]
+        self.points.get(id)
     }
 
     /// The clearance recorded with node `id`, metres.
     pub fn clearance(&self, id: NodeId) -> f32 {
-        self.clearance[..self.len][id as usize]
+        self.clearance[..self.len()][id as usize]
     }
 
     /// The parent of node `id` (itself for a root).
     pub fn parent(&self, id: NodeId) -> NodeId {
-        self.parent[..self.len][id as usize]
+        self.parent[..self.len()][id as usize]
     }
 
-    /// The node nearest to `q` (Euclidean), by an exact linear scan; `None`
-    /// for an empty tree.
+    /// The node nearest to `q` (Euclidean): of least
+    /// [`distance_squared`](crate::space::distance_squared), the lowest id
+    /// among equal ones, exactly the node a scan of every node in id order
+    /// with a strict `<` gives; `None` for an empty tree, or when no
+    /// squared distance is below `+∞` (a NaN in `q`).
     pub fn nearest(&self, q: &[f32; D]) -> Option<NodeId> {
+        self.points.nearest(q)
+    }
+
+    /// [`Tree::nearest`] by that scan: the index's reference.
+    #[cfg(test)]
+    pub(crate) fn nearest_by_scan(&self, q: &[f32; D]) -> Option<NodeId> {
         let mut best = f32::INFINITY;
         let mut id = None;
-        for (i, n) in self.nodes[..self.len].iter().enumerate() {
-            let d = distance_squared(n, q);
+        for i in 0..self.len() {
+            let d = crate::space::distance_squared(self.node(i as NodeId), q);
             if d < best {
                 best = d;
                 id = Some(i as NodeId);
@@ -137,9 +149,10 @@ mod tests {
         assert_eq!(t.add([2.0, 2.0], 0.1, a), Err([2.0, 2.0]));
         assert_eq!(t.nearest(&[0.9, 0.2]), Some(a));
         assert_eq!(t.nearest(&[4.0, 4.0]), Some(b));
+        let word = core::mem::size_of::<usize>();
         assert_eq!(
             Tree::<6, 1024>::BYTES,
-            1024 * 30 + core::mem::size_of::<usize>()
+            (1024 * 35 + 13 * 48 + 2 * word + 1).next_multiple_of(word)
         );
     }
 
