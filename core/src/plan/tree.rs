@@ -12,13 +12,13 @@ pub type NodeId = u16;
 /// several roots (RRT-Connect's goal tree roots every goal configuration).
 ///
 /// [`Tree::nearest`] is exact: the node a scan of every node finds. From
-/// 72 nodes on it searches k-d trees that the configurations are kept in
+/// 68 nodes on it searches k-d trees that the configurations are kept in
 /// (5 bytes a node more than the coordinates); below, it scans.
 ///
 /// Size: [`Tree::BYTES`] = `N·(4·D + 5 + 4 + 2)` bytes, `8·D` bytes for
-/// each of 13 block boxes, and two words and a byte, rounded up to a word;
-/// for the joint space (D = 6) 35 bytes a node and 624 bytes of boxes
-/// (36 476 bytes for N = 1024 on a 32-bit target).
+/// each of 12 block boxes, and two words and a byte, rounded up to a word;
+/// for the joint space (D = 6) 35 bytes a node and 576 bytes of boxes
+/// (36 428 bytes for N = 1024 on a 32-bit target).
 #[derive(Clone, Debug)]
 pub struct Tree<const D: usize, const N: usize> {
     points: Points<D, N>,
@@ -152,7 +152,7 @@ mod tests {
         let word = core::mem::size_of::<usize>();
         assert_eq!(
             Tree::<6, 1024>::BYTES,
-            (1024 * 35 + 13 * 48 + 2 * word + 1).next_multiple_of(word)
+            (1024 * 35 + 12 * 48 + 2 * word + 1).next_multiple_of(word)
         );
     }
 

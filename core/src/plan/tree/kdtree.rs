@@ -33,7 +33,7 @@ use super::NodeId;
 use crate::space::distance_squared;
 
 /// Nodes a leaf holds.
-const LEAF: usize = 8;
+const LEAF: usize = 16;
 
 /// Nodes a unit holds: a block of `2ʲ` units is an apex and a complete
 /// tree of `2ʲ` leaves and `2ʲ − 1` split nodes.
@@ -42,7 +42,7 @@ const UNIT: usize = LEAF + 1;
 /// Trees below this many nodes are only scanned: below it, the scan's few
 /// distances cost less than building and descending blocks. A power of
 /// two times [`UNIT`].
-pub(super) const INDEX_FROM: usize = 8 * UNIT;
+pub(super) const INDEX_FROM: usize = 4 * UNIT;
 
 /// Blocks at most: one per bit of `N / UNIT` for `N ≤ 65 535`.
 const BLOCKS: usize = (usize::BITS - (65_535 / UNIT).leading_zeros()) as usize;
@@ -275,9 +275,13 @@ impl<const D: usize, const N: usize> Points<D, N> {
     /// only: the property test must see the difference).
     fn nearest_with<const SABOTAGE: u8>(&self, q: &[f32; D]) -> Option<NodeId> {
         let mut best = Best::NONE;
-        let indexed = if self.nan { 0 } else { self.indexed };
+        if self.nan {
+            // Blocks built before the NaN came keep their slots' order.
+            self.scan::<false>(0, self.len, q, &mut best);
+            return best.result();
+        }
         let mut lo = 0;
-        let mut units = indexed / UNIT;
+        let mut units = self.indexed / UNIT;
         while units > 0 {
             let j = (usize::BITS - 1 - units.leading_zeros()) as usize;
             let size = UNIT << j;
@@ -300,7 +304,7 @@ impl<const D: usize, const N: usize> Points<D, N> {
             }
             lo += size;
         }
-        self.scan(lo, self.len, q, &mut best);
+        self.scan::<true>(lo, self.len, q, &mut best);
         best.result()
     }
 
@@ -313,7 +317,7 @@ impl<const D: usize, const N: usize> Points<D, N> {
         best: &mut Best,
     ) {
         if hi - lo <= LEAF {
-            self.scan(lo, hi, q, best);
+            self.scan::<false>(lo, hi, q, best);
             return;
         }
         let mid = lo + (hi - lo) / 2;
@@ -343,13 +347,16 @@ impl<const D: usize, const N: usize> Points<D, N> {
 
     /// Offers `best` the points in slots `lo..hi`: [`LANES`] consecutive
     /// slots side by side, slot `s` into lane `s − lo mod LANES`, then the
-    /// last few into lane 0.
-    fn scan(&self, lo: usize, hi: usize, q: &[f32; D], best: &mut Best) {
+    /// last few into lane 0. `IN_ORDER`: the slots are the tail's (each
+    /// holds its own id) and above every id offered before, so a strict
+    /// `<` alone keeps the lowest id among equal distances in a lane.
+    fn scan<const IN_ORDER: bool>(&self, lo: usize, hi: usize, q: &[f32; D], best: &mut Best) {
         let (Some(at), Some(ids)) = (self.at.get(lo..hi), self.id.get(lo..hi)) else {
             return;
         };
         // The lanes in locals, not behind `best`: so they stay in registers.
         let (mut bd, mut bi) = (best.ds, best.ids);
+        let mut base = lo as i32;
         for (p, id) in at.chunks_exact(LANES).zip(ids.chunks_exact(LANES)) {
             // Coordinate-major, so that each step is one vector operation
             // over the lanes; per lane it is the very sum of
@@ -362,12 +369,21 @@ impl<const D: usize, const N: usize> Points<D, N> {
                 }
             }
             for l in 0..LANES {
-                let i = id[l] as i32;
+                let i = if IN_ORDER {
+                    base + l as i32
+                } else {
+                    id[l] as i32
+                };
                 // `|` and `&`, not `||` and `&&`: a select per lane, no branch.
-                let take = (d[l] < bd[l]) | ((d[l] == bd[l]) & (i < bi[l]));
+                let take = if IN_ORDER {
+                    d[l] < bd[l]
+                } else {
+                    (d[l] < bd[l]) | ((d[l] == bd[l]) & (i < bi[l]))
+                };
                 bd[l] = if take { d[l] } else { bd[l] };
                 bi[l] = if take { i } else { bi[l] };
             }
+            base += LANES as i32;
         }
         best.ds = bd;
         best.ids = bi;
@@ -515,6 +531,9 @@ mod tests {
         /// A copy of an existing node, coordinate `j` moved by `ulps` (0:
         /// a duplicate).
         Copy { of: f32, j: usize, ulps: i8 },
+        /// A copy of an existing node with coordinate `j` NaN (the tree is
+        /// scanned until it is cleared).
+        Nan { of: f32, j: usize },
         /// A query anywhere.
         Query { q: [f32; D] },
         /// A query at an existing node, coordinate `j` [`moved`] by `by`.
@@ -546,14 +565,15 @@ mod tests {
     fn op<const D: usize>() -> impl Strategy<Value = Op<D>> {
         let frac = 0.0f32..1.0;
         prop_oneof![
-            6 => (point::<D>(), prop_oneof![Just(0.5f32), Just(1.0), 0.01f32..3.0])
+            60 => (point::<D>(), prop_oneof![Just(0.5f32), Just(1.0), 0.01f32..3.0])
                 .prop_map(|(target, step)| Op::Extend { target, step }),
-            4 => (point::<D>(), frac.clone()).prop_map(|(q, parent)| Op::Add { q, parent }),
-            2 => (frac.clone(), 0..D, -1i8..=1).prop_map(|(of, j, ulps)| Op::Copy { of, j, ulps }),
-            3 => point::<D>().prop_map(|q| Op::Query { q }),
-            3 => (frac.clone(), 0..D, -2i8..=2).prop_map(|(of, j, by)| Op::QueryAt { of, j, by }),
-            3 => (frac.clone(), frac).prop_map(|(a, b)| Op::QueryMid { a, b }),
-            1 => Just(Op::Clear),
+            40 => (point::<D>(), frac.clone()).prop_map(|(q, parent)| Op::Add { q, parent }),
+            20 => (frac.clone(), 0..D, -1i8..=1).prop_map(|(of, j, ulps)| Op::Copy { of, j, ulps }),
+            1 => (frac.clone(), 0..D).prop_map(|(of, j)| Op::Nan { of, j }),
+            30 => point::<D>().prop_map(|q| Op::Query { q }),
+            30 => (frac.clone(), 0..D, -2i8..=2).prop_map(|(of, j, by)| Op::QueryAt { of, j, by }),
+            30 => (frac.clone(), frac).prop_map(|(a, b)| Op::QueryMid { a, b }),
+            10 => Just(Op::Clear),
         ]
     }
 
@@ -628,6 +648,12 @@ mod tests {
                     let p = pick(tree, of) as NodeId;
                     let mut q = *tree.node(p);
                     q[j] = moved(q[j], ulps);
+                    let _ = tree.add(q, 0.0, p);
+                }
+                Op::Nan { of, j } if !tree.is_empty() => {
+                    let p = pick(tree, of) as NodeId;
+                    let mut q = *tree.node(p);
+                    q[j] = f32::NAN;
                     let _ = tree.add(q, 0.0, p);
                 }
                 Op::Clear => tree.clear(),
@@ -774,7 +800,8 @@ mod tests {
     fn non_finite_values_give_the_scans_answer() {
         let mut tree: Tree<3, 256> = Tree::new();
         for i in 0..200 {
-            let x = i as f32;
+            // Out of order along the line, so that the blocks reorder them.
+            let x = (i * 37 % 200) as f32;
             let _ = tree.add_root([x, -x, 0.5 * x], 0.0);
         }
         assert!(tree.points.indexed > 0);
