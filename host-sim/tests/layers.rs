@@ -8,9 +8,6 @@ use std::path::{Path, PathBuf};
 /// Library files that still break a rule, and why. Each is another
 /// change's to fix; remove it from here when it is.
 const KNOWN: &[(&str, &str)] = &[
-    // The RTDE client over std TCP: its errors are I/O or protocol
-    // sentences; a typed `RtdeClientError` is open.
-    ("ur/rtde_client.rs", "String errors"),
     // The simulator's private reasons (why a text is not urplan's program,
     // why a URCL socket or a dashboard `load` failed) are strings that go to
     // its log and to the client as UR's wording; none crosses the library's

@@ -32,6 +32,7 @@ macro_rules! from_display {
 }
 
 from_display!(
+    crate::ur::rtde_client::RtdeClientError,
     crate::input::InputError,
     crate::scene_file::SceneError,
     crate::problem::PlanError,

@@ -122,11 +122,10 @@ pub struct StateArgs {
 
 /// Runs `urplan ur state`.
 fn state(a: StateArgs) -> CliResult {
-    let addr = resolve(&a.robot, a.rtde_port).map_err(err)?;
-    let mut c =
-        RtdeClient::connect(addr, f64::from(a.rate.hz()), Duration::from_secs(2)).map_err(err)?;
+    let addr = resolve(&a.robot, a.rtde_port)?;
+    let mut c = RtdeClient::connect(addr, f64::from(a.rate.hz()), Duration::from_secs(2))?;
     loop {
-        let s = c.next_state().map_err(err)?;
+        let s = c.next_state()?;
         if a.json {
             print_json(&state_json(&s));
         } else {

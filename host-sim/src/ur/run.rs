@@ -34,7 +34,7 @@ use urplan_driver::ur::{
     Emit, REVERSE_MSG_LEN, ReverseMsg, ServoStreamer, StreamError, StreamerConfig, StreamerError,
 };
 
-use super::rtde_client::{RtdeClient, resolve, state_json};
+use super::rtde_client::{RtdeClient, RtdeClientError, resolve, state_json};
 use super::script::{self, ScriptError, ScriptParams};
 use super::{to_joints, tracking_bound, wire_limits};
 use crate::monitor::{Chords, check_executed};
@@ -132,7 +132,7 @@ pub enum Abort {
     /// The robot's program closed the connection.
     Disconnected,
     /// The RTDE connection failed.
-    Rtde(String),
+    Rtde(RtdeClientError),
     /// The streamer refused a setpoint before sending it.
     Refused(StreamError),
 }
@@ -153,7 +153,7 @@ impl fmt::Display for Abort {
                 "tracking error: joint {joint} is {error:.4} rad from its setpoint, bound {bound:.4} rad"
             ),
             Abort::Disconnected => f.write_str("the robot's program disconnected"),
-            Abort::Rtde(m) => write!(f, "RTDE: {m}"),
+            Abort::Rtde(e) => write!(f, "{e}"),
             Abort::Refused(e) => write!(f, "setpoint refused before sending: {e}"),
         }
     }
@@ -165,8 +165,8 @@ impl fmt::Display for Abort {
 pub enum UrError {
     /// The program's parameters.
     Script(ScriptError),
-    /// The RTDE client's error (connecting, reading, the robot's refusals).
-    Rtde(String),
+    /// The RTDE client's error (resolving, connecting, reading, the robot's refusals).
+    Rtde(RtdeClientError),
     /// The robot is not in NORMAL safety mode.
     NotReady {
         /// Its safety mode.
@@ -575,7 +575,7 @@ pub fn send_program(
 }
 
 /// One RTDE sample as the reader thread hands it over (the client's errors are text).
-type Sample = Result<(Instant, RobotState, Vec<String>), String>;
+type Sample = Result<(Instant, RobotState, Vec<String>), RtdeClientError>;
 
 /// The RTDE samples, read in a thread of their own (the client must read
 /// every package), and what the robot said.
@@ -587,7 +587,7 @@ pub struct Watcher {
     /// Text messages of the robot.
     pub messages: Vec<String>,
     /// The reader's error, when it stopped.
-    pub error: Option<String>,
+    pub error: Option<RtdeClientError>,
 }
 
 impl Watcher {
@@ -630,7 +630,7 @@ impl Watcher {
                 Err(mpsc::RecvTimeoutError::Timeout) => return,
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
                     if self.error.is_none() {
-                        self.error = Some("the RTDE reader stopped".into());
+                        self.error = Some(RtdeClientError::ReaderStopped);
                     }
                     thread::sleep(wait);
                     return;

@@ -59,7 +59,8 @@ fn fetch(source: &ProgramSource) -> Result<String, String> {
                 addr.rsplit_once(':')
                     .and_then(|(_, p)| p.parse().ok())
                     .ok_or_else(|| format!("external control address {addr}: no port"))?,
-            )?;
+            )
+            .map_err(|e| e.to_string())?;
             let mut s = TcpStream::connect_timeout(&a, Duration::from_secs(2))
                 .map_err(|e| format!("External Control: cannot connect to {addr}: {e}"))?;
             s.write_all(b"request_program\n")

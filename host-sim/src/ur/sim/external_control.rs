@@ -148,7 +148,7 @@ impl Words {
 
 /// `connect_socket_with_retry`: 5 attempts, 0.2 s apart.
 fn connect(host: &str, port: u16) -> Result<TcpStream, String> {
-    let addr = resolve(host, port)?;
+    let addr = resolve(host, port).map_err(|e| e.to_string())?;
     let mut last = String::new();
     for _ in 0..5 {
         match TcpStream::connect_timeout(&addr, Duration::from_millis(500)) {

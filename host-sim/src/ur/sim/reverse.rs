@@ -21,9 +21,11 @@ use crate::ur::rtde_client::resolve;
 /// Runs urplan's program `p` until it ends.
 pub fn run(p: &UrplanProgram, shared: &Shared, program: Program) -> ProgramReport {
     let mut report = ProgramReport::new(Some(program));
-    let conn = resolve(&p.host, p.port).and_then(|a| {
-        TcpStream::connect_timeout(&a, Duration::from_secs(2)).map_err(|e| e.to_string())
-    });
+    let conn = resolve(&p.host, p.port)
+        .map_err(|e| e.to_string())
+        .and_then(|a| {
+            TcpStream::connect_timeout(&a, Duration::from_secs(2)).map_err(|e| e.to_string())
+        });
     let mut s = match conn {
         Ok(s) => s,
         Err(e) => {
