@@ -483,7 +483,7 @@ fn a_bad_rtde_peer_gives_a_clear_error_and_no_panic() {
     ];
     for (good, bad, want) in cases {
         let addr = bad_rtde(good, bad.clone());
-        let e = connect(addr).expect_err("an error");
+        let e = connect(addr).expect_err("an error").to_string();
         assert!(e.contains(want), "{bad:?}: '{e}' lacks '{want}'");
         assert!(!e.contains('\n'), "one line: {e}");
     }

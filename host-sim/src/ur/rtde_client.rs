@@ -124,7 +124,7 @@ impl fmt::Display for RtdeClientError {
                 f,
                 "RTDE bytes 0-1 (size): {size} exceeds this client's {MAX_PACKET}-byte buffer"
             ),
-            Self::Protocol(e) => write!(f, "RTDE: {e}"),
+            Self::Protocol(e) => write!(f, "{e}"),
             Self::VersionRefused => f.write_str("RTDE: the robot refused protocol version 2"),
             Self::StartRefused => f.write_str("RTDE: the robot refused to start streaming"),
             Self::ReaderStopped => f.write_str("RTDE: the reader stopped"),
