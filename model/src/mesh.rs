@@ -125,24 +125,8 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<Triangle>, StlError> {
         let len = bytes.len() as u64;
         len >= n && len - n <= MAX_PADDING as u64
     });
-    let to_tri = |t: &stl_io::Triangle| -> Triangle {
-        t.vertices
-            .map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64))
-    };
-    let mut out = Vec::new();
-    if looks_ascii && !exact_binary {
-        let mut cur = std::io::Cursor::new(bytes);
-        let reader = stl_io::create_stl_reader(&mut cur).map_err(|e| StlError::Ascii {
-            triangle: 0,
-            message: e.to_string(),
-        })?;
-        for (k, t) in reader.enumerate() {
-            let t = t.map_err(|e| StlError::Ascii {
-                triangle: k,
-                message: e.to_string(),
-            })?;
-            out.push(to_tri(&t));
-        }
+    let out = if looks_ascii && !exact_binary {
+        triangles(bytes, |_| None)?
     } else {
         let Some((count, needed)) = binary_size(bytes) else {
             return Err(StlError::TooShort { bytes: bytes.len() });
@@ -174,38 +158,39 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<Triangle>, StlError> {
         } else {
             &bytes[..needed as usize]
         };
-        let mut cur = std::io::Cursor::new(body);
-        let reader = stl_io::create_stl_reader(&mut cur).map_err(|e| StlError::Ascii {
-            triangle: 0,
-            message: e.to_string(),
-        })?;
-        for (k, t) in reader.enumerate() {
-            // The size was checked: a read error here would be stl_io's bug.
-            let t = t.map_err(|e| StlError::Ascii {
-                triangle: k,
-                message: e.to_string(),
-            })?;
-            let tri = to_tri(&t);
-            if tri.iter().any(|p| !p.coords.iter().all(|x| x.is_finite())) {
-                return Err(StlError::NotFinite {
-                    triangle: k,
-                    byte: Some(84 + 50 * k as u64),
-                });
-            }
-            out.push(tri);
-        }
-    }
-    if let Some(k) = out
-        .iter()
-        .position(|t| t.iter().any(|p| !p.coords.iter().all(|x| x.is_finite())))
-    {
-        return Err(StlError::NotFinite {
-            triangle: k,
-            byte: None,
-        });
-    }
+        // The size was checked: a read error here would be stl_io's bug.
+        triangles(body, |k| Some(84 + 50 * k as u64))?
+    };
     if out.is_empty() {
         return Err(StlError::Empty);
+    }
+    Ok(out)
+}
+
+/// Every triangle stl_io reads from `body`, each checked finite; `byte`
+/// gives a triangle's offset in the file where the format has one.
+fn triangles(body: &[u8], byte: impl Fn(usize) -> Option<u64>) -> Result<Vec<Triangle>, StlError> {
+    let mut cur = std::io::Cursor::new(body);
+    let reader = stl_io::create_stl_reader(&mut cur).map_err(|e| StlError::Ascii {
+        triangle: 0,
+        message: e.to_string(),
+    })?;
+    let mut out = Vec::new();
+    for (k, t) in reader.enumerate() {
+        let t = t.map_err(|e| StlError::Ascii {
+            triangle: k,
+            message: e.to_string(),
+        })?;
+        let tri: Triangle = t
+            .vertices
+            .map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+        if tri.iter().any(|p| !p.coords.iter().all(|x| x.is_finite())) {
+            return Err(StlError::NotFinite {
+                triangle: k,
+                byte: byte(k),
+            });
+        }
+        out.push(tri);
     }
     Ok(out)
 }

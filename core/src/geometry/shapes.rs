@@ -84,14 +84,9 @@ impl Obb {
     /// An oriented box from its centre, full edge lengths `size` and the
     /// row-major rotation box → world (not checked: the scene checks it).
     pub fn new(center: Vec3, size: Vec3, rotation: &[[f32; 3]; 3]) -> Self {
-        let r = rotation;
         Self {
             center,
-            axes: [
-                Vec3::new(r[0][0], r[1][0], r[2][0]),
-                Vec3::new(r[0][1], r[1][1], r[2][1]),
-                Vec3::new(r[0][2], r[1][2], r[2][2]),
-            ],
+            axes: columns(rotation),
             half: size * 0.5,
         }
     }
@@ -159,14 +154,9 @@ impl Cylinder {
     /// A cylinder from its centre, full `height`, `radius` and the
     /// row-major rotation cylinder → world (not checked: the scene checks it).
     pub fn new(center: Vec3, height: f32, radius: f32, rotation: &[[f32; 3]; 3]) -> Self {
-        let r = rotation;
         Self {
             center,
-            axes: [
-                Vec3::new(r[0][0], r[1][0], r[2][0]),
-                Vec3::new(r[0][1], r[1][1], r[2][1]),
-                Vec3::new(r[0][2], r[1][2], r[2][2]),
-            ],
+            axes: columns(rotation),
             half_height: 0.5 * height,
             radius,
         }
@@ -198,6 +188,15 @@ impl Cylinder {
         let e = Vec3::from_array(ext);
         Aabb::new(self.center - e, self.center + e)
     }
+}
+
+/// The columns of a row-major rotation: a shape's own axes in the world.
+fn columns(r: &[[f32; 3]; 3]) -> [Vec3; 3] {
+    [
+        Vec3::new(r[0][0], r[1][0], r[2][0]),
+        Vec3::new(r[0][1], r[1][1], r[2][1]),
+        Vec3::new(r[0][2], r[1][2], r[2][2]),
+    ]
 }
 
 #[cfg(test)]
